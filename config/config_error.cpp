@@ -1,0 +1,1 @@
+#include "config/config_error.hpp"

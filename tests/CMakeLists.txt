@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(legik_test_support STATIC support/test_data.cpp)
+target_include_directories(legik_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(legik_test_support PUBLIC GTest::gtest)
+target_compile_definitions(legik_test_support PRIVATE
+  LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  LEGIK_CLI_PATH="$<TARGET_FILE:legik>"
+  LEGIK_SCRATCH_DIR="${CMAKE_CURRENT_BINARY_DIR}/scratch")
+legik_target(legik_test_support)
+
+# legik_add_test(name SOURCES a.cpp ... LIBS lib ...): one gtest executable per unit.
+function(legik_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE legik_test_support GTest::gtest_main ${T_LIBS})
+  legik_target(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)

@@ -1,0 +1,9 @@
+find_package(benchmark REQUIRED)
+# Benchmarks are added here by each component: legik_add_bench(name SOURCES ... LIBS ...).
+function(legik_add_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${B_LIBS})
+  legik_target(${name})
+endfunction()

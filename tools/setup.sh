@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian packages legik needs that are not yet on this machine (idempotent).
+# Usage: tools/setup.sh [--test]   (--test adds what the test suite needs on top of the build)
+set -euo pipefail
+
+packages=(build-essential cmake ninja-build pkg-config ccache
+          libboost-dev libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
+          libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev)
+if [[ "${1:-}" == "--test" ]]; then
+  packages+=(python3 python3-websockets)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+
+echo "legik setup: installing ${missing[*]}"
+sudo_cmd=()
+if [[ $(id -u) -ne 0 ]]; then
+  sudo_cmd=(sudo)
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
