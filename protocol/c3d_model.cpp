@@ -168,10 +168,7 @@ const C3dParameter* C3dGroup::find(std::string_view param) const noexcept {
 }
 
 C3dParameter* C3dGroup::find(std::string_view param) noexcept {
-  for (auto& p : parameters) {
-    if (iequals(p.name, param)) return &p;
-  }
-  return nullptr;
+  return const_cast<C3dParameter*>(std::as_const(*this).find(param));
 }
 
 void C3dGroup::set(C3dParameter p) {
@@ -191,10 +188,7 @@ const C3dGroup* C3dFile::find_group(std::string_view name) const noexcept {
 }
 
 C3dGroup* C3dFile::find_group(std::string_view name) noexcept {
-  for (auto& g : groups) {
-    if (iequals(g.name, name)) return &g;
-  }
-  return nullptr;
+  return const_cast<C3dGroup*>(std::as_const(*this).find_group(name));
 }
 
 C3dGroup& C3dFile::group(std::string_view name) {

@@ -163,7 +163,12 @@ struct Walker {
   }
 
   void name_orphans() {
+    std::map<std::string, int> names;
     for (auto& g : file.groups) {
+      if (!g.name.empty() && !names.emplace(g.name, g.id).second) {
+        warn("group name " + printable(g.name) + " used by ids " + std::to_string(names[g.name]) +
+             " and " + std::to_string(g.id) + "; both kept, lookups use the first");
+      }
       if (g.name.empty()) {
         g.name = "GROUP" + std::to_string(g.id);
         warn("parameters refer to group id " + std::to_string(g.id) +

@@ -133,6 +133,16 @@ TEST(C3dConformance, ValidFrameCountsPerPointMatchTheReference) {
   }
 }
 
+TEST(C3dConformance, EventGroupEventsAreRead) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const C3dFile f = read_c3d(data / "c3d" / "btk" / "PiG" / "PiG_Motion-FlatFoot-Full.c3d");
+  ASSERT_FALSE(f.events.empty());
+  EXPECT_EQ(f.events[0].label, "Foot Strike");
+  EXPECT_EQ(f.events[0].context, "Left");
+  EXPECT_NEAR(f.events[0].time, 3.05, 1e-4);
+  EXPECT_FALSE(f.events[0].from_header);
+}
+
 TEST(C3dConformance, DirectoryHoldsExactlyTheReferencedFiles) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const auto dir = data / "c3d";
@@ -174,6 +184,12 @@ TEST(C3dConformance, SixEncodingsOfOneTrialDecodeToTheSamePoints) {
       ++compared;
     }
     EXPECT_GT(compared, f.points.size() / 2);
+    // The header event block decodes the same in every processor format.
+    ASSERT_EQ(f.events.size(), 3U);
+    EXPECT_EQ(f.events[0].label, "RIC");
+    EXPECT_EQ(f.events[1].label, "RHS");
+    EXPECT_NEAR(f.events[1].time, 5.4, 1e-5);
+    EXPECT_TRUE(f.events[2].from_header);
   }
   EXPECT_EQ(seen.size(), 6U) << "every processor x storage combination";
 }
