@@ -23,3 +23,5 @@ legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
 legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_c3d_roundtrip SOURCES protocol/test_c3d_roundtrip.cpp LIBS legik::protocol)
+legik_add_test(test_c3d_bad_input SOURCES protocol/test_c3d_bad_input.cpp LIBS legik::protocol)
+legik_add_test(test_c3d_trial SOURCES protocol/test_c3d_trial.cpp LIBS legik::protocol)
