@@ -20,3 +20,5 @@ function(legik_add_test name)
 endfunction()
 
 legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
+legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
+legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
