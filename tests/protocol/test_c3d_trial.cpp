@@ -102,6 +102,17 @@ TEST(C3dTrial, DuplicateLabelsAreKeptAndLookupIsTheFirst) {
   EXPECT_TRUE(warned);
 }
 
+TEST(C3dTrial, LoadTrialReadsC3dByContent) {
+  const auto dir = test::scratch_dir("c3d_load_trial");
+  const auto path = dir / "named_like.trc";
+  const Trial written = test::synthetic_trial(3, 20);
+  write_c3d(c3d_from_trial(written), path);
+  const Trial t = load_trial(path);
+  EXPECT_EQ(t.format, "c3d");
+  EXPECT_EQ(t.labels, written.labels);
+  EXPECT_EQ(t.frame_count, 20U);
+}
+
 TEST(C3dTrial, FromTrialWritesTheTrialsUnits) {
   Trial t = test::synthetic_trial(2, 3);
   t.units = "m";
