@@ -16,5 +16,7 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! legik inspect FILE [--json] [--frame K] (tools/cmd_inspect.cpp).
+void add_inspect(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

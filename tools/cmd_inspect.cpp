@@ -1,0 +1,202 @@
+// legik inspect FILE [--json] [--frame K]: what a C3D or TRC file holds.
+//
+// JSON keys (exactly): processor, storage, points, frames, first_frame, rate, units, labels,
+// warnings, and with --frame K also frame: [[x, y, z, residual], ...] in the file's own units.
+// A value the file stores as NaN is written as null. C3D samples are given as stored (an
+// invalid point keeps its coordinates and its negative residual); a missing TRC sample is
+// [null, null, null, -1] and a present one has residual 0.
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "protocol/c3d_file.hpp"
+#include "protocol/file_error.hpp"
+#include "protocol/trc_reader.hpp"
+#include "tools/commands.hpp"
+
+namespace legik::cli {
+namespace {
+
+using Row = std::array<double, 4>;
+
+//! What inspect prints, whatever the format.
+struct Summary {
+  std::string file;
+  std::string processor;
+  std::string storage;
+  std::size_t points = 0;
+  std::size_t frames = 0;
+  std::int64_t first_frame = 0;
+  double rate = 0.0;
+  std::string units;
+  std::vector<std::string> labels;
+  std::vector<std::string> warnings;
+  std::vector<Row> frame;  //!< only with --frame
+};
+
+//! A float as the shortest decimal that reads back as the same float, as a double
+//! (so JSON shows 0.1, not 0.10000000149011612).
+double shortest(float v) {
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  *res.ptr = '\0';
+  return std::strtod(buf.data(), nullptr);
+}
+
+void check_frame(std::size_t k, std::size_t frames, const std::string& file) {
+  if (k >= frames) {
+    throw UsageError(file + ": --frame " + std::to_string(k) + " is out of range (the file has " +
+                     std::to_string(frames) + " frames, 0-based)");
+  }
+}
+
+Summary from_c3d(const C3dFile& f, std::optional<std::size_t> frame) {
+  Summary s;
+  s.processor = std::string(to_string(f.processor));
+  s.storage = std::string(to_string(f.storage));
+  s.points = f.point_count;
+  s.frames = f.frame_count;
+  s.first_frame = f.first_frame;
+  s.rate = shortest(static_cast<float>(f.rate));
+  s.units = f.point_units();
+  s.labels = f.point_labels();
+  s.warnings = f.warnings;
+  if (frame) {
+    check_frame(*frame, f.frame_count, f.source);
+    for (std::size_t p = 0; p < f.point_count; ++p) {
+      const C3dSample& x = f.sample(*frame, p);
+      s.frame.push_back({shortest(x.x), shortest(x.y), shortest(x.z), shortest(x.residual)});
+    }
+  }
+  return s;
+}
+
+Summary from_trc(const Trial& t, std::optional<std::size_t> frame) {
+  Summary s;
+  s.processor = "text";
+  s.storage = "text";
+  s.points = t.point_count();
+  s.frames = t.frame_count;
+  s.first_frame = t.first_frame;
+  s.rate = t.rate;
+  s.units = t.units;
+  s.labels = t.labels;
+  s.warnings = t.warnings;
+  if (frame) {
+    check_frame(*frame, t.frame_count, t.source);
+    const double per_metre = 1.0 / t.metres_per_unit;
+    for (const Marker& m : t.frame(*frame)) {
+      if (!m.valid()) {
+        s.frame.push_back({NAN, NAN, NAN, -1.0});
+      } else {
+        s.frame.push_back({m.x * per_metre, m.y * per_metre, m.z * per_metre, 0.0});
+      }
+    }
+  }
+  return s;
+}
+
+Summary summarize(const std::string& path, std::optional<std::size_t> frame) {
+  std::string head(512, '\0');
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw FileError(path, "cannot open file");
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+  }
+  if (looks_like_trc(head)) {
+    Summary s = from_trc(read_trc(path), frame);
+    s.file = path;
+    return s;
+  }
+  if (head.size() >= 2 && head[1] != 'P') {
+    throw FileError(path, "neither a C3D file (byte 1 is not 0x50) nor a TRC file (no PathFileType line)", 1);
+  }
+  Summary s = from_c3d(read_c3d(path), frame);
+  s.file = path;
+  return s;
+}
+
+nlohmann::ordered_json number_or_null(double v) {
+  return std::isnan(v) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(v);
+}
+
+std::string to_json(const Summary& s, bool with_frame) {
+  nlohmann::ordered_json j;
+  j["processor"] = s.processor;
+  j["storage"] = s.storage;
+  j["points"] = s.points;
+  j["frames"] = s.frames;
+  j["first_frame"] = s.first_frame;
+  j["rate"] = s.rate;
+  j["units"] = s.units;
+  j["labels"] = s.labels;
+  j["warnings"] = s.warnings;
+  if (with_frame) {
+    j["frame"] = nlohmann::ordered_json::array();
+    for (const Row& r : s.frame) {
+      j["frame"].push_back({number_or_null(r[0]), number_or_null(r[1]), number_or_null(r[2]),
+                            number_or_null(r[3])});
+    }
+  }
+  // Labels and warnings come from the file: replace invalid UTF-8 rather than throw.
+  return j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+}
+
+std::string to_text(const Summary& s, std::optional<std::size_t> frame) {
+  std::string out = "file:        " + s.file + "\n";
+  out += "processor:   " + s.processor + "\n";
+  out += "storage:     " + s.storage + "\n";
+  out += "points:      " + std::to_string(s.points) + "\n";
+  out += "frames:      " + std::to_string(s.frames) + "\n";
+  out += "first_frame: " + std::to_string(s.first_frame) + "\n";
+  out += "rate:        " + nlohmann::json(s.rate).dump() + " Hz\n";
+  out += "units:       " + (s.units.empty() ? std::string("(none)") : s.units) + "\n";
+  out += "labels:\n";
+  for (std::size_t i = 0; i < s.labels.size(); ++i) {
+    out += "  " + std::to_string(i) + "\t" + s.labels[i];
+    if (frame && i < s.frame.size()) {
+      for (double v : s.frame[i]) out += "\t" + (std::isnan(v) ? std::string("nan") : nlohmann::json(v).dump());
+    }
+    out += "\n";
+  }
+  out += "warnings:" + std::string(s.warnings.empty() ? " none\n" : "\n");
+  for (const auto& w : s.warnings) out += "  - " + w + "\n";
+  return out;
+}
+
+}  // namespace
+
+void add_inspect(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("inspect", "Summarise a C3D or TRC file (chosen by content)");
+  struct Options {
+    std::string file;
+    bool json = false;
+    std::optional<std::int64_t> frame;
+  };
+  auto opts = std::make_shared<Options>();
+  cmd->add_option("FILE", opts->file, "C3D or TRC file")->required();
+  cmd->add_flag("--json", opts->json, "one JSON object instead of text");
+  cmd->add_option("--frame", opts->frame, "also print frame K (0-based) in the file's units");
+  cmd->callback([opts, &exit_code] {
+    std::optional<std::size_t> frame;
+    if (opts->frame) {
+      if (*opts->frame < 0) throw UsageError("--frame must be >= 0 (got " + std::to_string(*opts->frame) + ")");
+      frame = static_cast<std::size_t>(*opts->frame);
+    }
+    const Summary s = summarize(opts->file, frame);
+    const std::string out = opts->json ? to_json(s, frame.has_value()) + "\n" : to_text(s, frame);
+    std::fwrite(out.data(), 1, out.size(), stdout);
+    exit_code = 0;
+  });
+}
+
+}  // namespace legik::cli
