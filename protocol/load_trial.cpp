@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "protocol/c3d_file.hpp"
 #include "protocol/file_error.hpp"
 #include "protocol/trc_reader.hpp"
 #include "protocol/trial.hpp"
@@ -44,7 +45,7 @@ Trial load_trial(const std::filesystem::path& path) {
   in.close();
 
   if (head.size() >= 2 && static_cast<unsigned char>(head[1]) == kC3dKey && is_binary(head)) {
-    throw FileError(source, "looks like a C3D file, but this build has no C3D reader");
+    return to_trial(read_c3d(path));
   }
   if (looks_like_trc(head)) return read_trc(path);
   if (head.empty()) throw FileError(source, "empty file: neither C3D nor TRC", 0);
