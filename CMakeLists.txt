@@ -40,6 +40,18 @@ add_subdirectory(config)
 add_subdirectory(server)
 add_subdirectory(tools)
 
+# The bundled sample trial (tools/demo.sh, `legik solve -t`): generated at build time by
+# `legik synth`, never checked in.
+set(LEGIK_SAMPLE_TRIAL ${CMAKE_BINARY_DIR}/sample/synthetic_walk.c3d)
+add_custom_command(
+  OUTPUT ${LEGIK_SAMPLE_TRIAL}
+  COMMAND legik synth ${LEGIK_SAMPLE_TRIAL} --markerset plugin-gait --seconds 20 --rate 100
+          --noise-mm 1 --seed 1
+  DEPENDS legik
+  COMMENT "Generating the sample trial sample/synthetic_walk.c3d"
+  VERBATIM)
+add_custom_target(legik_sample ALL DEPENDS ${LEGIK_SAMPLE_TRIAL})
+
 if(LEGIK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

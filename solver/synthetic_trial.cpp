@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -267,6 +268,13 @@ double flight_lift(const GaitProfile& g, double phase) {
   return 0.0;
 }
 
+//! A number for a message: shortest "%g" form ("0.5", "1e+07").
+std::string number(double v) {
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%g", v);
+  return buf.data();
+}
+
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
 }
@@ -323,15 +331,16 @@ std::optional<Motion> parse_motion(std::string_view name) noexcept {
 
 void validate_synth_options(const SynthOptions& o) {
   require(std::isfinite(o.seconds) && o.seconds > 0.0 && o.seconds <= 3600.0,
-          "seconds must be in (0, 3600], got " + std::to_string(o.seconds));
+          "seconds must be in (0, 3600], got " + number(o.seconds));
   require(std::isfinite(o.rate) && o.rate >= 1.0 && o.rate <= 10000.0,
-          "rate must be in [1, 10000] Hz, got " + std::to_string(o.rate));
-  require(std::round(o.seconds * o.rate) >= 1.0 && std::round(o.seconds * o.rate) <= 1e7,
-          "seconds * rate must give 1 to 10000000 frames");
+          "rate must be in [1, 10000] Hz, got " + number(o.rate));
+  const double frames = std::round(o.seconds * o.rate);
+  require(frames >= 1.0 && frames <= 1e7,
+          "seconds * rate gives " + number(frames) + " frames; it must be 1 to 10000000");
   require(std::isfinite(o.noise_mm) && o.noise_mm >= 0.0 && o.noise_mm <= 100.0,
-          "noise_mm must be in [0, 100], got " + std::to_string(o.noise_mm));
+          "noise_mm must be in [0, 100], got " + number(o.noise_mm));
   require(std::isfinite(o.height_m) && o.height_m >= 1.0 && o.height_m <= 2.5,
-          "height_m must be in [1, 2.5], got " + std::to_string(o.height_m));
+          "height_m must be in [1, 2.5], got " + number(o.height_m));
 }
 
 Trial make_synthetic_trial(const SynthOptions& options) {

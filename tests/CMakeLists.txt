@@ -28,3 +28,5 @@ legik_add_test(test_c3d_trial SOURCES protocol/test_c3d_trial.cpp LIBS legik::pr
 legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
 legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS legik::solver)
+legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
+add_dependencies(test_synthetic_c3d legik)

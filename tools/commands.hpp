@@ -16,5 +16,7 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! `legik synth OUT.c3d [options]`: the synthetic gait trial (tools/cmd_synth.cpp).
+void add_synth(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli
