@@ -30,3 +30,6 @@ legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::
 legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_inspect legik)
+legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS legik::solver)
+legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
+add_dependencies(test_synthetic_c3d legik)
