@@ -3,7 +3,14 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <iterator>
 #include <set>
 
 #include "protocol/c3d_bytes.hpp"
@@ -23,6 +30,53 @@ std::string hex(unsigned v) {
   s += kDigits[v & 0xFU];
   return s;
 }
+
+//! Decode buffers: ask for transparent huge pages and prefault the pages in one call before the
+//! first touch (a 64 MB trial otherwise takes 16k separate page faults). Advisory only.
+void prepare_buffer(void* p, std::size_t bytes) {
+  constexpr std::size_t kPage = 4096;
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  if (bytes < 16 * kPage) return;
+  const auto addr = reinterpret_cast<std::uintptr_t>(p);
+  const auto huge_begin = (addr + kHuge - 1) & ~(kHuge - 1);
+  const auto huge_end = (addr + bytes) & ~(kHuge - 1);
+  if (huge_end > huge_begin) {
+    (void)::madvise(reinterpret_cast<void*>(huge_begin), huge_end - huge_begin, MADV_HUGEPAGE);
+  }
+#ifdef MADV_POPULATE_WRITE
+  const auto begin = (addr + kPage - 1) & ~(kPage - 1);
+  const auto end = (addr + bytes) & ~(kPage - 1);
+  if (end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_POPULATE_WRITE);
+#endif
+}
+
+//! Forward iterator over little-endian IEEE values stored in bytes (T = float or C3dSample): lets
+//! vector::insert copy Intel float data without value-initialising the destination first.
+template <typename T>
+struct IntelIterator {
+  using iterator_category = std::forward_iterator_tag;
+  using value_type = T;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const T*;
+  using reference = T;
+  const std::byte* p = nullptr;
+
+  T operator*() const noexcept {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  }
+  IntelIterator& operator++() noexcept {
+    p += sizeof(T);
+    return *this;
+  }
+  IntelIterator operator++(int) noexcept {
+    IntelIterator old = *this;
+    p += sizeof(T);
+    return old;
+  }
+  bool operator==(const IntelIterator& o) const noexcept { return p == o.p; }
+};
 
 //! Frame layout decided from the header (the parameters only produce warnings).
 struct Layout {
@@ -241,40 +295,43 @@ class Reader {
     }
     file_.frame_count = frames;
     if (l.frame_bytes == 0) return;
-    file_.points.resize(frames * file_.point_count);
-    file_.analog.resize(frames * file_.analog_words_per_frame);
+    file_.points.reserve(frames * file_.point_count);
+    file_.analog.reserve(frames * file_.analog_words_per_frame);
+    prepare_buffer(file_.points.data(), file_.points.capacity() * sizeof(C3dSample));
+    prepare_buffer(file_.analog.data(), file_.analog.capacity() * sizeof(float));
     const std::byte* p = bytes_.data() + l.data_offset;
-    for (std::size_t k = 0; k < frames; ++k, p += l.frame_bytes) decode_frame(p, k, l);
+    for (std::size_t k = 0; k < frames; ++k, p += l.frame_bytes) decode_frame(p, l);
   }
 
-  void decode_frame(const std::byte* p, std::size_t k, const Layout& l) {
-    C3dSample* out = file_.points.data() + k * file_.point_count;
-    float* analog = file_.analog.data() + k * file_.analog_words_per_frame;
+  //! Appends one frame's points and analog words (capacity is reserved: no reallocation).
+  void decode_frame(const std::byte* p, const Layout& l) {
+    auto& out = file_.points;
+    auto& analog = file_.analog;
     const std::size_t np = file_.point_count;
     const std::size_t na = file_.analog_words_per_frame;
     if (file_.storage == C3dStorage::Float) {
-      if constexpr (std::endian::native == std::endian::little) {
-        if (proc() == C3dProcessor::Intel) {
-          static_assert(sizeof(C3dSample) == 16);
-          std::memcpy(out, p, np * 16);
-          std::memcpy(analog, p + np * 16, na * 4);
-          return;
-        }
+      if (std::endian::native == std::endian::little && proc() == C3dProcessor::Intel) {
+        static_assert(sizeof(C3dSample) == 16);
+        const std::byte* a = p + np * 16;
+        out.insert(out.end(), IntelIterator<C3dSample>{p}, IntelIterator<C3dSample>{a});
+        analog.insert(analog.end(), IntelIterator<float>{a}, IntelIterator<float>{a + na * 4});
+        return;
       }
       for (std::size_t i = 0; i < np; ++i, p += 16) {
-        out[i] = {f32at(p), f32at(p + 4), f32at(p + 8), f32at(p + 12)};
+        out.push_back({f32at(p), f32at(p + 4), f32at(p + 8), f32at(p + 12)});
       }
-      for (std::size_t i = 0; i < na; ++i, p += 4) analog[i] = f32at(p);
+      for (std::size_t i = 0; i < na; ++i, p += 4) analog.push_back(f32at(p));
       return;
     }
     for (std::size_t i = 0; i < np; ++i, p += 8) {
-      out[i] = {static_cast<float>(i16at(p)) * l.factor, static_cast<float>(i16at(p + 2)) * l.factor,
-                static_cast<float>(i16at(p + 4)) * l.factor, static_cast<float>(i16at(p + 6))};
+      out.push_back({static_cast<float>(i16at(p)) * l.factor,
+                     static_cast<float>(i16at(p + 2)) * l.factor,
+                     static_cast<float>(i16at(p + 4)) * l.factor, static_cast<float>(i16at(p + 6))});
     }
     for (std::size_t i = 0; i < na; ++i, p += 2) {
       const std::uint16_t w = c3d::load_u16(p, proc());
-      analog[i] = l.unsigned_analog ? static_cast<float>(w)
-                                    : static_cast<float>(static_cast<std::int16_t>(w));
+      analog.push_back(l.unsigned_analog ? static_cast<float>(w)
+                                         : static_cast<float>(static_cast<std::int16_t>(w)));
     }
   }
   float f32at(const std::byte* p) const { return c3d::load_float(p, proc()); }
@@ -306,17 +363,28 @@ C3dFile read_c3d(const std::filesystem::path& path) {
   const std::string name = path.string();
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw FileError(name, "is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(name, "cannot open file");
-  in.seekg(0, std::ios::end);
-  const auto size = in.tellg();
-  if (size < 0) throw FileError(name, "cannot determine file size");
-  in.seekg(0, std::ios::beg);
-  std::vector<std::byte> bytes(static_cast<std::size_t>(size));
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) {
-    throw FileError(name, "read failed", static_cast<std::uint64_t>(in.gcount()));
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw FileError(name, std::string("cannot open file: ") + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || st.st_size < 0) {
+    ::close(fd);
+    throw FileError(name, "cannot determine file size");
   }
-  return parse_c3d(bytes, name);
+  const auto size = static_cast<std::size_t>(st.st_size);
+  if (size == 0) {
+    ::close(fd);
+    return parse_c3d({}, name);
+  }
+  // Map the file (pages populated in one go from the page cache) instead of copying it.
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) throw FileError(name, std::string("cannot map file: ") + std::strerror(errno));
+  struct Unmap {
+    void* p;
+    std::size_t n;
+    ~Unmap() { ::munmap(p, n); }
+  } unmap{map, size};
+  return parse_c3d({static_cast<const std::byte*>(map), size}, name);
 }
 
 }  // namespace legik

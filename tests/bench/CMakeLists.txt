@@ -7,3 +7,6 @@ function(legik_add_bench name)
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${B_LIBS})
   legik_target(${name})
 endfunction()
+
+legik_add_bench(bench_c3d SOURCES bench_c3d.cpp LIBS legik::protocol)
+target_compile_definitions(bench_c3d PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
