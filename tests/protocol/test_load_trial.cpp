@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <string>
 
@@ -49,6 +51,43 @@ TEST(LoadTrial, ReadsASharedTrcFile) {
   EXPECT_EQ(t.format, "trc");
   EXPECT_EQ(t.frame_count, 151U);
   EXPECT_EQ(t.labels.size(), 41U);
+}
+
+TEST(LoadTrial, ChoosesC3dByContentNotExtension) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto dir = test::scratch_dir("load_trial_c3d");
+  std::filesystem::create_symlink(data / "c3d/btk/others/Gait.c3d", dir / "gait_named.trc");
+  const Trial t = load_trial(dir / "gait_named.trc");
+  EXPECT_EQ(t.format, "c3d");
+  EXPECT_EQ(t.labels.size(), 33U);
+  EXPECT_EQ(t.frame_count, 487U);
+}
+
+TEST(LoadTrial, GaitTrcAndGaitC3dHoldTheSameTrial) {
+  // btk's Gait.trc is an export of Gait.c3d (reprocessed: a few mm apart, other gaps). Matching
+  // positions prove the TRC columns belong to its 33 labels even though NumMarkers says 66.
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const Trial c3d = load_trial(data / "c3d/btk/others/Gait.c3d");
+  const Trial trc = load_trial(data / "trc/btk/Gait.trc");
+  ASSERT_EQ(c3d.frame_count, trc.frame_count);
+  ASSERT_EQ(c3d.labels.size(), trc.labels.size());
+  double sum = 0.0;
+  double worst = 0.0;
+  std::size_t both = 0;
+  for (std::size_t k = 0; k < c3d.frame_count; ++k) {
+    for (std::size_t p = 0; p < c3d.labels.size(); ++p) {
+      const Marker a = c3d.frame(k)[p];
+      const Marker b = trc.frame(k)[p];
+      if (!a.valid() || !b.valid()) continue;
+      const double d = std::hypot(a.x - b.x, a.y - b.y, a.z - b.z);
+      sum += d;
+      worst = std::max(worst, d);
+      ++both;
+    }
+  }
+  EXPECT_GT(both, 5000U);
+  EXPECT_LT(sum / static_cast<double>(both), 0.003);
+  EXPECT_LT(worst, 0.03);
 }
 
 TEST(LoadTrial, RejectsWhatIsNeither) {
