@@ -134,15 +134,15 @@ class Skeleton {
   [[nodiscard]] double scale() const noexcept { return scale_; }
   [[nodiscard]] const GaitProfile& gait() const noexcept { return gait_; }
 
-  //! World x of sole point `s` of leg `i` when the pelvis origin is at x = 0.
-  [[nodiscard]] double sole_x(double phase, std::size_t i, std::size_t s) const {
-    const LegPose& l = pose(wrap(phase), Vec3::Zero()).legs[i];
+  //! World x of sole point `s` of leg `i`.
+  [[nodiscard]] double sole_x(const BodyPose& b, std::size_t i, std::size_t s) const {
+    const LegPose& l = b.legs[i];
     return (l.ankle + l.foot * (kSole[s] * scale_)).x();
   }
-  //! The sole point of leg `i` that is lowest at `phase` (the one that rests on the floor).
-  [[nodiscard]] std::size_t contact_point(double phase, std::size_t i) const {
-    const LegPose& l = pose(wrap(phase), Vec3::Zero()).legs[i];
-    return (l.foot * kSole[0]).z() <= (l.foot * kSole[1]).z() ? 0 : 1;
+  //! The sole point of leg `i` that is lowest (the one that rests on the floor).
+  [[nodiscard]] static std::size_t contact_point(const BodyPose& b, std::size_t i) {
+    const Mat3& foot = b.legs[i].foot;
+    return (foot * kSole[0]).z() <= (foot * kSole[1]).z() ? 0 : 1;
   }
 
  private:
@@ -170,14 +170,17 @@ class Skeleton {
 //! The feet's pull on the pelvis at `phase`: {stance-weighted mean speed (metres per stride
 //! cycle) at which the contact points move backwards relative to the pelvis, total weight}.
 std::pair<double, double> stance_velocity(const Skeleton& sk, double phase, double h) {
+  const BodyPose before = sk.pose(wrap(phase - h), Vec3::Zero());
+  const BodyPose now = sk.pose(phase, Vec3::Zero());
+  const BodyPose after = sk.pose(wrap(phase + h), Vec3::Zero());
   double weighted = 0.0;
   double weights = 0.0;
   for (std::size_t i = 0; i < 2; ++i) {
     const double local = wrap(phase + (i == 0 ? 0.5 : 0.0));  // leg i's own phase
     if (local >= sk.gait().stance) continue;
     const double w = std::pow(std::sin(std::numbers::pi * local / sk.gait().stance), 2);
-    const std::size_t c = sk.contact_point(phase, i);
-    weighted += w * -(sk.sole_x(phase + h, i, c) - sk.sole_x(phase - h, i, c)) / (2.0 * h);
+    const std::size_t c = Skeleton::contact_point(now, i);
+    weighted += w * -(sk.sole_x(after, i, c) - sk.sole_x(before, i, c)) / (2.0 * h);
     weights += w;
   }
   return {weights > 0.0 ? weighted / weights : 0.0, weights};
@@ -224,7 +227,7 @@ class ForwardTrack {
   }
 
  private:
-  static constexpr std::size_t kSteps = 1024;
+  static constexpr std::size_t kSteps = 256;
   //! How much of the stance-foot speed profile the pelvis follows (1: the foot never slides,
   //! but the textbook curves then ask for a pelvis that nearly stops in double support; 0: a
   //! constant speed, and the stance foot slides by ~13 cm). 0.7 keeps both within reason.
