@@ -16,6 +16,8 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! legik inspect FILE [--json] [--frame K] (tools/cmd_inspect.cpp).
+void add_inspect(CLI::App& app, int& exit_code);
 //! `legik synth OUT.c3d [options]`: the synthetic gait trial (tools/cmd_synth.cpp).
 void add_synth(CLI::App& app, int& exit_code);
 
