@@ -30,3 +30,4 @@ legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::
 legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_inspect legik)
+legik_add_test(test_c3d_quirks SOURCES protocol/test_c3d_quirks.cpp LIBS legik::protocol)
