@@ -3,10 +3,12 @@
 // TRIAL:ACTUAL_*_FIELD for long trials) are rewritten so the file is consistent.
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <system_error>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include "protocol/c3d_bytes.hpp"
 #include "protocol/c3d_format.hpp"
@@ -201,24 +203,28 @@ std::vector<std::byte> encode_c3d(const C3dFile& file) {
 void write_c3d(const C3dFile& file, const std::filesystem::path& path) {
   const std::vector<std::byte> bytes = encode_c3d(file);
   const std::string name = path.string();
-  auto tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw FileError(tmp.string(), "cannot create file");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw FileError(tmp.string(), "write failed (disk full?)");
-    }
+  // A temporary name in the same directory (same file system), unique per process.
+  const std::string tmp = name + ".tmp" + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw FileError(name, std::string("cannot create temporary file: ") + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ::ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw FileError(name, "cannot rename temporary file into place: " + ec.message());
+  const int write_errno = errno;
+  const bool ok = done == bytes.size() && ::fsync(fd) == 0;
+  ::close(fd);
+  if (!ok) {
+    ::unlink(tmp.c_str());
+    throw FileError(name, std::string("write failed: ") + std::strerror(write_errno), done);
+  }
+  if (::rename(tmp.c_str(), name.c_str()) != 0) {
+    const int e = errno;
+    ::unlink(tmp.c_str());
+    throw FileError(name, std::string("cannot rename temporary file into place: ") + std::strerror(e));
   }
 }
 
