@@ -4,6 +4,7 @@ project(legik VERSION 0.1.0 LANGUAGES CXX)
 option(LEGIK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LEGIK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(LEGIK_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(LEGIK_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 option(LEGIK_WARNINGS_AS_ERRORS "Treat warnings in our own code as errors" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -59,4 +60,8 @@ endif()
 
 if(LEGIK_BUILD_BENCHMARKS)
   add_subdirectory(tests/bench)
+endif()
+
+if(LEGIK_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
