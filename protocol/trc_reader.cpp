@@ -1,6 +1,7 @@
 #include "protocol/trc_reader.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -196,6 +197,28 @@ struct RowStats {
   std::optional<std::int64_t> previous_frame;
 };
 
+//! Marker p of a data row: missing when any of its three cells is empty or not finite.
+Marker read_marker(const Reader& r, std::size_t line_no, const std::vector<std::string_view>& cells,
+                   std::size_t p, RowStats& stats) {
+  std::array<double, 3> xyz{};
+  int present = 0;
+  for (std::size_t c = 0; c < 3; ++c) {
+    const std::size_t col = 2 + 3 * p + c;
+    if (col >= cells.size() || cells[col].empty()) continue;
+    const auto v = parse_number(cells[col]);
+    if (!v) {
+      r.fail(line_no, "column " + std::to_string(col + 1) + " ('" + r.trial.labels[p] + "'): '" +
+                          std::string(cells[col]) + "' is not a number");
+    }
+    xyz[c] = *v * r.trial.metres_per_unit;
+    ++present;
+  }
+  if (present > 0 && present < 3) ++stats.partial_markers;
+  const bool finite = present == 3 && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) &&
+                      std::isfinite(xyz[2]);
+  return finite ? Marker{xyz[0], xyz[1], xyz[2]} : Marker::missing();
+}
+
 void read_row(const Reader& r, std::size_t line_no, std::string_view line, RowStats& stats) {
   const auto cells = line.find('\t') != std::string_view::npos ? split_cells(line) : split_words(line);
   const std::size_t n = r.trial.labels.size();
@@ -213,25 +236,7 @@ void read_row(const Reader& r, std::size_t line_no, std::string_view line, RowSt
     }
     stats.previous_frame = k;
   }
-  for (std::size_t p = 0; p < n; ++p) {
-    double xyz[3];
-    int present = 0;
-    for (std::size_t c = 0; c < 3; ++c) {
-      const std::size_t col = 2 + 3 * p + c;
-      if (col >= cells.size() || cells[col].empty()) continue;
-      const auto v = parse_number(cells[col]);
-      if (!v) {
-        r.fail(line_no, "column " + std::to_string(col + 1) + " ('" + r.trial.labels[p] +
-                            "'): '" + std::string(cells[col]) + "' is not a number");
-      }
-      xyz[c] = *v * r.trial.metres_per_unit;
-      ++present;
-    }
-    const bool finite = present == 3 && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) &&
-                        std::isfinite(xyz[2]);
-    if (present > 0 && present < 3) ++stats.partial_markers;
-    r.trial.markers.push_back(finite ? Marker{xyz[0], xyz[1], xyz[2]} : Marker::missing());
-  }
+  for (std::size_t p = 0; p < n; ++p) r.trial.markers.push_back(read_marker(r, line_no, cells, p, stats));
   const bool extra = std::any_of(cells.begin() + static_cast<std::ptrdiff_t>(std::min(cells.size(), 2 + 3 * n)),
                                  cells.end(), [](std::string_view c) { return !c.empty(); });
   if (extra) ++stats.rows_with_extra_cells;

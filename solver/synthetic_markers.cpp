@@ -30,9 +30,17 @@ void add_both(std::vector<MarkerDef>& out, const SideMarker& m, Side side, Label
   out.push_back({label(side, m.name), m.segment, side, Vec3(m.x, sign * m.lat, m.z + dz)});
 }
 
-std::string prefixed(Side side, std::string_view name) {
-  return std::string(side == Side::Left ? "L" : "R") + std::string(name);
+//! a + b + c. (Built by append: g++ 12 at -O3 warns falsely (-Wrestrict) on string operator+.)
+std::string concat(std::string_view a, std::string_view b, std::string_view c = {}) {
+  std::string s;
+  s.reserve(a.size() + b.size() + c.size());
+  s.append(a).append(b).append(c);
+  return s;
 }
+
+std::string_view side_letter(Side side) { return side == Side::Left ? "L" : "R"; }
+
+std::string prefixed(Side side, std::string_view name) { return concat(side_letter(side), name); }
 
 //! Pelvis markers interleaved L/R, then every leg marker of the left side, then of the right.
 template <std::size_t P, std::size_t L, typename PelvisLabel>
@@ -85,7 +93,7 @@ std::vector<MarkerDef> optitrack_baseline() {
   }};
   // Motive spells the waist markers WaistLFront / WaistRBack: the side sits inside the name.
   const auto waist = [](Side side, std::string_view name) {
-    return std::string("Waist") + (side == Side::Left ? "L" : "R") + std::string(name);
+    return concat("Waist", side_letter(side), name);
   };
   return assemble(kPelvis, kLeg, waist);
 }

@@ -352,15 +352,19 @@ Trial make_synthetic_trial(const SynthOptions& options) {
   const GaitProfile& g = skeleton.gait();
   const auto defs = marker_definitions(options.marker_set);
 
-  Trial trial;
-  trial.source = "synthetic " + std::string(to_string(options.motion)) + " (" +
-                 std::string(to_string(options.marker_set)) + ")";
-  trial.format = "synthetic";
-  trial.units = "m";
-  trial.metres_per_unit = 1.0;
-  trial.rate = options.rate;
-  trial.first_frame = 1;
-  trial.frame_count = static_cast<std::size_t>(std::round(options.seconds * options.rate));
+  // Designated initializers, not assignments: g++ 12 at -O3 warns falsely (-Wrestrict) when a
+  // short literal is assigned to a std::string member here.
+  Trial trial{.source = "synthetic " + std::string(to_string(options.motion)) + " (" +
+                        std::string(to_string(options.marker_set)) + ")",
+              .format = "synthetic",
+              .labels = {},
+              .rate = options.rate,
+              .first_frame = 1,
+              .frame_count = static_cast<std::size_t>(std::round(options.seconds * options.rate)),
+              .units = "m",
+              .metres_per_unit = 1.0,
+              .markers = {},
+              .warnings = {}};
   for (const auto& d : defs) trial.labels.push_back(d.label);
   for (const auto& l : joint_centre_labels()) trial.labels.push_back(l);
   trial.markers.reserve(trial.frame_count * trial.labels.size());

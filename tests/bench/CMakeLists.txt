@@ -7,3 +7,6 @@ function(legik_add_bench name)
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${B_LIBS})
   legik_target(${name})
 endfunction()
+
+legik_add_bench(bench_trc_synth SOURCES bench_trc_synth.cpp LIBS legik::solver)
+target_compile_definitions(bench_trc_synth PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
