@@ -5,9 +5,11 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include <sys/wait.h>
@@ -23,6 +25,24 @@ std::string slurp(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+//! Joins the parts with spaces. (Built by append: g++ 12 at -O3 warns falsely (-Wrestrict) on
+//! chains of string operator+.)
+std::string join(std::initializer_list<std::string_view> parts) {
+  std::string s;
+  for (const auto part : parts) {
+    if (!s.empty()) s.push_back(' ');
+    s.append(part);
+  }
+  return s;
+}
+
+//! A path in single quotes for the shell.
+std::string quoted(const std::filesystem::path& p) {
+  std::string s(1, '\'');
+  s.append(p.string()).push_back('\'');
+  return s;
+}
+
 struct CliRun {
   int exit_code;
   std::string err;
@@ -31,8 +51,8 @@ struct CliRun {
 //! Runs `legik synth <args>` with stderr captured.
 CliRun synth(const std::filesystem::path& dir, const std::string& args) {
   const auto err = dir / "stderr.txt";
-  const std::string cmd = "'" + test::cli_path().string() + "' synth " + args + " >/dev/null 2>'" +
-                          err.string() + "'";
+  const std::string redirect = join({">/dev/null", "2>"}) + quoted(err);
+  const std::string cmd = join({quoted(test::cli_path()), "synth", args, redirect});
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(err)};
 }
@@ -61,10 +81,10 @@ TEST(SyntheticC3d, RoundTripKeepsLabelsAndPositions) {
 
 TEST(SyntheticC3d, CliWritesByteIdenticalFilesForASeed) {
   const auto dir = test::scratch_dir("synth_cli_seed");
-  const std::string common = " --seconds 3 --rate 100 --noise-mm 1 --markerset rizzoli";
-  ASSERT_EQ(synth(dir, "'" + (dir / "a.c3d").string() + "'" + common + " --seed 7").exit_code, 0);
-  ASSERT_EQ(synth(dir, "'" + (dir / "b.c3d").string() + "'" + common + " --seed 7").exit_code, 0);
-  ASSERT_EQ(synth(dir, "'" + (dir / "c.c3d").string() + "'" + common + " --seed 8").exit_code, 0);
+  const std::string common = "--seconds 3 --rate 100 --noise-mm 1 --markerset rizzoli";
+  ASSERT_EQ(synth(dir, join({quoted(dir / "a.c3d"), common, "--seed 7"})).exit_code, 0);
+  ASSERT_EQ(synth(dir, join({quoted(dir / "b.c3d"), common, "--seed 7"})).exit_code, 0);
+  ASSERT_EQ(synth(dir, join({quoted(dir / "c.c3d"), common, "--seed 8"})).exit_code, 0);
   const std::string a = slurp(dir / "a.c3d");
   EXPECT_GT(a.size(), 512U);
   EXPECT_EQ(a, slurp(dir / "b.c3d"));
@@ -78,7 +98,7 @@ TEST(SyntheticC3d, CliWritesByteIdenticalFilesForASeed) {
 
 TEST(SyntheticC3d, CliRejectsBadOptionsNamingThem) {
   const auto dir = test::scratch_dir("synth_cli_bad");
-  const std::string out = "'" + (dir / "x.c3d").string() + "'";
+  const std::string out = quoted(dir / "x.c3d");
   const std::pair<std::string, std::string> cases[] = {
       {"--markerset vicon", "--markerset: unknown marker set 'vicon'"},
       {"--motion run", "--motion: unknown motion 'run'"},
@@ -91,11 +111,11 @@ TEST(SyntheticC3d, CliRejectsBadOptionsNamingThem) {
       {"--rate abc", "--rate"},
   };
   for (const auto& [args, message] : cases) {
-    const CliRun r = synth(dir, out + " " + args);
+    const CliRun r = synth(dir, join({out, args}));
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_NE(r.err.find(message), std::string::npos) << args << " → " << r.err;
   }
-  const CliRun trc = synth(dir, "'" + (dir / "x.trc").string() + "'");
+  const CliRun trc = synth(dir, quoted(dir / "x.trc"));
   EXPECT_EQ(trc.exit_code, 2);
   EXPECT_NE(trc.err.find("OUT must name a .c3d file"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.c3d"));
