@@ -8,12 +8,25 @@
 
 namespace legik {
 
-//! Options shared by the iterative solvers.
+//! Options shared by the solvers (each ignores what it does not use).
 struct SolverOptions {
   double tolerance = 1e-4;     //!< metres: |tip - target| that counts as converged (0.1 mm)
-  int max_iterations = 30;     //!< iteration cap
+  int max_iterations = 30;     //!< iteration cap (lsq: Levenberg-Marquardt steps)
   bool warm_start = true;      //!< start from the previous frame's pose when no seed is given
-  double reseed_distance = 0.05;  //!< metres: re-seed from the rest pose when the warm start drifts
+  //! Metres: the warm start is dropped (re-seeded from the rest pose) when the previous pose's tip,
+  //! placed from the new root, misses the new target by more than this, or when the previous
+  //! solve did not converge.
+  double reseed_distance = 0.05;
+  //! Metres: an iteration that improves the best residual by less than this counts as stalled;
+  //! `stall_iterations` stalled iterations in a row end the solve (Degraded, best pose kept).
+  double stall_improvement = 1e-7;
+  int stall_iterations = 3;
+  //! lsq: weight of the tip target against observed points of weight 1 (squared-metre units).
+  double lsq_tip_weight = 1e4;
+  //! lsq: weight per squared radian of a soft joint-limit violation.
+  double lsq_limit_weight = 1e2;
+  //! lsq: weight per squared radian of a change from the previous solution (temporal prior).
+  double lsq_prior_weight = 1e-4;
 };
 
 //! One IK algorithm instance for one chain. It owns its scratch space and warm-start state, both

@@ -11,6 +11,7 @@
 namespace legik {
 
 //! Positions in metres, angles in radians, in the trial's world frame unless a name says otherwise.
+using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using Quat = Eigen::Quaterniond;
