@@ -54,7 +54,8 @@ struct Chain {
   JointArray<JointKind> kinds{};              //!< kind of joint i (joint 0 = root)
   //! Rest (calibration) pose: unit segment directions in chain-frame coordinates (L, F, U), used
   //! to cold-start and re-seed the solvers. When false the solvers use a straight-bent pose:
-  //! every segment along -U, bent 10 degrees at each hinge (apex forward).
+  //! every segment along -U, bent 10 degrees (apex forward) at each hinge, or at joint 1 when the
+  //! chain has no hinge.
   bool has_rest = false;
   JointArray<Vec3> rest_directions{};
 

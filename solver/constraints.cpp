@@ -178,3 +178,29 @@ double constraint_violation(const Chain& chain, std::size_t segment, const Vec3&
 }
 
 }  // namespace legik
+
+namespace legik {
+
+Vec3 reverse_constrain_direction(const Chain& chain, std::size_t segment, const Vec3& direction,
+                                 const Vec3& child, const Mat3& frame) noexcept {
+  const std::size_t joint = segment + 1;
+  const JointLimit& limit = chain.limits[joint];
+  if (chain.kinds[joint] == JointKind::Hinge) {
+    const HingeRange range = hinge_range(limit);
+    return project_hinge(direction, child, swing_basis(child, frame), -range.max_rad,
+                         -range.min_rad);
+  }
+  if (!limit.active) return direction;
+  JointLimit mirrored = limit;
+  mirrored.up_deg = limit.down_deg;
+  mirrored.down_deg = limit.up_deg;
+  mirrored.left_deg = limit.right_deg;
+  mirrored.right_deg = limit.left_deg;
+  const SwingBasis basis = swing_basis(child, frame);
+  const Vec2 swing = swing_of(direction, child, basis);
+  const Vec2 clamped = clamp_swing_to_cone(swing, mirrored);
+  if (clamped == swing) return direction;
+  return direction_from_swing(clamped, child, basis);
+}
+
+}  // namespace legik

@@ -50,6 +50,13 @@ struct HingeRange {
 [[nodiscard]] Vec3 constrain_direction(const Chain& chain, std::size_t segment,
                                        const Vec3& direction, const Vec3& reference,
                                        const Mat3& frame) noexcept;
+//! The inverse of joint `segment + 1`'s constraint, used when placing segments tip-to-root: bends
+//! segment `segment`'s direction toward one from which `child` (segment + 1) would satisfy its
+//! joint's constraint. Approximate (the cone mirrored, the hinge axis taken from the child); the
+//! root-outward pass enforces the exact constraint.
+[[nodiscard]] Vec3 reverse_constrain_direction(const Chain& chain, std::size_t segment,
+                                               const Vec3& direction, const Vec3& child,
+                                               const Mat3& frame) noexcept;
 //! Angle (radians) by which segment i violates its constraint (0 when satisfied).
 [[nodiscard]] double constraint_violation(const Chain& chain, std::size_t segment,
                                           const Vec3& direction, const Vec3& reference,

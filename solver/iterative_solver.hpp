@@ -7,7 +7,8 @@ namespace legik {
 
 //! The frame loop shared by the position-based iterative solvers (fabrik, ccd): input checks,
 //! the unreachable shortcut (straight chain toward the target), seeding and warm start, then
-//! iterate() until the tolerance, the iteration cap or a stall, keeping the best pose.
+//! iterate() until the tolerance, the iteration cap or a stall, keeping the best pose. A stall
+//! above tolerance restarts from the straight pose toward the target, then from the rest pose.
 class IterativeSolver : public Solver {
  public:
   explicit IterativeSolver(const SolverOptions& options) noexcept : options_(options) {}
@@ -24,14 +25,17 @@ class IterativeSolver : public Solver {
   JointArray<Vec3> directions_{};
 
  private:
-  //! Runs iterate() from the current pose; returns the best residual and the iteration count.
-  double iterate_to_target(const Chain& chain, const ChainTargets& targets,
+  //! Constrains and places directions_, then runs iterate() until the tolerance, the cap or a
+  //! stall (returns true on a stall); counts into `iterations` and keeps the best pose.
+  bool run_from_directions(const Chain& chain, const ChainTargets& targets,
                            int& iterations) noexcept;
+  void keep_if_best(double residual) noexcept;
 
   SolverOptions options_;
   WarmStart warm_;
   JointArray<Vec3> best_joints_{};
   JointArray<Vec3> best_directions_{};
+  double best_residual_ = 0.0;
 };
 
 }  // namespace legik

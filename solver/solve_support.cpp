@@ -57,12 +57,20 @@ void rest_directions(const Chain& chain, const Mat3& frame, JointArray<Vec3>& di
     }
     return;
   }
+  // Bend at every hinge, or at joint 1 when there is none, so that no target on the straight
+  // line below the root leaves the iterative solvers without a bend direction.
+  bool any_hinge = false;
+  for (std::size_t i = 1; i + 1 < chain.joint_count; ++i) {
+    any_hinge = any_hinge || chain.kinds[i] == JointKind::Hinge;
+  }
+  const auto bent = [&](std::size_t joint) {
+    return joint + 1 < chain.joint_count &&
+           (any_hinge ? chain.kinds[joint] == JointKind::Hinge : joint == 1);
+  };
   JointArray<Vec2> swings;
   for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
-    const bool bent = chain.kinds[i] == JointKind::Hinge;
-    // A hinge bends backward by kRestBendRad; the segment before it leans forward by half of it.
-    const bool before_hinge = i + 2 < chain.joint_count && chain.kinds[i + 1] == JointKind::Hinge;
-    swings[i] = Vec2(0.0, bent ? -kRestBendRad : (before_hinge ? 0.5 * kRestBendRad : 0.0));
+    // A bent joint turns backward by kRestBendRad; the segment before it leans forward by half.
+    swings[i] = Vec2(0.0, bent(i) ? -kRestBendRad : (bent(i + 1) ? 0.5 * kRestBendRad : 0.0));
   }
   directions_from_swings(chain, frame, swings, directions);
 }
@@ -76,6 +84,14 @@ void straight_toward(const Chain& chain, const ChainTargets& targets,
     return;
   }
   for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) directions[i] = v / n;
+}
+
+double solve_straight(const Chain& chain, const ChainTargets& targets,
+                      JointArray<Vec3>& directions, JointArray<Vec3>& joints) noexcept {
+  straight_toward(chain, targets, directions);
+  constrain_all(chain, targets.frame, directions);
+  place_joints(chain, targets.root, directions, joints);
+  return (joints[chain.joint_count - 1] - targets.tip).norm();
 }
 
 void constrain_all(const Chain& chain, const Mat3& frame, JointArray<Vec3>& directions) noexcept {

@@ -41,6 +41,10 @@ void rest_directions(const Chain& chain, const Mat3& frame, JointArray<Vec3>& di
 //! Every segment along root -> tip (rest pose when the tip is at the root).
 void straight_toward(const Chain& chain, const ChainTargets& targets,
                      JointArray<Vec3>& directions) noexcept;
+//! The unreachable shortcut: straight toward the target, constrained, placed; returns the
+//! residual.
+double solve_straight(const Chain& chain, const ChainTargets& targets,
+                      JointArray<Vec3>& directions, JointArray<Vec3>& joints) noexcept;
 //! Applies every segment's constraint, root outward.
 void constrain_all(const Chain& chain, const Mat3& frame, JointArray<Vec3>& directions) noexcept;
 //! Smallest distance from the root the tip can reach (0 when the chain can fold onto its root).

@@ -17,8 +17,8 @@ struct SolverOptions {
   //! placed from the new root, misses the new target by more than this, or when the previous
   //! solve did not converge.
   double reseed_distance = 0.05;
-  //! Metres: an iteration that improves the best residual by less than this counts as stalled;
-  //! `stall_iterations` stalled iterations in a row end the solve (Degraded, best pose kept).
+  //! Metres: an iteration that changes the residual by less than this counts as stalled;
+  //! `stall_iterations` stalled iterations in a row end the solve (the best pose is kept).
   double stall_improvement = 1e-7;
   int stall_iterations = 3;
   //! lsq: weight of the tip target against observed points of weight 1 (squared-metre units).

@@ -20,3 +20,10 @@ function(legik_add_test name)
 endfunction()
 
 legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
+
+add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
+target_include_directories(legik_test_chains PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(legik_test_chains PUBLIC legik::solver GTest::gtest)
+legik_target(legik_test_chains)
+legik_add_test(test_solver_conformance SOURCES solver/test_solver_conformance.cpp
+               LIBS legik_test_chains)
