@@ -4,12 +4,13 @@
 #include "solver/analytic_solver.hpp"
 #include "solver/ccd_solver.hpp"
 #include "solver/fabrik_solver.hpp"
+#include "solver/lsq_solver.hpp"
 #include "solver/solver.hpp"
 
 namespace legik {
 
 const std::vector<std::string_view>& solver_names() {
-  static const std::vector<std::string_view> names{"fabrik", "analytic", "ccd"};
+  static const std::vector<std::string_view> names{"fabrik", "analytic", "ccd", "lsq"};
   return names;
 }
 
@@ -17,6 +18,7 @@ std::unique_ptr<Solver> make_solver(std::string_view algorithm, const SolverOpti
   if (algorithm == "fabrik") return std::make_unique<FabrikSolver>(options);
   if (algorithm == "analytic") return std::make_unique<AnalyticSolver>(options);
   if (algorithm == "ccd") return std::make_unique<CcdSolver>(options);
+  if (algorithm == "lsq") return std::make_unique<LsqSolver>(options);
   std::string known;
   for (std::string_view n : solver_names()) known += (known.empty() ? "" : ", ") + std::string(n);
   throw std::invalid_argument("unknown IK algorithm '" + std::string(algorithm) +

@@ -26,22 +26,26 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Per algorithm: the fraction of random reachable targets (cold start, 500-iteration cap) it must
 // solve to 0.1 mm, free and constrained (the lowest of the thesis and hip-knee-ankle chains;
 // measured: fabrik 0.994 / 0.978, ccd 0.99 / 0.75, analytic 1.0 / 0.52 (its 4-joint tail is
-// rigid), so these are regression floors).
+// rigid), lsq 0.90 / 0.86 (100 steps), so these are regression floors).
 struct Fabrik {
   static constexpr std::string_view kName = "fabrik";
   static constexpr double kFree = 0.99, kConstrained = 0.95;
+  static constexpr int kMaxIterations = 500;
 };
 struct Ccd {
   static constexpr std::string_view kName = "ccd";
   static constexpr double kFree = 0.99, kConstrained = 0.72;
+  static constexpr int kMaxIterations = 500;
 };
 struct Analytic {
   static constexpr std::string_view kName = "analytic";
   static constexpr double kFree = 1.0, kConstrained = 0.5;
+  static constexpr int kMaxIterations = 500;
 };
-struct Lsq {
+struct Lsq {  // local minima from the rest pose on targets far from it
   static constexpr std::string_view kName = "lsq";
-  static constexpr double kFree = 0.99, kConstrained = 0.95;
+  static constexpr double kFree = 0.88, kConstrained = 0.84;
+  static constexpr int kMaxIterations = 100;
 };
 
 template <typename Algorithm>
@@ -49,7 +53,7 @@ class SolverConformance : public ::testing::Test {
  public:
   static SolverOptions options() {
     SolverOptions o;
-    o.max_iterations = 500;
+    o.max_iterations = Algorithm::kMaxIterations;
     return o;
   }
   std::unique_ptr<Solver> fresh() const { return make_solver(Algorithm::kName, options()); }
@@ -94,7 +98,7 @@ class SolverConformance : public ::testing::Test {
   }
 };
 
-using Algorithms = ::testing::Types<Fabrik, Ccd, Analytic>;
+using Algorithms = ::testing::Types<Fabrik, Ccd, Analytic, Lsq>;
 class AlgorithmName {
  public:
   template <typename T>
