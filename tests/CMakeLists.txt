@@ -27,3 +27,12 @@ target_link_libraries(legik_test_chains PUBLIC legik::solver GTest::gtest)
 legik_target(legik_test_chains)
 legik_add_test(test_solver_conformance SOURCES solver/test_solver_conformance.cpp
                LIBS legik_test_chains)
+
+# The no-allocation test compiles the solver sources itself, with Eigen's runtime malloc check and
+# asserts enabled (NDEBUG off) so that any Eigen heap allocation aborts it.
+file(GLOB legik_no_alloc_solver_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/solver/*.cpp)
+legik_add_test(test_no_alloc SOURCES solver/test_no_alloc.cpp support/alloc_guard.cpp
+               support/test_chains.cpp ${legik_no_alloc_solver_sources}
+               LIBS legik::protocol Eigen3::Eigen)
+target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
