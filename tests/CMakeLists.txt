@@ -34,3 +34,19 @@ legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS
 legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
 add_dependencies(test_synthetic_c3d legik)
 legik_add_test(test_c3d_quirks SOURCES protocol/test_c3d_quirks.cpp LIBS legik::protocol)
+
+add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
+target_include_directories(legik_test_chains PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(legik_test_chains PUBLIC legik::solver GTest::gtest)
+legik_target(legik_test_chains)
+legik_add_test(test_solver_conformance SOURCES solver/test_solver_conformance.cpp
+               LIBS legik_test_chains)
+
+# The no-allocation test compiles the solver sources itself, with Eigen's runtime malloc check and
+# asserts enabled (NDEBUG off) so that any Eigen heap allocation aborts it.
+file(GLOB legik_no_alloc_solver_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/solver/*.cpp)
+legik_add_test(test_no_alloc SOURCES solver/test_no_alloc.cpp support/alloc_guard.cpp
+               support/test_chains.cpp ${legik_no_alloc_solver_sources}
+               LIBS legik::protocol Eigen3::Eigen)
+target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
