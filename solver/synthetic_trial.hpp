@@ -28,8 +28,8 @@ enum class MarkerSet {
 };
 
 enum class Motion {
-  Walk,  ///< ~1.1 s stride, 60 % stance, double support
-  Jog,   ///< ~0.72 s stride, 38 % stance, two flight phases per stride
+  Walk,  ///< 1.1 s stride, 60 % stance, double support, ~1.17 m/s
+  Jog,   ///< 0.72 s stride, 38 % stance, two flight phases per stride, ~2.3 m/s
 };
 
 //! What make_synthetic_trial() generates. validate_synth_options() states the accepted ranges.
@@ -64,7 +64,8 @@ enum class Segment { Pelvis, Thigh, Shank, Foot };
 enum class Side { Left, Right, Centre };
 
 //! One marker of a marker set: rigidly attached to `segment` of `side` at `offset` (metres, in
-//! the segment frame at height 1.75 m; scaled by H / 1.75 for other heights).
+//! the segment frame at height 1.75 m, already mirrored for the right side; scaled by H / 1.75
+//! for other heights). Pelvis markers hang on the pelvis whatever their side.
 struct MarkerDef {
   std::string label;
   Segment segment;
