@@ -4,6 +4,11 @@ function(legik_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                            -Wold-style-cast -Wcast-align -Woverloaded-virtual
                                            -Wimplicit-fallthrough)
+  # g++ 12 at -O3 reports -Wrestrict/-Wmaybe-uninitialized false positives inside libstdc++'s
+  # std::string (GCC bugs 105329, 105651); keep them visible but not fatal.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-error=restrict -Wno-error=maybe-uninitialized)
+  endif()
   if(LEGIK_WARNINGS_AS_ERRORS)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
