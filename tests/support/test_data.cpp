@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <string_view>
 
+#include <unistd.h>
+
 namespace legik::test {
 
 std::optional<std::filesystem::path> data_dir() {
@@ -25,7 +27,9 @@ bool data_required() {
 std::filesystem::path cli_path() { return LEGIK_CLI_PATH; }
 
 std::filesystem::path scratch_dir(const std::string& name) {
-  auto dir = std::filesystem::path(LEGIK_SCRATCH_DIR) / name;
+  // One directory per process: ctest -j runs each test in its own process, and two tests that
+  // ask for the same name must not delete each other's files.
+  auto dir = std::filesystem::path(LEGIK_SCRATCH_DIR) / (name + "." + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

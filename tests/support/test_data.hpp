@@ -15,7 +15,8 @@ namespace legik::test {
 [[nodiscard]] bool data_required();
 //! The path to the `legik` CLI binary built with the tests.
 [[nodiscard]] std::filesystem::path cli_path();
-//! A fresh, empty scratch directory for this test (under the build tree).
+//! A fresh, empty scratch directory for this test process (under the build tree; the name gets
+//! the process id appended so parallel tests never share one).
 [[nodiscard]] std::filesystem::path scratch_dir(const std::string& name);
 
 }  // namespace legik::test
