@@ -20,3 +20,4 @@ function(legik_add_test name)
 endfunction()
 
 legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
+legik_add_test(test_natnet_parser SOURCES protocol/test_natnet_parser.cpp LIBS legik::protocol)
