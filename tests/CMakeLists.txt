@@ -21,3 +21,5 @@ endfunction()
 
 legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
 legik_add_test(test_natnet_parser SOURCES protocol/test_natnet_parser.cpp LIBS legik::protocol)
+legik_add_test(test_natnet_encoder SOURCES protocol/test_natnet_encoder.cpp LIBS legik::protocol)
+legik_add_test(test_natnet_stream SOURCES protocol/test_natnet_stream.cpp LIBS legik::protocol)
