@@ -31,3 +31,5 @@ legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
 legik_add_test(test_c3d_roundtrip SOURCES protocol/test_c3d_roundtrip.cpp LIBS legik::protocol)
 legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
+legik_add_test(test_cmd_natnet SOURCES tools/test_cmd_natnet.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_cmd_natnet legik)

@@ -16,5 +16,7 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! `legik natnet dump` and `legik natnet-sim` (tools/cmd_natnet.cpp).
+void add_natnet(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

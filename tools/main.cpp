@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
 
   int exit_code = 0;
   // Each subcommand registers itself here (tools/cmd_<name>.cpp).
+  legik::cli::add_natnet(app, exit_code);
 
   try {
     app.parse(argc, argv);

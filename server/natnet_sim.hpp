@@ -1,0 +1,99 @@
+#pragma once
+
+// A Motive emulator on loopback: answers the NatNet command port and streams a Trial as
+// NAT_FRAMEOFDATA, unicast to every client that connected (to the address its CONNECT came
+// from, as Motive serves NaturalPoint's sample clients) or to a multicast group on loopback.
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/udp.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include "protocol/natnet_trial.hpp"
+#include "protocol/natnet_types.hpp"
+#include "protocol/natnet_version.hpp"
+#include "protocol/trial.hpp"
+
+namespace legik::server {
+
+struct NatNetSimOptions {
+  std::string recording;                    //!< C3D/TRC file (run_natnet_sim only)
+  std::string local_address = "127.0.0.1";  //!< must be a loopback address
+  std::uint16_t command_port = natnet::kDefaultCommandPort;  //!< 0 = any free port
+  std::uint16_t data_port = natnet::kDefaultDataPort;        //!< 0 = any free port
+  std::string multicast_group;              //!< empty = unicast
+  double rate = 0.0;                        //!< frames per second; 0 = the trial's rate
+  natnet::NatNetVersion version{3, 0};
+  std::string up_axis;                      //!< "" = file axes, "y" (from Z-up), "z" (from Y-up)
+  bool loop = false;
+  std::uint64_t max_frames = 0;             //!< stop after this many frames (0 = no limit)
+  std::string ready_file;                   //!< written with "<command port> <data port>\n"
+};
+
+class NatNetSim {
+ public:
+  //! Binds both sockets (throws std::runtime_error naming the address on failure or when the
+  //! address is not loopback). Call start() to serve.
+  NatNetSim(boost::asio::io_context& io, Trial trial, const NatNetSimOptions& options);
+
+  void start();
+  void stop();
+
+  [[nodiscard]] std::uint16_t command_port() const;
+  [[nodiscard]] std::uint16_t data_port() const;
+  [[nodiscard]] std::uint64_t frames_sent() const noexcept { return frames_sent_; }
+  [[nodiscard]] std::size_t client_count() const noexcept { return clients_.size(); }
+  [[nodiscard]] bool finished() const noexcept { return finished_; }
+  [[nodiscard]] const std::string& set_name() const noexcept { return set_name_; }
+
+ private:
+  using udp = boost::asio::ip::udp;
+
+  void receive_command();
+  void on_command(std::size_t bytes);
+  void handle(const natnet::Message& message, const udp::endpoint& from);
+  void handle_request(const std::string& command, const udp::endpoint& from);
+  void reply(const natnet::Message& message, const udp::endpoint& to);
+  void add_client(const udp::endpoint& client);
+  void schedule_frame();
+  void send_frame();
+  void build_frame();
+  [[nodiscard]] natnet::ServerInfo server_info() const;
+  [[nodiscard]] std::uint64_t ticks() const;
+
+  boost::asio::io_context& io_;
+  Trial trial_;
+  NatNetSimOptions options_;
+  natnet::AxisConversion axes_ = natnet::AxisConversion::None;
+  std::string set_name_;
+  udp::socket command_socket_;
+  udp::socket data_socket_;
+  udp::endpoint multicast_target_;
+  bool multicast_ = false;
+  boost::asio::steady_timer timer_;
+  std::chrono::steady_clock::time_point start_time_;
+  std::chrono::steady_clock::time_point next_frame_;
+  std::chrono::nanoseconds period_{};
+  std::array<std::byte, 65536> receive_buffer_{};
+  udp::endpoint sender_;
+  std::vector<udp::endpoint> clients_;
+  natnet::Frame frame_;
+  std::vector<std::byte> out_;
+  std::size_t trial_index_ = 0;
+  std::int64_t frame_number_ = 0;
+  std::uint64_t frames_sent_ = 0;
+  bool paused_ = false;
+  bool bitstream_changed_ = false;
+  bool finished_ = false;
+};
+
+//! Loads the recording, serves it until it ends (without --loop), --max-frames is reached or
+//! SIGINT/SIGTERM; returns the process exit code.
+int run_natnet_sim(const NatNetSimOptions& options);
+
+}  // namespace legik::server
