@@ -33,3 +33,7 @@ legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::
 legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
 legik_add_test(test_cmd_natnet SOURCES tools/test_cmd_natnet.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_cmd_natnet legik)
+legik_add_test(test_natnet_sim SOURCES tools/test_natnet_sim.cpp
+               LIBS legik::protocol nlohmann_json::nlohmann_json)
+target_compile_definitions(test_natnet_sim PRIVATE LEGIK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_natnet_sim legik)

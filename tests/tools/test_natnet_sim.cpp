@@ -1,0 +1,124 @@
+// `legik natnet-sim` on loopback, read by tests/tools/natnet_py_client.py (a Python client with
+// the handshake of NaturalPoint's sample): the frames it decodes equal the file's markers.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "protocol/trial.hpp"
+#include "tests/support/test_data.hpp"
+
+namespace legik {
+namespace {
+
+//! Starts the emulator in the background (bounded by --max-frames and `timeout`) and returns
+//! its command port, read from the ready file.
+int start_sim(const std::string& args, const std::filesystem::path& ready) {
+  const std::string command = "timeout 30 " + test::cli_path().string() + " natnet-sim " + args +
+                              " --command-port 0 --data-port 0 --ready-file " + ready.string() +
+                              " 2>/dev/null &";
+  if (std::system(command.c_str()) != 0) return 0;
+  for (int i = 0; i < 100; ++i) {
+    std::ifstream in(ready);
+    int port = 0;
+    if (in >> port && port > 0) return port;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return 0;
+}
+
+std::vector<nlohmann::json> run_client(int port, int frames) {
+  const std::string command = "timeout 30 python3 " LEGIK_TEST_SOURCE_DIR
+                              "/tests/tools/natnet_py_client.py " +
+                              std::to_string(port) + " " + std::to_string(frames);
+  std::vector<nlohmann::json> lines;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return lines;
+  std::array<char, 1 << 16> buf{};
+  std::string line;
+  while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr) {
+    line += buf.data();
+    if (!line.empty() && line.back() == '\n') {
+      lines.push_back(nlohmann::json::parse(line));
+      line.clear();
+    }
+  }
+  EXPECT_EQ(pclose(pipe), 0);
+  return lines;
+}
+
+void expect_same_marker(const nlohmann::json& got, const Marker& want, const std::string& where) {
+  for (int axis = 0; axis < 3; ++axis) {
+    const double w = axis == 0 ? want.x : axis == 1 ? want.y : want.z;
+    if (std::isnan(w)) {
+      EXPECT_TRUE(got[axis].is_null() || std::isnan(got[axis].get<double>())) << where;
+    } else {
+      EXPECT_NEAR(got[axis].get<double>(), w, 1e-6 * std::max(1.0, std::abs(w))) << where;
+    }
+  }
+}
+
+TEST(NatNetSim, PythonClientHandshakeAndFramesEqualTheFile) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto file = data / "trc/btk/Gait.trc";
+  const Trial trial = load_trial(file);
+  const auto dir = test::scratch_dir("natnet_sim_py");
+  const int port = start_sim(file.string() + " --rate 200 --loop --max-frames 600", dir / "ready");
+  ASSERT_GT(port, 0) << "natnet-sim did not start";
+  const auto lines = run_client(port, 20);
+  int frames = 0;
+  bool model_seen = false;
+  std::int64_t previous = -1;
+  for (const auto& j : lines) {
+    if (j.contains("server_info")) {
+      EXPECT_EQ(j["server_info"]["natnet_version"], (std::vector<int>{3, 0, 0, 0}));
+    } else if (j.contains("model_def")) {
+      model_seen = true;
+      ASSERT_EQ(j["model_def"].size(), 1U);
+      EXPECT_EQ(j["model_def"][0]["name"], "Gait");
+      EXPECT_EQ(j["model_def"][0]["markers"].get<std::vector<std::string>>(), trial.labels);
+    } else if (j.contains("frame")) {
+      const auto& f = j["frame"];
+      const std::int64_t number = f["frame_number"].get<std::int64_t>();
+      if (previous >= 0) {
+        EXPECT_EQ(number, previous + 1);
+      }
+      previous = number;
+      const auto k = static_cast<std::size_t>((number - trial.first_frame) %
+                                              static_cast<std::int64_t>(trial.frame_count));
+      const auto& markers = f["marker_sets"][0]["markers"];
+      ASSERT_EQ(markers.size(), trial.point_count());
+      const auto want = trial.frame(k);
+      for (std::size_t i = 0; i < want.size(); ++i) {
+        expect_same_marker(markers[i], want[i], "frame " + std::to_string(number) + " marker " +
+                                                    trial.labels[i]);
+      }
+      ++frames;
+    }
+  }
+  EXPECT_TRUE(model_seen);
+  EXPECT_EQ(frames, 20);
+}
+
+TEST(NatNetSim, RejectsNonLoopbackAndBadOptions) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const std::string base = test::cli_path().string() + " natnet-sim " +
+                           (data / "trc/btk/Gait.trc").string() + " --max-frames 1";
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --local 0.0.0.0 2>/dev/null").c_str())), 2);
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --natnet-version 7.1 2>/dev/null").c_str())), 2);
+  EXPECT_EQ(WEXITSTATUS(std::system((base + " --multicast 10.0.0.1 --command-port 0 --data-port 0 "
+                                            "2>/dev/null").c_str())), 2);
+  EXPECT_EQ(WEXITSTATUS(std::system((test::cli_path().string() +
+                                     " natnet-sim /nonexistent.trc 2>/dev/null").c_str())), 2);
+}
+
+}  // namespace
+}  // namespace legik
