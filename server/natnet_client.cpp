@@ -1,0 +1,223 @@
+#include "server/natnet_client.hpp"
+
+#include <stdexcept>
+#include <utility>
+
+#include <boost/asio/ip/multicast.hpp>
+
+#include "protocol/natnet_encoder.hpp"
+
+namespace legik::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace nn = natnet;
+using udp = asio::ip::udp;
+using Clock = std::chrono::steady_clock;
+
+constexpr std::int32_t kLateFrameWindow = 10;  // this far behind: a late datagram, not a restart
+constexpr auto kModelRetry = std::chrono::seconds(1);
+
+asio::ip::address address_option(const std::string& text, const char* what) {
+  boost::system::error_code ec;
+  const auto address = asio::ip::make_address(text, ec);
+  if (ec || !address.is_v4()) {
+    throw std::runtime_error(std::string(what) + " '" + text + "' is not an IPv4 address");
+  }
+  return address;
+}
+
+void open_and_bind(udp::socket& socket, const udp::endpoint& at, bool reuse, const char* what) {
+  boost::system::error_code ec;
+  socket.open(udp::v4(), ec);
+  if (!ec && reuse) socket.set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) socket.bind(at, ec);
+  if (ec) {
+    throw std::runtime_error(std::string("cannot bind the NatNet ") + what + " socket to " +
+                             at.address().to_string() + ":" + std::to_string(at.port()) + ": " +
+                             ec.message());
+  }
+  // Big frames arrive in bursts; ask for a large kernel buffer (best effort).
+  socket.set_option(asio::socket_base::receive_buffer_size(1 << 20), ec);
+}
+
+}  // namespace
+
+NatNetClient::NatNetClient(asio::io_context& io, NatNetClientOptions options,
+                           FrameHandler on_frame)
+    : io_(io),
+      options_(std::move(options)),
+      on_frame_(std::move(on_frame)),
+      server_(address_option(options_.server_address, "server address"), options_.command_port),
+      command_socket_(io),
+      data_socket_(io),
+      timer_(io) {
+  const auto local = address_option(options_.local_address, "local address");
+  open_and_bind(command_socket_, {local, 0}, false, "command");
+  if (options_.multicast) {
+    const auto group = address_option(options_.multicast_group, "multicast group");
+    if (!group.is_multicast()) {
+      throw std::runtime_error("multicast group '" + options_.multicast_group +
+                               "' is not a multicast address");
+    }
+    // Bound to the group (a socket bound to 127.0.0.1 would not see group traffic).
+    open_and_bind(data_socket_, {group, options_.data_port}, true, "data");
+    boost::system::error_code ec;
+    data_socket_.set_option(asio::ip::multicast::join_group(group.to_v4(), local.to_v4()), ec);
+    if (ec) {
+      throw std::runtime_error("cannot join " + options_.multicast_group + " on " +
+                               options_.local_address + ": " + ec.message());
+    }
+  } else {
+    open_and_bind(data_socket_, {local, 0}, false, "data");
+  }
+}
+
+std::uint16_t NatNetClient::command_local_port() const {
+  return command_socket_.local_endpoint().port();
+}
+
+void NatNetClient::start() {
+  stopped_ = false;
+  receive(command_socket_, command_buffer_, command_from_);
+  receive(data_socket_, data_buffer_, data_from_);
+  on_tick();
+}
+
+void NatNetClient::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  if (connected_) send(nn::Disconnect{});
+  connected_ = false;
+  timer_.cancel();
+  boost::system::error_code ignored;
+  command_socket_.close(ignored);
+  data_socket_.close(ignored);
+}
+
+void NatNetClient::receive(udp::socket& socket, Buffer& buffer, udp::endpoint& from) {
+  socket.async_receive_from(
+      asio::buffer(buffer), from,
+      [this, &socket, &buffer, &from](const boost::system::error_code& ec, std::size_t bytes) {
+        if (stopped_ || ec == asio::error::operation_aborted) return;
+        if (ec) {
+          ++stats_.socket_errors;
+        } else if (from.address() == server_.address()) {
+          last_heard_ = Clock::now();
+          on_packet(std::span<const std::byte>(buffer.data(), bytes));
+        }
+        receive(socket, buffer, from);
+      });
+}
+
+void NatNetClient::on_packet(std::span<const std::byte> packet) {
+  nn::PacketHeader header;
+  if (nn::parse_header(packet, header)) {
+    ++stats_.parse_errors;
+    return;
+  }
+  if (header.id == static_cast<std::uint16_t>(nn::MessageId::FrameOfData)) {
+    on_frame(packet);
+    return;
+  }
+  const nn::ParseResult r = nn::parse_message(packet, version_, message_, options_.mode);
+  if (r.error) {
+    ++stats_.parse_errors;
+    return;
+  }
+  if (const auto* info = std::get_if<nn::ServerInfo>(&message_)) {
+    on_server_info(*info);
+  } else if (auto* model = std::get_if<nn::ModelDef>(&message_)) {
+    if (!version_known_) return;
+    model_ = std::move(*model);
+    model_pending_ = false;
+    ++stats_.model_defs;
+  }
+  // Responses, message strings and echo replies need no action here.
+}
+
+void NatNetClient::on_server_info(const nn::ServerInfo& info) {
+  ++stats_.server_infos;
+  if (!connected_ && stats_.server_infos > 1) ++stats_.server_restarts;  // it came back
+  server_info_ = info;
+  const nn::NatNetVersion v{info.sender.natnet_version[0], info.sender.natnet_version[1]};
+  version_known_ = nn::is_supported(v);
+  version_ = v;
+  connected_ = true;
+  last_frame_number_.reset();
+  model_pending_ = false;
+  if (version_known_) request_model();
+}
+
+void NatNetClient::on_frame(std::span<const std::byte> packet) {
+  if (!version_known_) {
+    ++stats_.frames_dropped;
+    return;
+  }
+  const nn::ParseResult r = nn::parse_frame(packet, version_, frame_, options_.mode);
+  if (r.error) {
+    ++stats_.parse_errors;
+    ++stats_.frames_dropped;
+    return;
+  }
+  if (r.warning) ++stats_.parse_warnings;
+  const std::int32_t n = frame_.frame_number;
+  if (last_frame_number_) {
+    const std::int64_t last = *last_frame_number_;
+    if (n == last || (n < last && last - n <= kLateFrameWindow)) {
+      ++stats_.frames_dropped;  // duplicate (both sockets) or late
+      return;
+    }
+    if (n > last) {
+      stats_.frame_gaps += static_cast<std::uint64_t>(n - last - 1);
+    } else {
+      ++stats_.server_restarts;  // numbering started again: the models may differ too
+      request_model();
+    }
+  }
+  last_frame_number_ = n;
+  if ((frame_.params & nn::kFrameModelsChanged) != 0) request_model();
+  ++stats_.frames;
+  if (on_frame_) on_frame_(frame_);
+}
+
+void NatNetClient::request_model() {
+  const auto now = Clock::now();
+  if (model_pending_ && now - model_requested_at_ < kModelRetry) return;
+  model_pending_ = true;
+  model_requested_at_ = now;
+  ++stats_.model_requests;
+  send(nn::RequestModelDef{});
+}
+
+void NatNetClient::on_tick() {
+  if (stopped_) return;
+  const auto now = Clock::now();
+  if (connected_ && now - last_heard_ > options_.server_timeout) {
+    connected_ = false;
+    ++stats_.server_lost;
+  }
+  if (!connected_) {
+    // NatNetLib 3.0's connect: an sSender naming the client and its NatNet version.
+    nn::Connect connect;
+    connect.sender = nn::Sender{"legikd", {0, 1, 0, 0}, {3, 0, 0, 0}};
+    ++stats_.connects_sent;
+    send(connect);
+  } else if (!options_.multicast) {
+    send(nn::KeepAlive{});
+  }
+  if (model_pending_ && now - model_requested_at_ >= kModelRetry) request_model();
+  timer_.expires_after(options_.keepalive_interval);
+  timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) on_tick();
+  });
+}
+
+void NatNetClient::send(const nn::Message& message) {
+  if (nn::encode_message(message, version_, out_)) return;  // only empty/fixed messages here
+  boost::system::error_code ec;
+  command_socket_.send_to(asio::buffer(out_), server_, 0, ec);
+  if (ec) ++stats_.socket_errors;
+}
+
+}  // namespace legik::server

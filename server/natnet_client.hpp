@@ -1,0 +1,111 @@
+#pragma once
+
+// NatNet client for legikd: command-socket handshake (CONNECT → SERVERINFO gives the stream
+// version), model definitions at start / when a frame says models changed / after a server
+// restart, unicast keep-alives or a multicast join on a chosen interface, frames accepted on
+// both sockets, frame-gap counting, reconnection when the server goes away and comes back.
+// One io_context thread; fixed receive buffers; frames parse into one reused Frame.
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/udp.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include "protocol/natnet_parser.hpp"
+#include "protocol/natnet_types.hpp"
+
+namespace legik::server {
+
+struct NatNetClientOptions {
+  std::string server_address = "127.0.0.1";
+  std::uint16_t command_port = natnet::kDefaultCommandPort;
+  std::string local_address = "127.0.0.1";  //!< command socket bind + multicast interface
+  bool multicast = false;                   //!< false: unicast (frames come to the command socket)
+  std::string multicast_group = "239.255.42.99";
+  std::uint16_t data_port = natnet::kDefaultDataPort;  //!< multicast data port
+  std::chrono::milliseconds keepalive_interval{500};   //!< unicast keep-alive / retry tick
+  std::chrono::milliseconds server_timeout{2000};      //!< silence after which the server is gone
+  natnet::ParseMode mode = natnet::ParseMode::Lenient;
+};
+
+//! Counters since start(); read them from the io_context thread.
+struct NatNetClientStats {
+  std::uint64_t frames = 0;            //!< frames delivered to the handler
+  std::uint64_t frame_gaps = 0;        //!< frame numbers skipped between delivered frames
+  std::uint64_t frames_dropped = 0;    //!< frames before the version was known, or unparseable
+  std::uint64_t parse_errors = 0;      //!< packets with a hard parse error
+  std::uint64_t parse_warnings = 0;    //!< frames with a tolerated deviation (lenient mode)
+  std::uint64_t connects_sent = 0;
+  std::uint64_t server_infos = 0;
+  std::uint64_t model_requests = 0;
+  std::uint64_t model_defs = 0;
+  std::uint64_t server_lost = 0;       //!< server_timeout expired while connected
+  std::uint64_t server_restarts = 0;   //!< frame numbers went backwards or server came back
+  std::uint64_t socket_errors = 0;
+};
+
+class NatNetClient {
+ public:
+  //! Called for every parsed frame, on the io_context thread; the Frame is reused afterwards.
+  using FrameHandler = std::function<void(const natnet::Frame&)>;
+
+  //! Opens and binds the sockets (throws std::runtime_error naming the address on failure).
+  NatNetClient(boost::asio::io_context& io, NatNetClientOptions options, FrameHandler on_frame);
+
+  void start();
+  void stop();
+
+  [[nodiscard]] bool connected() const noexcept { return connected_; }
+  [[nodiscard]] natnet::NatNetVersion version() const noexcept { return version_; }
+  [[nodiscard]] const natnet::ServerInfo& server_info() const noexcept { return server_info_; }
+  [[nodiscard]] const natnet::ModelDef& model() const noexcept { return model_; }
+  [[nodiscard]] bool has_model() const noexcept { return stats_.model_defs > 0; }
+  [[nodiscard]] const NatNetClientStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] std::uint16_t command_local_port() const;
+
+ private:
+  using udp = boost::asio::ip::udp;
+  using Buffer = std::array<std::byte, 65536>;
+
+  void receive(udp::socket& socket, Buffer& buffer, udp::endpoint& from);
+  void on_packet(std::span<const std::byte> packet);
+  void on_frame(std::span<const std::byte> packet);
+  void on_server_info(const natnet::ServerInfo& info);
+  void on_tick();
+  void send(const natnet::Message& message);
+  void request_model();
+
+  boost::asio::io_context& io_;
+  NatNetClientOptions options_;
+  FrameHandler on_frame_;
+  udp::endpoint server_;
+  udp::socket command_socket_;
+  udp::socket data_socket_;
+  boost::asio::steady_timer timer_;
+  Buffer command_buffer_{};
+  Buffer data_buffer_{};
+  udp::endpoint command_from_;
+  udp::endpoint data_from_;
+  std::vector<std::byte> out_;
+  natnet::Frame frame_;
+  natnet::Message message_;
+  natnet::ServerInfo server_info_;
+  natnet::ModelDef model_;
+  natnet::NatNetVersion version_{3, 0};
+  bool version_known_ = false;
+  bool connected_ = false;
+  bool stopped_ = false;
+  bool model_pending_ = false;
+  std::optional<std::int32_t> last_frame_number_;
+  std::chrono::steady_clock::time_point last_heard_{};
+  std::chrono::steady_clock::time_point model_requested_at_{};
+  NatNetClientStats stats_;
+};
+
+}  // namespace legik::server

@@ -1,0 +1,234 @@
+// NatNetClient end to end on 127.0.0.1: against the Motive emulator (NatNetSim) and against a
+// scripted fake server. Bounded in time; every port is chosen by the kernel.
+#include "server/natnet_client.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "protocol/natnet_encoder.hpp"
+#include "server/natnet_sim.hpp"
+
+namespace legik::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace nn = natnet;
+using udp = asio::ip::udp;
+
+//! A small recording built in code: 4 moving markers, one of them missing every 7th frame.
+Trial make_trial() {
+  Trial t;
+  t.source = "synthetic.trc";
+  t.format = "trc";
+  t.labels = {"LASI", "RASI", "LKNE", "RKNE"};
+  t.rate = 500.0;
+  t.first_frame = 1;
+  t.frame_count = 60;
+  for (std::size_t k = 0; k < t.frame_count; ++k) {
+    for (std::size_t i = 0; i < t.labels.size(); ++i) {
+      const double a = 0.1 * static_cast<double>(k) + static_cast<double>(i);
+      Marker m{std::cos(a), 0.9 + 0.01 * static_cast<double>(i), std::sin(a)};
+      if (i == 2 && k % 7 == 0) m = Marker::missing();
+      t.markers.push_back(m);
+    }
+  }
+  return t;
+}
+
+template <class Pred>
+bool run_until(asio::io_context& io, Pred pred, std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (!pred() && std::chrono::steady_clock::now() < deadline) {
+    io.restart();
+    io.run_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+
+NatNetClientOptions client_options(std::uint16_t port) {
+  NatNetClientOptions o;
+  o.command_port = port;
+  o.keepalive_interval = std::chrono::milliseconds(50);
+  o.server_timeout = std::chrono::milliseconds(300);
+  return o;
+}
+
+NatNetSimOptions sim_options(std::uint16_t command_port) {
+  NatNetSimOptions o;
+  o.command_port = command_port;
+  o.data_port = 0;
+  o.loop = true;
+  return o;
+}
+
+TEST(NatNetClient, ReceivesTheSimulatorsFramesToFloatPrecision) {
+  asio::io_context io;
+  const Trial trial = make_trial();
+  NatNetSim sim(io, trial, sim_options(0));
+  sim.start();
+  int checked = 0;
+  NatNetClient client(io, client_options(sim.command_port()), [&](const nn::Frame& f) {
+    ASSERT_EQ(f.marker_sets.size(), 1U);
+    const auto k = static_cast<std::size_t>(f.frame_number - trial.first_frame) % trial.frame_count;
+    const auto want = trial.frame(k);
+    ASSERT_EQ(f.marker_sets[0].markers.size(), want.size());
+    std::size_t valid = 0;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      const auto& got = f.marker_sets[0].markers[i];
+      if (!want[i].valid()) {
+        EXPECT_TRUE(std::isnan(got.x)) << "frame " << f.frame_number;
+        continue;
+      }
+      ++valid;
+      EXPECT_EQ(got.x, static_cast<float>(want[i].x));
+      EXPECT_EQ(got.y, static_cast<float>(want[i].y));
+      EXPECT_EQ(got.z, static_cast<float>(want[i].z));
+    }
+    EXPECT_EQ(f.labeled_markers.size(), valid);
+    ++checked;
+  });
+  client.start();
+  ASSERT_TRUE(run_until(io, [&] { return checked >= 150; }, std::chrono::seconds(5)));
+  EXPECT_TRUE(client.connected());
+  EXPECT_EQ(client.version(), (nn::NatNetVersion{3, 0}));
+  EXPECT_EQ(client.server_info().sender.name, "Motive");
+  ASSERT_TRUE(client.has_model());
+  ASSERT_EQ(client.model().descriptions.size(), 1U);
+  EXPECT_EQ(std::get<nn::MarkerSetDesc>(client.model().descriptions[0]).markers, trial.labels);
+  EXPECT_EQ(client.stats().parse_errors, 0U);
+  EXPECT_EQ(client.stats().frame_gaps, 0U);
+  EXPECT_GE(sim.client_count(), 1U);
+  client.stop();
+  sim.stop();
+}
+
+TEST(NatNetClient, ReconnectsWhenTheServerGoesAwayAndComesBack) {
+  asio::io_context io;
+  const Trial trial = make_trial();
+  auto sim = std::make_unique<NatNetSim>(io, trial, sim_options(0));
+  const std::uint16_t port = sim->command_port();
+  sim->start();
+  int frames = 0;
+  NatNetClient client(io, client_options(port), [&](const nn::Frame&) { ++frames; });
+  client.start();
+  ASSERT_TRUE(run_until(io, [&] { return frames >= 30; }, std::chrono::seconds(5)));
+
+  sim->stop();
+  sim.reset();  // the server goes away
+  ASSERT_TRUE(run_until(io, [&] { return !client.connected(); }, std::chrono::seconds(3)));
+  EXPECT_EQ(client.stats().server_lost, 1U);
+  const int before = frames;
+  run_until(io, [] { return false; }, std::chrono::milliseconds(150));  // keeps retrying
+  EXPECT_EQ(frames, before);
+  EXPECT_GT(client.stats().connects_sent, 1U);
+
+  sim = std::make_unique<NatNetSim>(io, trial, sim_options(port));  // and comes back
+  sim->start();
+  ASSERT_TRUE(run_until(io, [&] { return frames >= before + 30; }, std::chrono::seconds(5)));
+  EXPECT_TRUE(client.connected());
+  EXPECT_GE(client.stats().server_infos, 2U);
+  EXPECT_GE(client.stats().server_restarts, 1U);
+  EXPECT_GE(client.stats().model_defs, 2U);
+  client.stop();
+  sim->stop();
+}
+
+//! A scripted server on a plain socket: it checks what the client sends and sends crafted frames.
+class FakeServer {
+ public:
+  explicit FakeServer(asio::io_context& io) : io_(io), socket_(io, {asio::ip::make_address("127.0.0.1"), 0}), data_(io, {asio::ip::make_address("127.0.0.1"), 0}) {
+    socket_.non_blocking(true);
+  }
+  std::uint16_t port() const { return socket_.local_endpoint().port(); }
+
+  //! Runs the io_context until a message arrives from the client (or 2 s pass).
+  std::optional<nn::Message> receive() {
+    std::optional<nn::Message> got;
+    run_until(io_, [&] {
+      boost::system::error_code ec;
+      const std::size_t n = socket_.receive_from(asio::buffer(buffer_), client_, 0, ec);
+      if (ec) return false;
+      nn::Message m;
+      if (nn::parse_message(std::span(buffer_.data(), n), {3, 0}, m).ok()) got = m;
+      return true;
+    }, std::chrono::seconds(2));
+    return got;
+  }
+  //! Skips keep-alives and connect retries until a message of the wanted id arrives.
+  bool expect(nn::MessageId id) {
+    for (int i = 0; i < 50; ++i) {
+      const auto m = receive();
+      if (m && nn::message_id(*m) == id) return true;
+    }
+    return false;
+  }
+  void send(const nn::Message& m, bool from_data_socket = false) {
+    ASSERT_FALSE(nn::encode_message(m, {3, 0}, out_));
+    send_raw(out_, from_data_socket);
+  }
+  void send_raw(const std::vector<std::byte>& bytes, bool from_data_socket = false) {
+    (from_data_socket ? data_ : socket_).send_to(asio::buffer(bytes), client_);
+  }
+  void send_frame(std::int32_t number, std::int16_t params = 0, bool from_data_socket = false) {
+    nn::Frame f;
+    f.frame_number = number;
+    f.params = params;
+    send(f, from_data_socket);
+  }
+
+ private:
+  asio::io_context& io_;
+  udp::socket socket_;
+  udp::socket data_;
+  udp::endpoint client_;
+  std::array<std::byte, 65536> buffer_{};
+  std::vector<std::byte> out_;
+};
+
+TEST(NatNetClient, CountsGapsDuplicatesBadPacketsAndRerequestsModelsOnFlag) {
+  asio::io_context io;
+  FakeServer server(io);
+  std::vector<std::int32_t> seen;
+  NatNetClient client(io, client_options(server.port()),
+                      [&](const nn::Frame& f) { seen.push_back(f.frame_number); });
+  client.start();
+  ASSERT_TRUE(server.expect(nn::MessageId::Connect));
+  server.send_frame(1);  // before SERVERINFO: the version is unknown, so it is dropped
+  nn::ServerInfo info;
+  info.sender = {"Motive", {2, 1, 0, 0}, {3, 0, 0, 0}};
+  server.send(info);
+  ASSERT_TRUE(server.expect(nn::MessageId::RequestModelDef));
+  server.send(nn::ModelDef{{nn::MarkerSetDesc{"s", {"a"}}}, 0});
+  server.send_frame(10);
+  server.send_frame(11, 0, true);  // frames are accepted on the data socket's source too
+  server.send_frame(14);           // two missing: 12, 13
+  server.send_frame(14, 0, true);  // duplicate
+  server.send_raw({std::byte{7}, std::byte{0}, std::byte{2}, std::byte{0}, std::byte{1},
+                   std::byte{2}});  // truncated frame
+  server.send_frame(15, nn::kFrameModelsChanged);
+  ASSERT_TRUE(server.expect(nn::MessageId::RequestModelDef));
+  EXPECT_EQ(seen, (std::vector<std::int32_t>{10, 11, 14, 15}));
+  EXPECT_EQ(client.stats().frame_gaps, 2U);
+  EXPECT_EQ(client.stats().frames_dropped, 3U);  // before version, duplicate, unparseable
+  EXPECT_EQ(client.stats().parse_errors, 1U);
+  EXPECT_EQ(client.stats().model_requests, 2U);
+  EXPECT_EQ(client.stats().model_defs, 1U);
+  ASSERT_TRUE(server.expect(nn::MessageId::KeepAlive));  // unicast keep-alives
+  client.stop();
+}
+
+TEST(NatNetClient, RejectsBadAddresses) {
+  asio::io_context io;
+  NatNetClientOptions o;
+  o.server_address = "not-an-ip";
+  EXPECT_THROW(NatNetClient(io, o, {}), std::runtime_error);
+  o = NatNetClientOptions{};
+  o.multicast = true;
+  o.multicast_group = "10.1.2.3";
+  EXPECT_THROW(NatNetClient(io, o, {}), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace legik::server
