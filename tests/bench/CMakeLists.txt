@@ -7,3 +7,6 @@ function(legik_add_bench name)
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${B_LIBS})
   legik_target(${name})
 endfunction()
+legik_add_bench(bench_natnet_parser SOURCES bench_natnet_parser.cpp LIBS legik::protocol)
+target_compile_definitions(bench_natnet_parser PRIVATE
+  LEGIK_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
