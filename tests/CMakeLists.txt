@@ -39,3 +39,4 @@ target_compile_definitions(test_natnet_sim PRIVATE LEGIK_TEST_SOURCE_DIR="${PROJ
 add_dependencies(test_natnet_sim legik)
 legik_add_test(test_natnet_client SOURCES server/test_natnet_client.cpp LIBS legik::server)
 legik_add_test(test_natnet_no_alloc SOURCES protocol/test_natnet_no_alloc.cpp LIBS legik::protocol)
+legik_add_test(test_natnet_trial SOURCES protocol/test_natnet_trial.cpp LIBS legik::protocol)
