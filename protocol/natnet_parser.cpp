@@ -82,6 +82,7 @@ void connect_body(ReadIo& io, Connect& c) {
 }
 
 void server_info_body(ReadIo& io, ServerInfo& info) {
+  info = ServerInfo{};
   detail::sender(io, info.sender);
   info.has_connection_info = io.ok() && io.remaining() >= 15;
   if (info.has_connection_info) detail::server_info_tail(io, info);

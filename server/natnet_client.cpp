@@ -45,8 +45,7 @@ void open_and_bind(udp::socket& socket, const udp::endpoint& at, bool reuse, con
 
 NatNetClient::NatNetClient(asio::io_context& io, NatNetClientOptions options,
                            FrameHandler on_frame)
-    : io_(io),
-      options_(std::move(options)),
+    : options_(std::move(options)),
       on_frame_(std::move(on_frame)),
       server_(address_option(options_.server_address, "server address"), options_.command_port),
       command_socket_(io),

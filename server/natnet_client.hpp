@@ -81,7 +81,6 @@ class NatNetClient {
   void send(const natnet::Message& message);
   void request_model();
 
-  boost::asio::io_context& io_;
   NatNetClientOptions options_;
   FrameHandler on_frame_;
   udp::endpoint server_;

@@ -65,8 +65,7 @@ std::optional<nn::NatNetVersion> bitstream_request(const std::string& command) {
 }  // namespace
 
 NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& options)
-    : io_(io),
-      trial_(std::move(trial)),
+    : trial_(std::move(trial)),
       options_(options),
       axes_(axes_from(options.up_axis)),
       set_name_(std::filesystem::path(trial_.source).stem().string()),

@@ -66,7 +66,6 @@ class NatNetSim {
   [[nodiscard]] natnet::ServerInfo server_info() const;
   [[nodiscard]] std::uint64_t ticks() const;
 
-  boost::asio::io_context& io_;
   Trial trial_;
   NatNetSimOptions options_;
   natnet::AxisConversion axes_ = natnet::AxisConversion::None;
