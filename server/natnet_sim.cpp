@@ -107,7 +107,9 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
 }
 
 std::uint16_t NatNetSim::command_port() const { return command_socket_.local_endpoint().port(); }
-std::uint16_t NatNetSim::data_port() const { return data_socket_.local_endpoint().port(); }
+std::uint16_t NatNetSim::data_port() const {
+  return multicast_ ? multicast_target_.port() : data_socket_.local_endpoint().port();
+}
 
 std::uint64_t NatNetSim::ticks() const {
   return static_cast<std::uint64_t>(
@@ -138,7 +140,7 @@ nn::ServerInfo NatNetSim::server_info() const {
   info.sender.natnet_version = {options_.version.major, options_.version.minor, 0, 0};
   info.has_connection_info = nn::has(options_.version, nn::Feature::ServerInfoConnection);
   info.high_res_clock_frequency = kTicksPerSecond;
-  info.data_port = multicast_ ? multicast_target_.port() : data_port();
+  info.data_port = data_port();
   info.is_multicast = multicast_;
   if (multicast_) info.multicast_address = multicast_target_.address().to_v4().to_bytes();
   return info;

@@ -45,6 +45,7 @@ class NatNetSim {
   void stop();
 
   [[nodiscard]] std::uint16_t command_port() const;
+  //! The port frames go to in multicast mode, else the data socket's own (source) port.
   [[nodiscard]] std::uint16_t data_port() const;
   [[nodiscard]] std::uint64_t frames_sent() const noexcept { return frames_sent_; }
   [[nodiscard]] std::size_t client_count() const noexcept { return clients_.size(); }

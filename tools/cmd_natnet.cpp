@@ -1,4 +1,5 @@
-// `legik natnet dump FILE` and `legik natnet-sim FILE`: decode one NatNet packet; emulate Motive.
+// `legik natnet dump FILE`, `legik natnet listen` and `legik natnet-sim FILE`: decode one NatNet
+// packet; receive a live stream through NatNetClient; emulate Motive.
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -7,6 +8,7 @@
 
 #include "protocol/file_error.hpp"
 #include "protocol/natnet_parser.hpp"
+#include "server/natnet_client.hpp"
 #include "server/natnet_sim.hpp"
 #include "tools/commands.hpp"
 #include "tools/natnet_json.hpp"
@@ -102,12 +104,68 @@ void add_sim(CLI::App& app, int& exit_code) {
   });
 }
 
+struct ListenOptions {
+  server::NatNetClientOptions client;
+  std::uint64_t count = 10;
+  double timeout_s = 10.0;
+  bool json = false;
+};
+
+//! Receives frames through NatNetClient (as legikd does) and prints them, one per line.
+int run_listen(const ListenOptions& o) {
+  boost::asio::io_context io;
+  std::uint64_t printed = 0;
+  server::NatNetClient client(io, o.client, [&](const nn::Frame& frame) {
+    if (printed >= o.count) return;
+    const nlohmann::json j = to_json(frame);
+    const std::string line = o.json ? j.dump() + "\n"
+                                    : "frame " + std::to_string(frame.frame_number) + ": " +
+                                          std::to_string(frame.labeled_markers.size()) +
+                                          " labeled markers\n";
+    std::fputs(line.c_str(), stdout);
+    std::fflush(stdout);
+    if (++printed == o.count) io.stop();
+  });
+  client.start();
+  io.run_for(std::chrono::milliseconds(static_cast<std::int64_t>(o.timeout_s * 1000)));
+  const auto& s = client.stats();
+  std::fprintf(stderr,
+               "natnet listen: %llu frames, %llu gaps, %llu dropped, %llu parse errors, NatNet %s\n",
+               static_cast<unsigned long long>(s.frames),
+               static_cast<unsigned long long>(s.frame_gaps),
+               static_cast<unsigned long long>(s.frames_dropped),
+               static_cast<unsigned long long>(s.parse_errors),
+               client.version().to_string().c_str());
+  client.stop();
+  return printed >= o.count ? 0 : 1;
+}
+
+void add_listen(CLI::App& natnet, int& exit_code) {
+  auto o = std::make_shared<ListenOptions>();
+  auto group = std::make_shared<std::string>();
+  auto* listen = natnet.add_subcommand("listen", "Receive frames from a NatNet server and print them");
+  listen->add_option("--server", o->client.server_address, "server address (default 127.0.0.1)");
+  listen->add_option("--command-port", o->client.command_port, "server command port (1510)");
+  listen->add_option("--local", o->client.local_address, "local interface address (127.0.0.1)");
+  listen->add_option("--multicast", *group, "join this group for frames (default: unicast)");
+  listen->add_option("--data-port", o->client.data_port, "multicast data port (1511)");
+  listen->add_option("--count", o->count, "stop after this many frames (default 10)");
+  listen->add_option("--timeout", o->timeout_s, "give up after this many seconds (default 10)");
+  listen->add_flag("--json", o->json, "print each frame as one JSON line");
+  listen->callback([o, group, &exit_code] {
+    o->client.multicast = !group->empty();
+    if (o->client.multicast) o->client.multicast_group = *group;
+    exit_code = run_listen(*o);
+  });
+}
+
 }  // namespace
 
 void add_natnet(CLI::App& app, int& exit_code) {
   auto* natnet = app.add_subcommand("natnet", "NatNet packet tools");
   natnet->require_subcommand(1);
   add_dump(*natnet, exit_code);
+  add_listen(*natnet, exit_code);
   add_sim(app, exit_code);
 }
 

@@ -108,6 +108,42 @@ TEST(NatNetSim, PythonClientHandshakeAndFramesEqualTheFile) {
   EXPECT_EQ(frames, 20);
 }
 
+//! Multicast stays inside a private network namespace of its own (lo only, group routed to lo):
+//! natnet-sim sends to the group, `legik natnet listen` (NatNetClient) joins it on lo.
+TEST(NatNetSim, MulticastInsideAPrivateNetworkNamespace) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  if (std::system("unshare -n true 2>/dev/null") != 0) {
+    GTEST_SKIP() << "cannot create a network namespace here (needs unshare -n): multicast not run";
+  }
+  const auto dir = test::scratch_dir("natnet_sim_multicast");
+  const std::string cli = test::cli_path().string();
+  const std::string ready = (dir / "ready").string();
+  const std::string out = (dir / "frames.jsonl").string();
+  const std::string script =
+      "ip link set lo up && ip link set lo multicast on && ip route add 239.0.0.0/8 dev lo || "
+      "exit 9; (timeout 20 " + cli + " natnet-sim " + (data / "trc/btk/Gait.trc").string() +
+      " --command-port 0 --data-port 0 --multicast 239.255.42.99 --rate 200 --loop "
+      "--max-frames 1000 --ready-file " + ready + " 2>/dev/null &); "
+      "for i in $(seq 50); do [ -s " + ready + " ] && break; sleep 0.1; done; "
+      "P=$(cut -d' ' -f1 " + ready + "); D=$(cut -d' ' -f2 " + ready + "); " + cli +
+      " natnet listen --command-port $P --multicast 239.255.42.99 --data-port $D --count 20 "
+      "--timeout 10 --json > " + out + " 2>/dev/null";
+  const std::string script_file = (dir / "multicast.sh").string();
+  std::ofstream(script_file) << script << "\n";
+  const std::string command = "timeout 40 unshare -n sh " + script_file;
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream in(out);
+  std::string line;
+  int frames = 0;
+  while (std::getline(in, line)) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["message"], "frame_of_data");
+    EXPECT_EQ(j["marker_sets"][0]["name"], "Gait");
+    ++frames;
+  }
+  EXPECT_EQ(frames, 20);
+}
+
 TEST(NatNetSim, RejectsNonLoopbackAndBadOptions) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const std::string base = test::cli_path().string() + " natnet-sim " +
