@@ -62,7 +62,32 @@ std::optional<nn::NatNetVersion> bitstream_request(const std::string& command) {
   return v;
 }
 
+//! A stand-in Trial for a capture: it gives the frame count and rate the emulator paces by.
+Trial capture_trial(const CapturedStream& capture) {
+  Trial t;
+  t.source = "capture.tsv";
+  t.labels = {"capture"};
+  t.frame_count = capture.frames.size();
+  t.markers.assign(t.frame_count, Marker::missing());
+  const double span = capture.times.back() - capture.times.front();
+  t.rate = capture.frames.size() > 1 && span > 0.0
+               ? static_cast<double>(capture.frames.size() - 1) / span
+               : 100.0;
+  return t;
+}
+
 }  // namespace
+
+NatNetSim::NatNetSim(asio::io_context& io, CapturedStream capture,
+                     const NatNetSimOptions& options)
+    : NatNetSim(io, capture_trial(capture), [&] {
+        NatNetSimOptions o = options;
+        o.rate = 0.0;
+        o.version = capture.version;
+        return o;
+      }()) {
+  capture_ = std::move(capture);
+}
 
 NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& options)
     : trial_(std::move(trial)),
@@ -180,7 +205,14 @@ void NatNetSim::handle(const nn::Message& message, const udp::endpoint& from) {
     case nn::MessageId::Disconnect:
       clients_.erase(std::remove(clients_.begin(), clients_.end(), from), clients_.end());
       break;
-    case nn::MessageId::RequestModelDef: reply(nn::trial_model_def(trial_, set_name_), from); break;
+    case nn::MessageId::RequestModelDef:
+      if (capture_ && !capture_->model_def.empty()) {
+        boost::system::error_code ignored;
+        command_socket_.send_to(asio::buffer(capture_->model_def), from, 0, ignored);
+      } else {
+        reply(nn::trial_model_def(trial_, set_name_), from);
+      }
+      break;
     case nn::MessageId::RequestFrameOfData: reply(frame_, from); break;
     case nn::MessageId::EchoRequest:
       reply(nn::EchoResponse{std::get<nn::EchoRequest>(message).client_timestamp, ticks()}, from);
@@ -234,8 +266,14 @@ void NatNetSim::add_client(const udp::endpoint& client) {
   clients_.push_back(client);
 }
 
+std::chrono::nanoseconds NatNetSim::next_period() const {
+  if (!capture_ || trial_index_ == 0) return period_;
+  const double dt = capture_->times[trial_index_] - capture_->times[trial_index_ - 1];
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(std::max(0.0, dt) * 1e9));
+}
+
 void NatNetSim::schedule_frame() {
-  next_frame_ += period_;
+  next_frame_ += next_period();
   const auto now = std::chrono::steady_clock::now();
   if (next_frame_ + period_ < now) next_frame_ = now;  // fell behind: do not burst
   timer_.expires_at(next_frame_);
@@ -262,7 +300,13 @@ void NatNetSim::send_frame() {
   if (paused_) return;
   build_frame();
   bitstream_changed_ = false;
-  if (auto ec = nn::encode_frame(frame_, options_.version, out_)) {
+  std::error_code ec;
+  if (capture_) {
+    out_ = capture_->frames[trial_index_];  // verbatim
+  } else {
+    ec = nn::encode_frame(frame_, options_.version, out_);
+  }
+  if (ec) {
     std::fprintf(stderr, "natnet-sim: frame %lld not sent: %s\n",
                  static_cast<long long>(frame_number_), ec.message().c_str());
   } else {
@@ -284,7 +328,9 @@ void NatNetSim::send_frame() {
 
 int run_natnet_sim(const NatNetSimOptions& options) {
   asio::io_context io;
-  NatNetSim sim(io, load_trial(options.recording), options);
+  NatNetSim sim = is_capture_tsv(options.recording)
+                      ? NatNetSim(io, load_capture_tsv(options.recording), options)
+                      : NatNetSim(io, load_trial(options.recording), options);
   if (!options.ready_file.empty()) {
     std::ofstream ready(options.ready_file);
     ready << sim.command_port() << ' ' << sim.data_port() << '\n';

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "protocol/natnet_types.hpp"
 #include "protocol/natnet_version.hpp"
 #include "protocol/trial.hpp"
+#include "server/natnet_capture.hpp"
 
 namespace legik::server {
 
@@ -40,6 +42,9 @@ class NatNetSim {
   //! Binds both sockets (throws std::runtime_error naming the address on failure or when the
   //! address is not loopback). Call start() to serve.
   NatNetSim(boost::asio::io_context& io, Trial trial, const NatNetSimOptions& options);
+  //! Replays a capture's frames verbatim with their original timing (options.rate and
+  //! options.version are ignored: the capture's own version is served).
+  NatNetSim(boost::asio::io_context& io, CapturedStream capture, const NatNetSimOptions& options);
 
   void start();
   void stop();
@@ -66,8 +71,10 @@ class NatNetSim {
   void build_frame();
   [[nodiscard]] natnet::ServerInfo server_info() const;
   [[nodiscard]] std::uint64_t ticks() const;
+  [[nodiscard]] std::chrono::nanoseconds next_period() const;
 
   Trial trial_;
+  std::optional<CapturedStream> capture_;
   NatNetSimOptions options_;
   natnet::AxisConversion axes_ = natnet::AxisConversion::None;
   std::string set_name_;
@@ -92,7 +99,7 @@ class NatNetSim {
   bool finished_ = false;
 };
 
-//! Loads the recording, serves it until it ends (without --loop), --max-frames is reached or
+//! Loads the recording (C3D/TRC, or a payload TSV to replay verbatim), serves it until it ends (without --loop), --max-frames is reached or
 //! SIGINT/SIGTERM; returns the process exit code.
 int run_natnet_sim(const NatNetSimOptions& options);
 

@@ -8,7 +8,9 @@
 #include <memory>
 
 #include "protocol/natnet_encoder.hpp"
+#include "server/natnet_capture.hpp"
 #include "server/natnet_sim.hpp"
+#include "tests/support/test_data.hpp"
 
 namespace legik::server {
 namespace {
@@ -133,6 +135,35 @@ TEST(NatNetClient, ReconnectsWhenTheServerGoesAwayAndComesBack) {
   EXPECT_GE(client.stats().model_defs, 2U);
   client.stop();
   sim->stop();
+}
+
+TEST(NatNetClient, ReceivesACapturedMotiveSessionReplayedVerbatim) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const CapturedStream capture =
+      load_capture_tsv(data / "natnet/python_natnet/raw/traffic_udp_payloads.tsv");
+  ASSERT_EQ(capture.frames.size(), 518U);
+  EXPECT_EQ(capture.version, (nn::NatNetVersion{3, 0}));
+  asio::io_context io;
+  NatNetSim sim(io, capture, sim_options(0));
+  sim.start();
+  int matched = 0;
+  std::vector<std::byte> bytes;
+  NatNetClient client(io, client_options(sim.command_port()), [&](const nn::Frame& f) {
+    // Frame numbers in the capture are consecutive from 162734: find the datagram it came from.
+    const auto k = static_cast<std::size_t>(f.frame_number - 162734);
+    ASSERT_LT(k, capture.frames.size());
+    ASSERT_FALSE(nn::encode_frame(f, {3, 0}, bytes));
+    EXPECT_EQ(bytes, capture.frames[k]) << "frame " << f.frame_number;
+    ++matched;
+  });
+  client.start();
+  ASSERT_TRUE(run_until(io, [&] { return matched >= 40 && client.has_model(); },
+                        std::chrono::seconds(5)));
+  ASSERT_EQ(client.model().descriptions.size(), 3U);  // the capture's own MODELDEF
+  EXPECT_EQ(std::get<nn::RigidBodyDesc>(client.model().descriptions[0]).name, "RaceQuad");
+  EXPECT_EQ(client.stats().frame_gaps, 0U);
+  client.stop();
+  sim.stop();
 }
 
 //! A scripted server on a plain socket: it checks what the client sends and sends crafted frames.
