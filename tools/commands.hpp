@@ -20,5 +20,7 @@ class UsageError : public std::runtime_error {
 void add_inspect(CLI::App& app, int& exit_code);
 //! `legik synth OUT.c3d [options]`: the synthetic gait trial (tools/cmd_synth.cpp).
 void add_synth(CLI::App& app, int& exit_code);
+//! `legik natnet dump` and `legik natnet-sim` (tools/cmd_natnet.cpp).
+void add_natnet(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli
