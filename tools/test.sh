@@ -5,4 +5,6 @@ cd "$(dirname "$0")/.."
 tools/setup.sh --test
 cmake --preset dev >/dev/null
 cmake --build --preset dev
+# A bounded libFuzzer smoke run of every parser (LEGIK_FUZZ_SECONDS per target, default 20).
+tools/fuzz.sh
 ctest --preset dev -j "$(nproc)" "$@"

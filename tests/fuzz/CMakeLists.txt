@@ -16,3 +16,11 @@ endfunction()
 
 legik_add_fuzzer(fuzz_trc_reader SOURCES fuzz_trc_reader.cpp ${PROJECT_SOURCE_DIR}/protocol/trc_reader.cpp
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
+legik_add_fuzzer(fuzz_natnet_parser SOURCES fuzz_natnet_parser.cpp
+                 ${PROJECT_SOURCE_DIR}/protocol/natnet_parser.cpp
+                 ${PROJECT_SOURCE_DIR}/protocol/natnet_encoder.cpp
+                 ${PROJECT_SOURCE_DIR}/protocol/natnet_types.cpp
+                 ${PROJECT_SOURCE_DIR}/protocol/natnet_error.cpp)
+file(GLOB legik_fuzz_c3d_sources ${PROJECT_SOURCE_DIR}/protocol/c3d_*.cpp)
+legik_add_fuzzer(fuzz_c3d_reader SOURCES fuzz_c3d_reader.cpp ${legik_fuzz_c3d_sources}
+                 ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
