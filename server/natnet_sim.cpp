@@ -12,6 +12,7 @@
 
 #include "protocol/natnet_encoder.hpp"
 #include "protocol/natnet_parser.hpp"
+#include "solver/synthetic_trial.hpp"
 
 namespace legik::server {
 namespace {
@@ -326,11 +327,32 @@ void NatNetSim::send_frame() {
   if (options_.max_frames != 0 && frames_sent_ >= options_.max_frames) stop();
 }
 
+namespace {
+
+//! The recording to serve: a C3D/TRC file, or the bundled synthetic walk for the name
+//! "synthetic" (when no file of that name exists): 20 s, Plug-in Gait markers, 1 mm noise, seed 1.
+Trial load_recording(const std::string& name) {
+  std::error_code ec;
+  if (name == "synthetic" && !std::filesystem::exists(name, ec)) {
+    SynthOptions synth;
+    synth.seconds = 20.0;
+    synth.rate = 100.0;
+    synth.noise_mm = 1.0;
+    synth.seed = 1;
+    Trial trial = make_synthetic_trial(synth);
+    trial.source = "synthetic";  // also the marker set's name in MODELDEF
+    return trial;
+  }
+  return load_trial(name);
+}
+
+}  // namespace
+
 int run_natnet_sim(const NatNetSimOptions& options) {
   asio::io_context io;
   NatNetSim sim = is_capture_tsv(options.recording)
                       ? NatNetSim(io, load_capture_tsv(options.recording), options)
-                      : NatNetSim(io, load_trial(options.recording), options);
+                      : NatNetSim(io, load_recording(options.recording), options);
   if (!options.ready_file.empty()) {
     std::ofstream ready(options.ready_file);
     ready << sim.command_port() << ' ' << sim.data_port() << '\n';

@@ -59,7 +59,7 @@ target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
 legik_add_test(test_cmd_natnet SOURCES tools/test_cmd_natnet.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_cmd_natnet legik)
 legik_add_test(test_natnet_sim SOURCES tools/test_natnet_sim.cpp
-               LIBS legik::protocol nlohmann_json::nlohmann_json)
+               LIBS legik::protocol legik::solver nlohmann_json::nlohmann_json)
 target_compile_definitions(test_natnet_sim PRIVATE LEGIK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_natnet_sim legik)
 legik_add_test(test_natnet_client SOURCES server/test_natnet_client.cpp LIBS legik::server)

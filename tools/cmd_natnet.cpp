@@ -81,7 +81,9 @@ void add_sim(CLI::App& app, int& exit_code) {
   auto version = std::make_shared<std::string>("3.0");
   auto multicast = std::make_shared<std::string>();
   auto* sim = app.add_subcommand("natnet-sim", "Motive emulator: serve a C3D/TRC recording as NatNet");
-  sim->add_option("FILE", o->recording, "C3D or TRC recording")->required();
+  sim->add_option("FILE", o->recording,
+                 "C3D or TRC recording, a captured payload TSV, or `synthetic` (the bundled walk)")
+      ->required();
   sim->add_option("--local", o->local_address, "address to bind (loopback only, default 127.0.0.1)");
   sim->add_option("--command-port", o->command_port, "command port (default 1510, 0 = any)");
   sim->add_option("--data-port", o->data_port, "data source port (default 1511, 0 = any)");

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "protocol/trial.hpp"
+#include "solver/synthetic_trial.hpp"
 #include "tests/support/test_data.hpp"
 
 namespace legik {
@@ -66,14 +67,10 @@ void expect_same_marker(const nlohmann::json& got, const Marker& want, const std
   }
 }
 
-TEST(NatNetSim, PythonClientHandshakeAndFramesEqualTheFile) {
-  LEGIK_TEST_DATA_OR_SKIP(data);
-  const auto file = data / "trc/btk/Gait.trc";
-  const Trial trial = load_trial(file);
-  const auto dir = test::scratch_dir("natnet_sim_py");
-  const int port = start_sim(file.string() + " --rate 200 --loop --max-frames 600", dir / "ready");
-  ASSERT_GT(port, 0) << "natnet-sim did not start";
-  const auto lines = run_client(port, 20);
+//! Checks what the Python client printed: SERVERINFO, one marker set named `set_name` with the
+//! trial's labels, and `frames` consecutive frames whose markers equal the trial's.
+void expect_stream_equals(const std::vector<nlohmann::json>& lines, const Trial& trial,
+                          const std::string& set_name, int frames_expected) {
   int frames = 0;
   bool model_seen = false;
   std::int64_t previous = -1;
@@ -83,7 +80,7 @@ TEST(NatNetSim, PythonClientHandshakeAndFramesEqualTheFile) {
     } else if (j.contains("model_def")) {
       model_seen = true;
       ASSERT_EQ(j["model_def"].size(), 1U);
-      EXPECT_EQ(j["model_def"][0]["name"], "Gait");
+      EXPECT_EQ(j["model_def"][0]["name"], set_name);
       EXPECT_EQ(j["model_def"][0]["markers"].get<std::vector<std::string>>(), trial.labels);
     } else if (j.contains("frame")) {
       const auto& f = j["frame"];
@@ -105,7 +102,30 @@ TEST(NatNetSim, PythonClientHandshakeAndFramesEqualTheFile) {
     }
   }
   EXPECT_TRUE(model_seen);
-  EXPECT_EQ(frames, 20);
+  EXPECT_EQ(frames, frames_expected);
+}
+
+TEST(NatNetSim, PythonClientHandshakeAndFramesEqualTheFile) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto file = data / "trc/btk/Gait.trc";
+  const Trial trial = load_trial(file);
+  const auto dir = test::scratch_dir("natnet_sim_py");
+  const int port = start_sim(file.string() + " --rate 200 --loop --max-frames 600", dir / "ready");
+  ASSERT_GT(port, 0) << "natnet-sim did not start";
+  expect_stream_equals(run_client(port, 20), trial, "Gait", 20);
+}
+
+TEST(NatNetSim, ServesTheSyntheticTrialByName) {
+  SynthOptions synth;  // what `natnet-sim synthetic` documents: 20 s, 100 Hz, 1 mm noise, seed 1
+  synth.seconds = 20.0;
+  synth.rate = 100.0;
+  synth.noise_mm = 1.0;
+  synth.seed = 1;
+  const Trial trial = make_synthetic_trial(synth);
+  const auto dir = test::scratch_dir("natnet_sim_synthetic");
+  const int port = start_sim("synthetic --rate 200 --loop --max-frames 600", dir / "ready");
+  ASSERT_GT(port, 0) << "natnet-sim did not start";
+  expect_stream_equals(run_client(port, 20), trial, "synthetic", 20);
 }
 
 //! Multicast stays inside a private network namespace of its own (lo only, group routed to lo):
