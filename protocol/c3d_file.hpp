@@ -139,10 +139,17 @@ struct C3dFile {
   }
 };
 
+//! What to decode. Skipping analog (e.g. for `legik inspect`) leaves C3dFile::analog empty while
+//! analog_words_per_frame still describes the file; encode_c3d then refuses such a C3dFile.
+struct C3dReadOptions {
+  bool analog = true;
+};
+
 //! Reads and decodes a whole C3D file. Throws FileError (file + byte offset) on any fault.
-[[nodiscard]] C3dFile read_c3d(const std::filesystem::path& path);
+[[nodiscard]] C3dFile read_c3d(const std::filesystem::path& path, C3dReadOptions options = {});
 //! Decodes C3D bytes; `name` is used in messages and as C3dFile::source.
-[[nodiscard]] C3dFile parse_c3d(std::span<const std::byte> bytes, std::string_view name);
+[[nodiscard]] C3dFile parse_c3d(std::span<const std::byte> bytes, std::string_view name,
+                                C3dReadOptions options = {});
 
 //! Encodes as Intel float: every group and parameter kept (POINT/ANALOG counts, DATA_START,
 //! FRAMES, SCALE and the header rewritten consistently), points and analog as float.

@@ -90,7 +90,8 @@ struct Layout {
 
 class Reader {
  public:
-  Reader(std::span<const std::byte> bytes, std::string_view name) : bytes_(bytes), name_(name) {
+  Reader(std::span<const std::byte> bytes, std::string_view name, C3dReadOptions options)
+      : bytes_(bytes), name_(name), options_(options) {
     file_.source = name_;
   }
 
@@ -296,7 +297,7 @@ class Reader {
     file_.frame_count = frames;
     if (l.frame_bytes == 0) return;
     file_.points.reserve(frames * file_.point_count);
-    file_.analog.reserve(frames * file_.analog_words_per_frame);
+    if (options_.analog) file_.analog.reserve(frames * file_.analog_words_per_frame);
     prepare_buffer(file_.points.data(), file_.points.capacity() * sizeof(C3dSample));
     prepare_buffer(file_.analog.data(), file_.analog.capacity() * sizeof(float));
     const std::byte* p = bytes_.data() + l.data_offset;
@@ -308,7 +309,7 @@ class Reader {
     auto& out = file_.points;
     auto& analog = file_.analog;
     const std::size_t np = file_.point_count;
-    const std::size_t na = file_.analog_words_per_frame;
+    const std::size_t na = options_.analog ? file_.analog_words_per_frame : 0;
     if (file_.storage == C3dStorage::Float) {
       if (std::endian::native == std::endian::little && proc() == C3dProcessor::Intel) {
         static_assert(sizeof(C3dSample) == 16);
@@ -350,16 +351,18 @@ class Reader {
 
   std::span<const std::byte> bytes_;
   std::string name_;
+  C3dReadOptions options_;
   C3dFile file_;
 };
 
 }  // namespace
 
-C3dFile parse_c3d(std::span<const std::byte> bytes, std::string_view name) {
-  return Reader(bytes, name).read();
+C3dFile parse_c3d(std::span<const std::byte> bytes, std::string_view name,
+                  C3dReadOptions options) {
+  return Reader(bytes, name, options).read();
 }
 
-C3dFile read_c3d(const std::filesystem::path& path) {
+C3dFile read_c3d(const std::filesystem::path& path, C3dReadOptions options) {
   const std::string name = path.string();
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw FileError(name, "is a directory, not a file");
@@ -373,7 +376,7 @@ C3dFile read_c3d(const std::filesystem::path& path) {
   const auto size = static_cast<std::size_t>(st.st_size);
   if (size == 0) {
     ::close(fd);
-    return parse_c3d({}, name);
+    return parse_c3d({}, name, options);
   }
   // Map the file (pages populated in one go from the page cache) instead of copying it.
   void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
@@ -384,7 +387,7 @@ C3dFile read_c3d(const std::filesystem::path& path) {
     std::size_t n;
     ~Unmap() { ::munmap(p, n); }
   } unmap{map, size};
-  return parse_c3d({static_cast<const std::byte*>(map), size}, name);
+  return parse_c3d({static_cast<const std::byte*>(map), size}, name, options);
 }
 
 }  // namespace legik

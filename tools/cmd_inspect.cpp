@@ -120,7 +120,7 @@ Summary summarize(const std::string& path, std::optional<std::size_t> frame) {
   if (head.size() >= 2 && head[1] != 'P') {
     throw FileError(path, "neither a C3D file (byte 1 is not 0x50) nor a TRC file (no PathFileType line)", 1);
   }
-  Summary s = from_c3d(read_c3d(path), frame);
+  Summary s = from_c3d(read_c3d(path, C3dReadOptions{.analog = false}), frame);
   s.file = path;
   return s;
 }

@@ -163,6 +163,21 @@ TEST(C3dRoundTrip, AddedPointsGetLabelsInContinuationParameters) {
   }
 }
 
+TEST(C3dRoundTrip, SkippingAnalogKeepsPointsAndRefusesToWrite) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto path = data / "c3d" / "ktk" / "many_analogs.c3d";
+  const C3dFile full = read_c3d(path);
+  const C3dFile lean = read_c3d(path, C3dReadOptions{.analog = false});
+  ASSERT_GT(full.analog.size(), 0U);
+  EXPECT_TRUE(lean.analog.empty());
+  EXPECT_EQ(lean.analog_words_per_frame, full.analog_words_per_frame);
+  ASSERT_EQ(lean.points.size(), full.points.size());
+  EXPECT_EQ(std::memcmp(lean.points.data(), full.points.data(),
+                        full.points.size() * sizeof(C3dSample)),
+            0);
+  EXPECT_THROW((void)encode_c3d(lean), FileError);
+}
+
 TEST(C3dRoundTrip, AddPointsRejectsMismatchedSizes) {
   C3dFile f = c3d_from_trial(test::synthetic_trial(3, 10));
   const std::vector<std::string> labels = {"A", "B"};
