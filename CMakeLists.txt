@@ -4,6 +4,7 @@ project(legik VERSION 0.1.0 LANGUAGES CXX)
 option(LEGIK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LEGIK_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(LEGIK_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(LEGIK_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 option(LEGIK_WARNINGS_AS_ERRORS "Treat warnings in our own code as errors" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -40,6 +41,18 @@ add_subdirectory(config)
 add_subdirectory(server)
 add_subdirectory(tools)
 
+# The bundled sample trial (tools/demo.sh, `legik solve -t`): generated at build time by
+# `legik synth`, never checked in.
+set(LEGIK_SAMPLE_TRIAL ${CMAKE_BINARY_DIR}/sample/synthetic_walk.c3d)
+add_custom_command(
+  OUTPUT ${LEGIK_SAMPLE_TRIAL}
+  COMMAND legik synth ${LEGIK_SAMPLE_TRIAL} --markerset plugin-gait --seconds 20 --rate 100
+          --noise-mm 1 --seed 1
+  DEPENDS legik
+  COMMENT "Generating the sample trial sample/synthetic_walk.c3d"
+  VERBATIM)
+add_custom_target(legik_sample ALL DEPENDS ${LEGIK_SAMPLE_TRIAL})
+
 if(LEGIK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -47,4 +60,8 @@ endif()
 
 if(LEGIK_BUILD_BENCHMARKS)
   add_subdirectory(tests/bench)
+endif()
+
+if(LEGIK_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
