@@ -1,0 +1,135 @@
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "protocol/trial.hpp"
+#include "solver/chain.hpp"
+#include "solver/leg_result.hpp"
+#include "solver/marker_sets.hpp"
+#include "solver/pose_prior.hpp"
+#include "solver/solver.hpp"
+
+namespace legik {
+
+//! What is an input and what is solved.
+enum class LegModelKind {
+  Thesis,   ///< chain origin + toe tip in; knee and heel solved and compared with their markers
+  Tracked,  ///< pelvis and foot rigid bodies in; hip/ankle centres from offsets; knee solved
+};
+//! Variants of the thesis model.
+enum class ThesisVariant {
+  Unconstrained,  ///< each chain from its own waist marker, cold start from the calibration pose
+  Sacrum,         ///< both chains start at the midpoint of the two waist markers
+  Constrained,    ///< per-joint four-angle limits (thesis Table 2 or given)
+  Prior,          ///< seeded every frame from the subject's pose prior
+};
+//! Where the tracked model takes the knee's bend direction from.
+enum class PoleSource { Foot, Pelvis, Both };
+
+[[nodiscard]] LegModelKind parse_leg_model(std::string_view name);     //!< "thesis" | "tracked"
+[[nodiscard]] ThesisVariant parse_thesis_variant(std::string_view name);
+[[nodiscard]] PoleSource parse_pole_source(std::string_view name);     //!< "foot"|"pelvis"|"both"
+[[nodiscard]] std::string_view to_string(LegModelKind k) noexcept;
+[[nodiscard]] std::string_view to_string(ThesisVariant v) noexcept;
+[[nodiscard]] std::string_view to_string(PoleSource p) noexcept;
+[[nodiscard]] const std::vector<std::string_view>& thesis_variant_names();
+
+//! The thesis's Table 2 (b) limits for a 4-marker chain (up, down, left, right in degrees):
+//! origin 10/10/10/10, knee 30/30/1/1, heel 10/10/10/10, toe 0 (5-marker chains: Table 2 (a)).
+[[nodiscard]] std::vector<JointLimit> thesis_table2_limits(std::size_t joint_count);
+
+//! Which frames calibrate the model. Auto: the first `fraction` of the trial's frames in which
+//! every marker the model uses is visible, at most `max_seconds`.
+struct CalibrationWindow {
+  enum class Mode { Auto, Frames, Seconds, WholeTrial };
+  Mode mode = Mode::Auto;
+  double fraction = 0.4;
+  double max_seconds = 10.0;
+  std::size_t frames = 0;  //!< Mode::Frames: this many fully visible frames
+  double seconds = 0.0;    //!< Mode::Seconds: the fully visible frames within the first `seconds`
+};
+
+struct TrackedOptions {
+  PoleSource pole = PoleSource::Foot;
+  //! Metres from the knee marker to the knee joint centre along the knee axis (medial). Used
+  //! only for the reported knee centre; the compared knee marker does not depend on it.
+  double knee_marker_offset = 0.0;
+};
+
+struct LegModelConfig {
+  LegModelKind model = LegModelKind::Thesis;
+  ThesisVariant variant = ThesisVariant::Unconstrained;
+  std::string algorithm = "fabrik";   //!< any name make_solver() accepts
+  SolverOptions solver{};
+  std::string marker_set = "auto";    //!< a preset name or "auto"; ignored with explicit_set
+  std::optional<MarkerSet> explicit_set;
+  //! Constrained variant: per leg, one limit per chain joint; empty = thesis_table2_limits().
+  std::array<std::vector<JointLimit>, 2> limits;
+  PosePriorOptions prior{};
+  TrackedOptions tracked{};
+};
+
+//! What calibration used.
+struct CalibrationSummary {
+  std::string source;             //!< the trial calibrated from
+  std::size_t window_end = 0;     //!< first frame after the window (of the calibration trial)
+  std::size_t frames_used = 0;    //!< fully visible frames the window contained
+  std::size_t prior_samples = 0;  //!< pose-prior samples kept (0 without a prior)
+};
+
+class LegModelImpl;
+
+//! A two-leg tracker: built once from a config and the stream's labels (labels are resolved to
+//! indices here), calibrated once, then solve() per frame. Not thread-safe; one per stream.
+class LegTracker {
+ public:
+  //! Throws std::invalid_argument naming the bad option, the unknown algorithm or the label
+  //! that is missing.
+  LegTracker(const LegModelConfig& config, std::span<const std::string> labels);
+  ~LegTracker();
+  LegTracker(LegTracker&&) noexcept;
+  LegTracker& operator=(LegTracker&&) noexcept;
+
+  //! Which marker set is used and why (auto-detection says which preset it picked).
+  [[nodiscard]] const std::string& marker_set_description() const noexcept;
+  [[nodiscard]] const MarkerSet& marker_set() const noexcept;
+  [[nodiscard]] const LegModelConfig& config() const noexcept;
+
+  //! Calibrates lengths, offsets and the pose prior from `trial` (this stream's recording or a
+  //! separate calibration trial; its labels are resolved on their own). Throws
+  //! std::invalid_argument when the window holds too few fully visible frames.
+  CalibrationSummary calibrate(const Trial& trial, const CalibrationWindow& window = {});
+  [[nodiscard]] bool calibrated() const noexcept;
+  //! The per-leg output layout; segment lengths are valid after calibrate().
+  [[nodiscard]] const std::array<LegLayout, 2>& layouts() const noexcept;
+
+  //! Solves one frame (the markers of the stream, indexed as the labels given at construction).
+  //! Never throws, never allocates. Before calibration every leg is InvalidInput.
+  void solve(std::span<const Marker> frame, FrameResult& out) noexcept;
+  //! Forgets per-frame state (warm starts, velocities), e.g. after a seek or a gap.
+  void reset() noexcept;
+
+ private:
+  std::unique_ptr<LegModelImpl> impl_;
+};
+
+//! The frames of `trial` that calibrate: indices of fully visible frames (every index in
+//! `markers` finite) inside `window`, and the first frame after the window. Throws
+//! std::invalid_argument when fewer than `min_frames` remain.
+struct WindowFrames {
+  std::vector<std::size_t> frames;
+  std::size_t end = 0;
+};
+[[nodiscard]] WindowFrames select_calibration_frames(const Trial& trial,
+                                                     std::span<const std::size_t> markers,
+                                                     const CalibrationWindow& window,
+                                                     std::size_t min_frames = 10);
+
+}  // namespace legik

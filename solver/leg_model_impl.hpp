@@ -1,0 +1,88 @@
+#pragma once
+
+// Internal to legik_solver: the interface behind LegTracker and helpers shared by the models.
+
+#include <array>
+#include <chrono>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "solver/leg_model.hpp"
+
+namespace legik {
+
+class LegModelImpl {
+ public:
+  LegModelImpl(const LegModelConfig& config, MarkerSet set, std::string description)
+      : config_(config), set_(std::move(set)), description_(std::move(description)) {}
+  virtual ~LegModelImpl() = default;
+  LegModelImpl(const LegModelImpl&) = delete;
+  LegModelImpl& operator=(const LegModelImpl&) = delete;
+
+  [[nodiscard]] virtual MarkerNeeds needs() const noexcept = 0;
+  //! Resolves the stream's labels and builds the per-leg solvers (throws on bad config).
+  virtual void setup(std::span<const std::string> labels) = 0;
+  //! Every point of a trial resolved as `r` that must be visible in a calibration frame.
+  [[nodiscard]] virtual std::vector<std::size_t> calibration_markers(
+      const ResolvedMarkerSet& r) const = 0;
+  virtual void calibrate(const Trial& trial, const ResolvedMarkerSet& r,
+                         const WindowFrames& window) = 0;
+  virtual void solve(std::span<const Marker> frame, FrameResult& out) noexcept = 0;
+  virtual void reset() noexcept = 0;
+
+  LegModelConfig config_;
+  MarkerSet set_;
+  std::string description_;
+  std::array<LegLayout, 2> layouts_;
+  bool calibrated_ = false;
+  std::size_t prior_samples_ = 0;
+};
+
+[[nodiscard]] std::unique_ptr<LegModelImpl> make_thesis_model(const LegModelConfig& config,
+                                                              MarkerSet set,
+                                                              std::string description);
+[[nodiscard]] std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config,
+                                                               MarkerSet set,
+                                                               std::string description);
+
+//! The marker at `index` of `frame` as a vector; NaN when absent or out of range.
+[[nodiscard]] inline Vec3 marker_at(std::span<const Marker> frame, std::size_t index) noexcept {
+  if (index >= frame.size()) return Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  return to_vec(frame[index]);
+}
+
+//! Pelvis frame (columns: lateral left->right, forward, up) from a left and a right point and
+//! the world's up direction. False when a point is missing or the points are vertical.
+[[nodiscard]] bool pelvis_frame(const Vec3& left, const Vec3& right, const Vec3& up,
+                                Mat3& frame) noexcept;
+
+//! The IK part of one leg: its chain, solver instance and per-frame scratch (all sized at setup).
+struct LegSolve {
+  Chain chain;
+  std::unique_ptr<Solver> solver;
+  ChainTargets targets;
+  ChainResult result;
+  //! Copies the chain result's joints, status, iterations, residual and time into `out`.
+  void copy_to(LegResult& out) const noexcept {
+    out.joint_count = chain.joint_count;
+    out.joints = result.joints;
+    out.status = result.status;
+    out.iterations = result.iterations;
+    out.residual = result.residual;
+    out.solve_us = result.solve_us;
+  }
+};
+
+//! Marks every leg of `out` invalid (no pose: NaN joints and estimates).
+void mark_invalid(LegResult& leg, std::size_t joints, std::size_t points) noexcept;
+
+//! Microseconds since `start`.
+[[nodiscard]] inline double elapsed_us(std::chrono::steady_clock::time_point start) noexcept {
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+}  // namespace legik

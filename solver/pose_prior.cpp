@@ -1,0 +1,109 @@
+#include "solver/pose_prior.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+namespace legik {
+
+PriorMethod parse_prior_method(std::string_view name) {
+  if (name == "knn") return PriorMethod::Knn;
+  if (name == "linear") return PriorMethod::Linear;
+  throw std::invalid_argument("unknown pose-prior method '" + std::string(name) +
+                              "' (known: knn, linear)");
+}
+
+std::string_view to_string(PriorMethod m) noexcept {
+  return m == PriorMethod::Knn ? "knn" : "linear";
+}
+
+void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray<Vec3>>& poses,
+                      std::size_t joint_count, const PosePriorOptions& options) {
+  if (keys.empty() || keys.size() != poses.size()) {
+    throw std::invalid_argument("pose prior: needs matching, non-empty keys and poses (got " +
+                                std::to_string(keys.size()) + " keys, " +
+                                std::to_string(poses.size()) + " poses)");
+  }
+  if (options.neighbours < 1 || options.neighbours > kMaxNeighbours) {
+    throw std::invalid_argument("pose prior: neighbours must be 1.." +
+                                std::to_string(kMaxNeighbours));
+  }
+  options_ = options;
+  joint_count_ = joint_count;
+  keys_.clear();
+  poses_.clear();
+  linear_ready_ = false;
+  const std::size_t keep = std::max<std::size_t>(1, std::min(options.max_samples, keys.size()));
+  for (std::size_t i = 0; i < keep; ++i) {
+    const std::size_t src = i * keys.size() / keep;
+    keys_.push_back(keys[src]);
+    poses_.push_back(poses[src]);
+  }
+  if (options.method != PriorMethod::Linear) return;
+  // Ridge-regularised normal equations over all samples (not only the thinned ones).
+  Eigen::Matrix<double, 7, 7> ata = Eigen::Matrix<double, 7, 7>::Zero();
+  std::array<Eigen::Matrix<double, 7, 1>, 3 * kMaxChainJoints> atb{};
+  for (auto& b : atb) b.setZero();
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    Eigen::Matrix<double, 7, 1> a;
+    a << keys[i], 1.0;
+    ata += a * a.transpose();
+    for (std::size_t j = 0; j < joint_count; ++j) {
+      for (int k = 0; k < 3; ++k) atb[3 * j + static_cast<std::size_t>(k)] += a * poses[i][j](k);
+    }
+  }
+  ata.diagonal().head<6>().array() += 1e-6 * static_cast<double>(keys.size());
+  const auto solver = ata.ldlt();
+  for (std::size_t j = 0; j < 3 * joint_count; ++j) coef_[j] = solver.solve(atb[j]);
+  linear_ready_ = true;
+}
+
+void PosePrior::lookup(const Key& key, JointArray<Vec3>& pose) const noexcept {
+  if (linear_ready_) {
+    lookup_linear(key, pose);
+  } else {
+    lookup_knn(key, pose);
+  }
+}
+
+void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcept {
+  std::array<double, kMaxNeighbours> best_d{};
+  std::array<std::size_t, kMaxNeighbours> best_i{};
+  const std::size_t k = std::min(options_.neighbours, keys_.size());
+  std::size_t filled = 0;
+  for (std::size_t i = 0; i < keys_.size(); ++i) {
+    const double d = (keys_[i] - key).squaredNorm();
+    if (filled == k && d >= best_d[k - 1]) continue;
+    std::size_t pos = filled < k ? filled++ : k - 1;
+    while (pos > 0 && best_d[pos - 1] > d) {  // insertion into the sorted top-k
+      best_d[pos] = best_d[pos - 1];
+      best_i[pos] = best_i[pos - 1];
+      --pos;
+    }
+    best_d[pos] = d;
+    best_i[pos] = i;
+  }
+  for (std::size_t j = 0; j < joint_count_; ++j) pose[j].setZero();
+  double wsum = 0.0;
+  for (std::size_t n = 0; n < filled; ++n) {
+    const double w = 1.0 / (std::sqrt(best_d[n]) + 1e-3);
+    wsum += w;
+    for (std::size_t j = 0; j < joint_count_; ++j) pose[j] += w * poses_[best_i[n]][j];
+  }
+  if (wsum > 0.0) {
+    for (std::size_t j = 0; j < joint_count_; ++j) pose[j] /= wsum;
+  }
+}
+
+void PosePrior::lookup_linear(const Key& key, JointArray<Vec3>& pose) const noexcept {
+  Eigen::Matrix<double, 7, 1> a;
+  a << key, 1.0;
+  for (std::size_t j = 0; j < joint_count_; ++j) {
+    for (int c = 0; c < 3; ++c) pose[j](c) = coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
+  }
+}
+
+}  // namespace legik

@@ -1,0 +1,69 @@
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "solver/types.hpp"
+
+namespace legik {
+
+//! How the prior maps a key to a pose.
+enum class PriorMethod {
+  Knn,     ///< inverse-distance weighted mean of the k nearest calibration samples
+  Linear,  ///< affine least-squares regression key -> pose
+};
+[[nodiscard]] PriorMethod parse_prior_method(std::string_view name);  //!< "knn" | "linear"
+[[nodiscard]] std::string_view to_string(PriorMethod m) noexcept;
+
+struct PosePriorOptions {
+  PriorMethod method = PriorMethod::Knn;
+  std::size_t neighbours = 4;       //!< k (1..16)
+  double velocity_weight_s = 0.05;  //!< seconds: key = [toe position, velocity × this]
+  std::size_t max_samples = 600;    //!< calibration samples kept (evenly thinned); bounds lookup cost
+};
+
+//! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's
+//! position and velocity relative to the chain origin in the pelvis frame (metres, m/s).
+//! Built once from the calibration window; lookup() is noexcept and allocation-free.
+class PosePrior {
+ public:
+  using Key = Eigen::Matrix<double, 6, 1>;
+  static constexpr std::size_t kMaxNeighbours = 16;
+
+  //! keys[i] -> poses[i] (pose = joint positions relative to the origin, pelvis frame, first
+  //! `joint_count` entries used). Throws std::invalid_argument on empty or mismatched input.
+  void build(const std::vector<Key>& keys, const std::vector<JointArray<Vec3>>& poses,
+             std::size_t joint_count, const PosePriorOptions& options);
+  [[nodiscard]] bool empty() const noexcept { return keys_.empty() && !linear_ready_; }
+  [[nodiscard]] std::size_t sample_count() const noexcept { return keys_.size(); }
+  //! The key of a toe at `toe` (relative to origin, pelvis frame) moving at `velocity`.
+  [[nodiscard]] Key make_key(const Vec3& toe, const Vec3& velocity) const noexcept {
+    return make_key(toe, velocity, options_.velocity_weight_s);
+  }
+  [[nodiscard]] static Key make_key(const Vec3& toe, const Vec3& velocity,
+                                    double velocity_weight_s) noexcept {
+    Key k;
+    k << toe, velocity * velocity_weight_s;
+    return k;
+  }
+  //! Writes the predicted pose (relative to the origin, pelvis frame) into `pose`.
+  void lookup(const Key& key, JointArray<Vec3>& pose) const noexcept;
+
+ private:
+  void lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcept;
+  void lookup_linear(const Key& key, JointArray<Vec3>& pose) const noexcept;
+
+  PosePriorOptions options_;
+  std::size_t joint_count_ = 0;
+  std::vector<Key> keys_;
+  std::vector<JointArray<Vec3>> poses_;
+  bool linear_ready_ = false;
+  //! Affine map: pose coordinate j = coef_[j] · [key, 1].
+  std::array<Eigen::Matrix<double, 7, 1>, 3 * kMaxChainJoints> coef_{};
+};
+
+}  // namespace legik

@@ -1,0 +1,126 @@
+#include "solver/rigid_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
+namespace legik {
+
+bool fit_rigid(const RigidTemplate& tmpl, const JointArray<Vec3>& world, RigidPose& pose) noexcept {
+  Vec3 lc = Vec3::Zero();
+  Vec3 wc = Vec3::Zero();
+  int n = 0;
+  for (std::size_t i = 0; i < tmpl.count; ++i) {
+    if (!all_finite(world[i])) continue;
+    lc += tmpl.local[i];
+    wc += world[i];
+    ++n;
+  }
+  if (n < 3) return false;
+  lc /= n;
+  wc /= n;
+  Mat3 h = Mat3::Zero();
+  for (std::size_t i = 0; i < tmpl.count; ++i) {
+    if (!all_finite(world[i])) continue;
+    h += (tmpl.local[i] - lc) * (world[i] - wc).transpose();
+  }
+  const Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vec3 s = svd.singularValues();
+  if (!(s(1) > 1e-9 * std::max(1.0, s(0)))) return false;  // collinear or NaN
+  Mat3 d = Mat3::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  pose.rotation = svd.matrixV() * d * svd.matrixU().transpose();
+  pose.translation = wc - pose.rotation * lc;
+  return true;
+}
+
+double median(std::span<double> values) {
+  if (values.empty()) return std::nan("");
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  if (values.size() % 2 == 1) return *mid;
+  const double hi = *mid;
+  const double lo = *std::max_element(values.begin(), mid);
+  return 0.5 * (lo + hi);
+}
+
+Vec3 median(std::span<const Vec3> points) {
+  Vec3 out;
+  std::vector<double> c(points.size());
+  for (int k = 0; k < 3; ++k) {
+    for (std::size_t i = 0; i < points.size(); ++i) c[i] = points[i](k);
+    out(k) = median(c);
+  }
+  return out;
+}
+
+RigidTemplate build_template(const std::vector<JointArray<Vec3>>& samples, std::size_t count) {
+  if (samples.empty()) throw std::invalid_argument("rigid template: no calibration frames");
+  if (count < 3 || count > kMaxChainJoints) {
+    throw std::invalid_argument("rigid template: needs 3.." + std::to_string(kMaxChainJoints) +
+                                " markers, has " + std::to_string(count));
+  }
+  RigidTemplate reference;
+  reference.count = count;
+  Vec3 c = Vec3::Zero();
+  for (std::size_t i = 0; i < count; ++i) c += samples.front()[i];
+  c /= static_cast<double>(count);
+  for (std::size_t i = 0; i < count; ++i) reference.local[i] = samples.front()[i] - c;
+  std::vector<std::vector<Vec3>> aligned(count);
+  for (const JointArray<Vec3>& frame : samples) {
+    RigidPose pose;
+    if (!fit_rigid(reference, frame, pose)) continue;
+    for (std::size_t i = 0; i < count; ++i) aligned[i].push_back(pose.to_local(frame[i]));
+  }
+  if (aligned.front().empty()) {
+    throw std::invalid_argument("rigid template: the cluster is degenerate (collinear markers)");
+  }
+  RigidTemplate out;
+  out.count = count;
+  for (std::size_t i = 0; i < count; ++i) out.local[i] = median(aligned[i]);
+  return out;
+}
+
+SphereFit fit_sphere(std::span<const Vec3> points, const Vec3& guess, double guess_sigma,
+                     double point_sigma) {
+  if (points.size() < 4) {
+    throw std::invalid_argument("sphere fit: needs at least 4 points, has " +
+                                std::to_string(points.size()));
+  }
+  const double prior_w = 1.0 / (guess_sigma * guess_sigma);
+  const double point_w = 1.0 / (point_sigma * point_sigma);
+  Vec3 c = guess;
+  std::vector<double> dist(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) dist[i] = (points[i] - c).norm();
+  double r = median(dist);
+  for (int iter = 0; iter < 50; ++iter) {
+    Eigen::Matrix4d jtj = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d jtr = Eigen::Vector4d::Zero();
+    for (const Vec3& p : points) {
+      const Vec3 d = c - p;
+      const double len = d.norm();
+      if (len < 1e-12) continue;
+      Eigen::Vector4d j;
+      j << d / len, -1.0;
+      jtj += point_w * j * j.transpose();
+      jtr += point_w * j * (len - r);
+    }
+    jtj.topLeftCorner<3, 3>() += prior_w * Mat3::Identity();
+    jtr.head<3>() += prior_w * (c - guess);
+    const Eigen::Vector4d step = jtj.ldlt().solve(-jtr);
+    if (!step.allFinite()) break;
+    c += step.head<3>();
+    r += step(3);
+    if (step.norm() < 1e-9) break;
+  }
+  SphereFit fit{c, r, 0.0};
+  double sq = 0.0;
+  for (const Vec3& p : points) sq += ((p - c).norm() - r) * ((p - c).norm() - r);
+  fit.rms_residual = std::sqrt(sq / static_cast<double>(points.size()));
+  return fit;
+}
+
+}  // namespace legik

@@ -1,0 +1,295 @@
+// The tracked model (three-tracker VR setting): pelvis and feet are rigid bodies fitted to their
+// marker clusters; hip and ankle centres come from calibrated offsets in those bodies; the knee
+// (the point on the knee axis where the knee marker sits) is solved between them and compared
+// with the measured knee marker.
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "solver/leg_model_impl.hpp"
+#include <Eigen/SVD>
+
+#include "solver/rigid_fit.hpp"
+
+namespace legik {
+namespace {
+
+constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
+constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
+
+class TrackedModel final : public LegModelImpl {
+ public:
+  using LegModelImpl::LegModelImpl;
+
+  [[nodiscard]] MarkerNeeds needs() const noexcept override { return MarkerNeeds::Tracked; }
+
+  void setup(std::span<const std::string> labels) override {
+    stream_ = resolve_marker_set(set_, labels, MarkerNeeds::Tracked);
+    for (Side side : kSides) {
+      Leg& leg = legs_[index(side)];
+      leg.solver = make_solver(config_.algorithm, config_.solver);
+      leg.chain.name = std::string(to_string(side));
+      leg.chain.joint_count = 3;
+      leg.chain.kinds[1] = JointKind::Ball;
+      LegLayout& layout = layouts_[index(side)];
+      layout = {};
+      layout.joint_names = {"hip", "knee_marker", "ankle"};
+      layout.segment_lengths = {0.0, 0.0};
+      layout.point_names = {"knee_marker", "knee"};
+      layout.point_markers = {set_.legs[index(side)].knee, ""};
+    }
+  }
+
+  [[nodiscard]] std::vector<std::size_t> calibration_markers(
+      const ResolvedMarkerSet& r) const override {
+    std::vector<std::size_t> out = r.pelvis;
+    for (const ResolvedLeg& leg : r.legs) {
+      out.insert(out.end(), leg.foot.begin(), leg.foot.end());
+      out.push_back(leg.knee);
+    }
+    return out;
+  }
+
+  void calibrate(const Trial& trial, const ResolvedMarkerSet& r,
+                 const WindowFrames& window) override {
+    if (r.pelvis.size() != stream_.pelvis.size()) {
+      throw std::invalid_argument("tracked model: the calibration trial has " +
+                                  std::to_string(r.pelvis.size()) + " pelvis markers, the stream " +
+                                  std::to_string(stream_.pelvis.size()));
+    }
+    pelvis_ = cluster_template(trial, r.pelvis, window);
+    for (Side side : kSides) {
+      Leg& leg = legs_[index(side)];
+      leg.foot = cluster_template(trial, r.legs[index(side)].foot, window);
+      calibrate_leg(trial, r, window, side);
+      layouts_[index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1]};
+    }
+  }
+
+  void solve(std::span<const Marker> frame, FrameResult& out) noexcept override {
+    JointArray<Vec3> pts;
+    gather(frame, stream_.pelvis, pts);
+    RigidPose pelvis;
+    const bool have_pelvis = fit_rigid(pelvis_, pts, pelvis);
+    for (Side side : kSides) {
+      Leg& leg = legs_[index(side)];
+      LegResult& res = out.legs[index(side)];
+      res.measured[0] = marker_at(frame, stream_.legs[index(side)].knee);
+      res.measured[1] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      gather(frame, stream_.legs[index(side)].foot, pts);
+      RigidPose foot;
+      if (!have_pelvis || !fit_rigid(leg.foot, pts, foot)) {
+        mark_invalid(res, 3, 2);
+        continue;
+      }
+      ChainTargets& t = leg.targets;
+      t.root = pelvis.to_world(leg.hip_local);
+      t.tip = foot.to_world(leg.ankle_local);
+      t.frame = pelvis.rotation * leg.chain_frame_local;
+      t.has_pole = true;
+      t.pole = pole_direction(leg, pelvis, foot);
+      seed_from_pole(leg);
+      t.observed[0] = t.root;
+      t.observed[2] = t.tip;
+      t.weight.fill(0.0);
+      t.weight[0] = t.weight[2] = 1.0;
+      leg.solver->solve(leg.chain, t, leg.result);
+      leg.copy_to(res);
+      res.point_count = 2;
+      res.estimated[0] = leg.result.joints[1];
+      res.estimated[1] = knee_centre(leg, side);
+      if (res.status == SolveStatus::InvalidInput) mark_invalid(res, 3, 2);
+    }
+  }
+
+  void reset() noexcept override {
+    for (Leg& leg : legs_) {
+      if (leg.solver) leg.solver->reset();
+    }
+  }
+
+ private:
+  struct Leg : LegSolve {
+    RigidTemplate foot;
+    Vec3 hip_local = Vec3::Zero();     //!< pelvis template frame
+    Vec3 ankle_local = Vec3::Zero();   //!< foot template frame
+    Vec3 bend_in_foot = Vec3::UnitX(); //!< unit knee bend direction, foot frame
+    Vec3 bend_in_pelvis = Vec3::UnitX();
+    Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
+  };
+
+  static void gather(std::span<const Marker> frame, const std::vector<std::size_t>& idx,
+                     JointArray<Vec3>& out) noexcept {
+    for (std::size_t i = 0; i < idx.size() && i < out.size(); ++i) out[i] = marker_at(frame, idx[i]);
+  }
+
+  static RigidTemplate cluster_template(const Trial& trial, const std::vector<std::size_t>& idx,
+                                        const WindowFrames& window) {
+    std::vector<JointArray<Vec3>> samples;
+    for (std::size_t f : window.frames) {
+      JointArray<Vec3> p;
+      gather(trial.frame(f), idx, p);
+      samples.push_back(p);
+    }
+    return build_template(samples, idx.size());
+  }
+
+  //! The Bell/Davis regression hip centre of one frame (world): from the mid-ASIS point, 36 %
+  //! of the inter-ASIS width lateral, 19 % posterior, 30 % inferior.
+  Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, Side side,
+                      Mat3& axes) const {
+    const Vec3 la = marker_at(frame, r.pelvis[0]);
+    const Vec3 ra = marker_at(frame, r.pelvis[1]);
+    Vec3 back = Vec3::Zero();
+    for (std::size_t i = 2; i < r.pelvis.size(); ++i) back += marker_at(frame, r.pelvis[i]);
+    back /= static_cast<double>(r.pelvis.size() - 2);
+    const Vec3 mid = 0.5 * (la + ra);
+    const double width = (ra - la).norm();
+    const Vec3 lateral = (ra - la).normalized();
+    Vec3 forward = mid - back;
+    forward = (forward - forward.dot(lateral) * lateral).normalized();
+    const Vec3 up = lateral.cross(forward);
+    axes.col(0) = lateral;
+    axes.col(1) = forward;
+    axes.col(2) = up;
+    const double sign = side == Side::Left ? -1.0 : 1.0;
+    return mid + width * (sign * 0.36 * lateral - 0.19 * forward - 0.30 * up);
+  }
+
+  void calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
+                     Side side);
+  Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
+  Vec3 knee_centre(const Leg& leg, Side side) const noexcept;
+  static void seed_from_pole(Leg& leg) noexcept;
+
+  ResolvedMarkerSet stream_;
+  RigidTemplate pelvis_;
+  std::array<Leg, 2> legs_;
+};
+
+void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
+                                 const WindowFrames& window, Side side) {
+  if (r.pelvis.size() < 3 || r.pelvis[0] != find_label(trial.labels, set_.pelvis[0]) ||
+      r.pelvis[1] != find_label(trial.labels, set_.pelvis[1])) {
+    throw std::invalid_argument("tracked model: the pelvis cluster needs both front markers (" +
+                                set_.pelvis[0] + ", " + set_.pelvis[1] + ") and a back marker");
+  }
+  Leg& leg = legs_[index(side)];
+  const ResolvedLeg& idx = r.legs[index(side)];
+  std::vector<Vec3> knee_in_pelvis, knee_in_foot, hip_guess, ankle_guess, pelvis_axes_cols[3];
+  std::vector<RigidPose> pelvis_poses, foot_poses;
+  std::vector<Vec3> knees;
+  for (std::size_t f : window.frames) {
+    const std::span<const Marker> frame = trial.frame(f);
+    JointArray<Vec3> pts;
+    RigidPose pelvis, foot;
+    gather(frame, r.pelvis, pts);
+    if (!fit_rigid(pelvis_, pts, pelvis)) continue;
+    gather(frame, idx.foot, pts);
+    if (!fit_rigid(leg.foot, pts, foot)) continue;
+    const Vec3 knee = marker_at(frame, idx.knee);
+    Mat3 axes;
+    hip_guess.push_back(pelvis.to_local(regression_hip(frame, r, side, axes)));
+    for (int c = 0; c < 3; ++c) pelvis_axes_cols[c].push_back(pelvis.rotation.transpose() * axes.col(c));
+    ankle_guess.push_back(foot.to_local(marker_at(frame, idx.foot[2])));
+    knee_in_pelvis.push_back(pelvis.to_local(knee));
+    knee_in_foot.push_back(foot.to_local(knee));
+    pelvis_poses.push_back(pelvis);
+    foot_poses.push_back(foot);
+    knees.push_back(knee);
+  }
+  if (knees.size() < 10) {
+    throw std::invalid_argument("tracked model: too few calibration frames with fitted pelvis "
+                                "and foot for the " + std::string(to_string(side)) + " leg");
+  }
+  const SphereFit hip = fit_sphere(knee_in_pelvis, median(hip_guess), kHipGuessSigma);
+  const SphereFit ankle = fit_sphere(knee_in_foot, median(ankle_guess), kAnkleGuessSigma);
+  leg.hip_local = hip.centre;
+  leg.ankle_local = ankle.centre;
+  leg.chain.lengths[0] = hip.radius;
+  leg.chain.lengths[1] = ankle.radius;
+  leg.chain.validate();
+  Mat3 axes;
+  for (int c = 0; c < 3; ++c) axes.col(c) = median(pelvis_axes_cols[c]);
+  // Re-orthonormalise the median axes into a rotation (chain frame in the pelvis template).
+  const Eigen::JacobiSVD<Mat3> svd(axes, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  leg.chain_frame_local = svd.matrixU() * svd.matrixV().transpose();
+  // Bend direction: the knee's offset from the hip-ankle line, in the foot and pelvis frames.
+  Vec3 in_foot = Vec3::Zero();
+  Vec3 in_pelvis = Vec3::Zero();
+  for (std::size_t i = 0; i < knees.size(); ++i) {
+    const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
+    const Vec3 a = foot_poses[i].to_world(leg.ankle_local);
+    const Vec3 u = (a - h).normalized();
+    Vec3 d = knees[i] - h;
+    d -= d.dot(u) * u;
+    if (!(d.norm() > 1e-4)) continue;
+    d.normalize();
+    in_foot += foot_poses[i].rotation.transpose() * d;
+    in_pelvis += pelvis_poses[i].rotation.transpose() * d;
+  }
+  leg.bend_in_foot = in_foot.normalized();
+  leg.bend_in_pelvis = in_pelvis.normalized();
+}
+
+Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
+                                  const RigidPose& foot) const noexcept {
+  const Vec3 f = foot.rotation * leg.bend_in_foot;
+  const Vec3 p = pelvis.rotation * leg.bend_in_pelvis;
+  switch (config_.tracked.pole) {
+    case PoleSource::Foot: return f;
+    case PoleSource::Pelvis: return p;
+    case PoleSource::Both: return f + p;
+  }
+  return f;
+}
+
+//! Seeds the iterative solvers with the knee on the hip-ankle circle toward the pole (the
+//! iterative solvers do not read the pole themselves).
+void TrackedModel::seed_from_pole(Leg& leg) noexcept {
+  ChainTargets& t = leg.targets;
+  const Vec3 axis = t.tip - t.root;
+  const double d = axis.norm();
+  const double l1 = leg.chain.lengths[0];
+  const double l2 = leg.chain.lengths[1];
+  if (!(d > 1e-9)) {
+    t.has_seed = false;
+    return;
+  }
+  const Vec3 u = axis / d;
+  Vec3 bend = t.pole - t.pole.dot(u) * u;
+  if (!(bend.norm() > 1e-9)) {
+    t.has_seed = false;
+    return;
+  }
+  bend.normalize();
+  const double a = std::clamp((l1 * l1 - l2 * l2 + d * d) / (2.0 * d), -l1, l1);
+  const double r = std::sqrt(std::max(l1 * l1 - a * a, 0.0));
+  t.seed[0] = t.root;
+  t.seed[1] = t.root + a * u + std::max(r, 0.01) * bend;
+  t.seed[2] = t.tip;
+  t.has_seed = true;
+}
+
+Vec3 TrackedModel::knee_centre(const Leg& leg, Side side) const noexcept {
+  const Vec3& h = leg.result.joints[0];
+  const Vec3& k = leg.result.joints[1];
+  const Vec3& a = leg.result.joints[2];
+  Vec3 axis = (h - k).cross(a - k);  // points to the subject's left for a knee bent forward
+  const double n = axis.norm();
+  if (!(n > 1e-9) || config_.tracked.knee_marker_offset == 0.0) return k;
+  axis /= n;
+  // Medial is toward the subject's right for the left leg and toward the left for the right.
+  const double sign = side == Side::Left ? -1.0 : 1.0;
+  return k + sign * config_.tracked.knee_marker_offset * axis;
+}
+
+}  // namespace
+
+std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config, MarkerSet set,
+                                                 std::string description) {
+  return std::make_unique<TrackedModel>(config, std::move(set), std::move(description));
+}
+
+}  // namespace legik

@@ -1,0 +1,37 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "protocol/trial.hpp"
+#include "solver/leg_model.hpp"
+#include "solver/metrics.hpp"
+
+namespace legik {
+
+struct TrialRunOptions {
+  CalibrationWindow window{};
+  //! Calibrate from this trial instead (e.g. a static or separate calibration trial); every frame
+  //! of the solved trial is then evaluated. Not owned; may be null.
+  const Trial* calibration_trial = nullptr;
+  bool keep_frames = true;  //!< false: metrics only (frames stays empty)
+};
+
+//! One model × variant × algorithm over a whole trial.
+struct TrialRun {
+  LegModelConfig config;
+  std::string marker_set;            //!< which set was used and why
+  CalibrationSummary calibration;
+  std::array<LegLayout, 2> layouts;
+  std::vector<FrameResult> frames;   //!< one per trial frame (when keep_frames)
+  TrialMetrics metrics;              //!< frames after the calibration window only
+};
+
+//! Builds a LegTracker for `trial`'s labels, calibrates it (window of `trial`, or
+//! options.calibration_trial), solves every frame and computes the metrics on the frames after
+//! the calibration window (all frames with a separate calibration trial). Throws
+//! std::invalid_argument on bad config or unusable calibration data.
+[[nodiscard]] TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
+                                 const TrialRunOptions& options = {});
+
+}  // namespace legik
