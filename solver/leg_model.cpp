@@ -127,7 +127,7 @@ WindowFrames select_calibration_frames(const Trial& trial, std::span<const std::
 LegTracker::LegTracker(const LegModelConfig& config, std::span<const std::string> labels) {
   const MarkerNeeds needs =
       config.model == LegModelKind::Thesis ? MarkerNeeds::Chain : MarkerNeeds::Tracked;
-  MarkerSet set;
+  LegMarkerSet set;
   std::string description;
   if (config.explicit_set) {
     set = *config.explicit_set;
@@ -153,7 +153,7 @@ LegTracker& LegTracker::operator=(LegTracker&&) noexcept = default;
 const std::string& LegTracker::marker_set_description() const noexcept {
   return impl_->description_;
 }
-const MarkerSet& LegTracker::marker_set() const noexcept { return impl_->set_; }
+const LegMarkerSet& LegTracker::marker_set() const noexcept { return impl_->set_; }
 const LegModelConfig& LegTracker::config() const noexcept { return impl_->config_; }
 bool LegTracker::calibrated() const noexcept { return impl_->calibrated_; }
 const std::array<LegLayout, 2>& LegTracker::layouts() const noexcept { return impl_->layouts_; }

@@ -69,7 +69,7 @@ struct LegModelConfig {
   std::string algorithm = "fabrik";   //!< any name make_solver() accepts
   SolverOptions solver{};
   std::string marker_set = "auto";    //!< a preset name or "auto"; ignored with explicit_set
-  std::optional<MarkerSet> explicit_set;
+  std::optional<LegMarkerSet> explicit_set;
   //! Constrained variant: per leg, one limit per chain joint; empty = thesis_table2_limits().
   std::array<std::vector<JointLimit>, 2> limits;
   PosePriorOptions prior{};
@@ -99,7 +99,7 @@ class LegTracker {
 
   //! Which marker set is used and why (auto-detection says which preset it picked).
   [[nodiscard]] const std::string& marker_set_description() const noexcept;
-  [[nodiscard]] const MarkerSet& marker_set() const noexcept;
+  [[nodiscard]] const LegMarkerSet& marker_set() const noexcept;
   [[nodiscard]] const LegModelConfig& config() const noexcept;
 
   //! Calibrates lengths, offsets and the pose prior from `trial` (this stream's recording or a

@@ -16,7 +16,7 @@ namespace legik {
 
 class LegModelImpl {
  public:
-  LegModelImpl(const LegModelConfig& config, MarkerSet set, std::string description)
+  LegModelImpl(const LegModelConfig& config, LegMarkerSet set, std::string description)
       : config_(config), set_(std::move(set)), description_(std::move(description)) {}
   virtual ~LegModelImpl() = default;
   LegModelImpl(const LegModelImpl&) = delete;
@@ -34,7 +34,7 @@ class LegModelImpl {
   virtual void reset() noexcept = 0;
 
   LegModelConfig config_;
-  MarkerSet set_;
+  LegMarkerSet set_;
   std::string description_;
   std::array<LegLayout, 2> layouts_;
   bool calibrated_ = false;
@@ -42,10 +42,10 @@ class LegModelImpl {
 };
 
 [[nodiscard]] std::unique_ptr<LegModelImpl> make_thesis_model(const LegModelConfig& config,
-                                                              MarkerSet set,
+                                                              LegMarkerSet set,
                                                               std::string description);
 [[nodiscard]] std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config,
-                                                               MarkerSet set,
+                                                               LegMarkerSet set,
                                                                std::string description);
 
 //! The marker at `index` of `frame` as a vector; NaN when absent or out of range.

@@ -9,8 +9,8 @@ namespace legik {
 namespace {
 
 //! Replaces every "{s}" in `pattern` with the side letter ("L" / "R").
-std::string for_side(std::string_view pattern, Side side) {
-  const std::string_view letter = side == Side::Left ? "L" : "R";
+std::string for_side(std::string_view pattern, LegSide side) {
+  const std::string_view letter = side == LegSide::Left ? "L" : "R";
   std::string out;
   for (std::size_t i = 0; i < pattern.size(); ++i) {
     if (pattern.substr(i, 3) == "{s}") {
@@ -23,7 +23,7 @@ std::string for_side(std::string_view pattern, Side side) {
   return out;
 }
 
-std::vector<std::string> for_side(const std::vector<std::string_view>& patterns, Side side) {
+std::vector<std::string> for_side(const std::vector<std::string_view>& patterns, LegSide side) {
   std::vector<std::string> out;
   for (std::string_view p : patterns) out.push_back(for_side(p, side));
   return out;
@@ -38,12 +38,12 @@ struct PresetPattern {
   std::string_view knee;
 };
 
-MarkerSet make_preset(const PresetPattern& p) {
-  MarkerSet set;
+LegMarkerSet make_preset(const PresetPattern& p) {
+  LegMarkerSet set;
   set.name = std::string(p.name);
   for (std::string_view l : p.pelvis) set.pelvis.emplace_back(l);
-  for (Side side : kSides) {
-    LegMarkerNames& leg = set.legs[index(side)];
+  for (LegSide side : kLegSides) {
+    LegMarkerNames& leg = set.legs[leg_index(side)];
     leg.chain = for_side(p.chain, side);
     leg.roles.assign(p.roles.begin(), p.roles.end());
     leg.foot = for_side(p.foot, side);
@@ -52,7 +52,7 @@ MarkerSet make_preset(const PresetPattern& p) {
   return set;
 }
 
-std::vector<MarkerSet> build_presets() {
+std::vector<LegMarkerSet> build_presets() {
   const std::vector<std::string_view> four{"origin", "knee", "heel", "toe"};
   const std::vector<std::string_view> five{"root", "origin", "knee", "heel", "toe"};
   const std::vector<PresetPattern> patterns{
@@ -75,7 +75,7 @@ std::vector<MarkerSet> build_presets() {
       {"opensim", {"LASI", "RASI", "LPSI", "RPSI"}, {"{s}ASI", "{s}LFC", "{s}CAL", "{s}MT2"}, four,
        {"{s}CAL", "{s}MT2", "{s}LMAL"}, "{s}LFC"},
   };
-  std::vector<MarkerSet> out;
+  std::vector<LegMarkerSet> out;
   for (const PresetPattern& p : patterns) out.push_back(make_preset(p));
   return out;
 }
@@ -116,7 +116,7 @@ bool is_index(std::string_view s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
-std::string missing_needed(const MarkerSet& set, std::span<const std::string> labels,
+std::string missing_needed(const LegMarkerSet& set, std::span<const std::string> labels,
                            MarkerNeeds needs) {
   for (const LegMarkerNames& leg : set.legs) {
     for (const std::string& l : leg.chain) {
@@ -141,14 +141,14 @@ std::string missing_needed(const MarkerSet& set, std::span<const std::string> la
 
 }  // namespace
 
-const std::vector<MarkerSet>& marker_set_presets() {
-  static const std::vector<MarkerSet> presets = build_presets();
+const std::vector<LegMarkerSet>& marker_set_presets() {
+  static const std::vector<LegMarkerSet> presets = build_presets();
   return presets;
 }
 
-const MarkerSet& marker_set_preset(std::string_view name) {
+const LegMarkerSet& marker_set_preset(std::string_view name) {
   std::string names;
-  for (const MarkerSet& s : marker_set_presets()) {
+  for (const LegMarkerSet& s : marker_set_presets()) {
     if (s.name == name) return s;
     names += (names.empty() ? "" : ", ") + s.name;
   }
@@ -156,14 +156,14 @@ const MarkerSet& marker_set_preset(std::string_view name) {
                               ")");
 }
 
-MarkerSet explicit_marker_set(std::string_view left_spec, std::string_view right_spec) {
-  MarkerSet set;
+LegMarkerSet explicit_marker_set(std::string_view left_spec, std::string_view right_spec) {
+  LegMarkerSet set;
   set.name = "explicit";
   const std::array<std::string_view, 2> specs{left_spec, right_spec};
-  for (Side side : kSides) {
-    std::vector<std::string> chain = split_spec(specs[index(side)]);
+  for (LegSide side : kLegSides) {
+    std::vector<std::string> chain = split_spec(specs[leg_index(side)]);
     const std::string who = "explicit " + std::string(to_string(side)) + " chain '" +
-                            std::string(specs[index(side)]) + "': ";
+                            std::string(specs[leg_index(side)]) + "': ";
     if (chain.size() < 3 || chain.size() > 8) {
       throw std::invalid_argument(who + "needs 3..8 labels or indices, has " +
                                   std::to_string(chain.size()));
@@ -171,7 +171,7 @@ MarkerSet explicit_marker_set(std::string_view left_spec, std::string_view right
     for (const std::string& t : chain) {
       if (t.empty()) throw std::invalid_argument(who + "has an empty entry");
     }
-    LegMarkerNames& leg = set.legs[index(side)];
+    LegMarkerNames& leg = set.legs[leg_index(side)];
     leg.roles = roles_for(chain.size());
     leg.chain = std::move(chain);
   }
@@ -207,7 +207,7 @@ std::size_t find_label(std::span<const std::string> labels, std::string_view lab
 
 DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerNeeds needs) {
   std::string tried;
-  for (const MarkerSet& set : marker_set_presets()) {
+  for (const LegMarkerSet& set : marker_set_presets()) {
     const std::string missing = missing_needed(set, labels, needs);
     if (missing.empty()) {
       std::string reason = "marker set '" + set.name + "' detected: chain " +
@@ -223,7 +223,7 @@ DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerN
                               "); give explicit chains");
 }
 
-ResolvedMarkerSet resolve_marker_set(const MarkerSet& set, std::span<const std::string> labels,
+ResolvedMarkerSet resolve_marker_set(const LegMarkerSet& set, std::span<const std::string> labels,
                                      MarkerNeeds needs) {
   const std::string missing = missing_needed(set, labels, needs);
   if (!missing.empty()) {
@@ -236,9 +236,9 @@ ResolvedMarkerSet resolve_marker_set(const MarkerSet& set, std::span<const std::
     const std::size_t i = find_label(labels, l);
     if (i != kNoMarker) out.pelvis.push_back(i);
   }
-  for (Side side : kSides) {
-    const LegMarkerNames& names = set.legs[index(side)];
-    ResolvedLeg& leg = out.legs[index(side)];
+  for (LegSide side : kLegSides) {
+    const LegMarkerNames& names = set.legs[leg_index(side)];
+    ResolvedLeg& leg = out.legs[leg_index(side)];
     for (const std::string& l : names.chain) leg.chain.push_back(find_label(labels, l));
     for (const std::string& l : names.foot) leg.foot.push_back(find_label(labels, l));
     if (!names.knee.empty()) leg.knee = find_label(labels, names.knee);

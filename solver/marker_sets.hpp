@@ -11,11 +11,11 @@
 namespace legik {
 
 //! Which leg: index into every per-leg array.
-enum class Side { Left = 0, Right = 1 };
-inline constexpr std::array<Side, 2> kSides{Side::Left, Side::Right};
-[[nodiscard]] constexpr std::size_t index(Side s) noexcept { return static_cast<std::size_t>(s); }
-[[nodiscard]] constexpr std::string_view to_string(Side s) noexcept {
-  return s == Side::Left ? "left" : "right";
+enum class LegSide { Left = 0, Right = 1 };
+inline constexpr std::array<LegSide, 2> kLegSides{LegSide::Left, LegSide::Right};
+[[nodiscard]] constexpr std::size_t leg_index(LegSide s) noexcept { return static_cast<std::size_t>(s); }
+[[nodiscard]] constexpr std::string_view to_string(LegSide s) noexcept {
+  return s == LegSide::Left ? "left" : "right";
 }
 
 //! The labels one leg uses. `chain` runs root -> tip (the thesis chain: origin, knee, heel, toe
@@ -33,7 +33,7 @@ struct LegMarkerNames {
 //! A marker-set preset or an explicit set. `pelvis` lists the pelvis cluster (e.g. LASI RASI LPSI
 //! RPSI SACR); absent entries are dropped at resolution, at least 3 must remain for the tracked
 //! model.
-struct MarkerSet {
+struct LegMarkerSet {
   std::string name;
   std::vector<std::string> pelvis;
   std::array<LegMarkerNames, 2> legs;
@@ -41,16 +41,16 @@ struct MarkerSet {
 
 //! The built-in presets, in auto-detection order: "plug-in-gait", "optitrack", "rizzoli",
 //! "rizzoli-asis", "rizzoli-psis", "codamotion", "opensim".
-[[nodiscard]] const std::vector<MarkerSet>& marker_set_presets();
+[[nodiscard]] const std::vector<LegMarkerSet>& marker_set_presets();
 //! The preset with this name; throws std::invalid_argument listing the valid names.
-[[nodiscard]] const MarkerSet& marker_set_preset(std::string_view name);
+[[nodiscard]] const LegMarkerSet& marker_set_preset(std::string_view name);
 
 //! An explicit set from two chain specs (labels or 0-based indices separated by ';' or ',', e.g.
 //! "LASI;LKNE;LHEE;LTOE" or "19;24;27;28"). Roles: last = "toe", first = "origin"; with 4+
 //! entries the two before the toe are "knee" and "heel", with 5 the first is "root".
 //! No foot cluster, no pelvis cluster (thesis model only). Throws std::invalid_argument naming
 //! the bad spec.
-[[nodiscard]] MarkerSet explicit_marker_set(std::string_view left_spec, std::string_view right_spec);
+[[nodiscard]] LegMarkerSet explicit_marker_set(std::string_view left_spec, std::string_view right_spec);
 
 //! Label comparison key: the text after the last ':' (subject prefix), lowercased, with '.',
 //! '_', '-' and ' ' removed ("Subject:L.ASIS" -> "lasis").
@@ -63,7 +63,7 @@ enum class MarkerNeeds {
 };
 
 struct DetectedMarkerSet {
-  MarkerSet set;
+  LegMarkerSet set;
   std::string reason;  //!< human-readable: which preset and why (for the CLI and logs)
 };
 
@@ -92,7 +92,7 @@ struct ResolvedMarkerSet {
 
 //! Resolves what `needs` requires; throws std::invalid_argument naming the set, the leg and the
 //! missing label (or the out-of-range index).
-[[nodiscard]] ResolvedMarkerSet resolve_marker_set(const MarkerSet& set,
+[[nodiscard]] ResolvedMarkerSet resolve_marker_set(const LegMarkerSet& set,
                                                    std::span<const std::string> labels,
                                                    MarkerNeeds needs);
 

@@ -108,9 +108,9 @@ TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
   m.frames_evaluated = frames.size() - m.first_evaluated_frame;
   std::array<std::vector<PointSamples>, 2> samples;
   std::vector<double> iterations, leg_us, frame_us;
-  for (Side side : kSides) {
-    const LegLayout& layout = layouts[index(side)];
-    samples[index(side)].resize(layout.point_names.size());
+  for (LegSide side : kLegSides) {
+    const LegLayout& layout = layouts[leg_index(side)];
+    samples[leg_index(side)].resize(layout.point_names.size());
     for (std::size_t j = 0; j + 1 < layout.joint_names.size(); ++j) {
       m.segments.push_back({std::string(to_string(side)) + "." + layout.joint_names[j] + "-" +
                                 layout.joint_names[j + 1],
@@ -120,9 +120,9 @@ TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
   for (std::size_t f = m.first_evaluated_frame; f < frames.size(); ++f) {
     frame_us.push_back(frames[f].solve_us);
     std::size_t segment = 0;
-    for (Side side : kSides) {
-      const LegResult& leg = frames[f].legs[index(side)];
-      const LegLayout& layout = layouts[index(side)];
+    for (LegSide side : kLegSides) {
+      const LegResult& leg = frames[f].legs[leg_index(side)];
+      const LegLayout& layout = layouts[leg_index(side)];
       ++m.leg_solves;
       if (leg.status == SolveStatus::InvalidInput) {
         ++m.legs_invalid;
@@ -142,7 +142,7 @@ TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
       for (std::size_t p = 0; p < leg.point_count && p < layout.point_names.size(); ++p) {
         if (!all_finite(leg.measured[p]) || !all_finite(leg.estimated[p])) continue;
         const Vec3 d = leg.estimated[p] - leg.measured[p];
-        PointSamples& ps = samples[index(side)][p];
+        PointSamples& ps = samples[leg_index(side)][p];
         ps.magnitude.push_back(d.norm());
         ps.x.push_back(std::abs(d.x()));
         ps.y.push_back(std::abs(d.y()));
@@ -150,10 +150,10 @@ TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
       }
     }
   }
-  for (Side side : kSides) {
-    const LegLayout& layout = layouts[index(side)];
+  for (LegSide side : kLegSides) {
+    const LegLayout& layout = layouts[leg_index(side)];
     for (std::size_t p = 0; p < layout.point_names.size(); ++p) {
-      PointSamples& ps = samples[index(side)][p];
+      PointSamples& ps = samples[leg_index(side)][p];
       m.points.push_back({std::string(to_string(side)) + "." + layout.point_names[p],
                           p < layout.point_markers.size() ? layout.point_markers[p] : "",
                           compute_stats(ps.magnitude), compute_stats(ps.x), compute_stats(ps.y),

@@ -24,6 +24,7 @@ struct PosePriorOptions {
   std::size_t neighbours = 4;       //!< k (1..16)
   double velocity_weight_s = 0.05;  //!< seconds: key = [toe position, velocity × this]
   std::size_t max_samples = 600;    //!< calibration samples kept (evenly thinned); bounds lookup cost
+  bool mirror_other_leg = true;     //!< add the other leg's samples mirrored about the sagittal plane
 };
 
 //! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's

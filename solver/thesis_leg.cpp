@@ -24,8 +24,8 @@ class ThesisModel final : public LegModelImpl {
                                   std::to_string(n) + " and " +
                                   std::to_string(stream_.legs[1].chain.size()));
     }
-    for (Side side : kSides) {
-      Leg& leg = legs_[index(side)];
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
       leg.solver = make_solver(config_.algorithm, config_.solver);
       leg.chain.name = std::string(to_string(side));
       leg.chain.joint_count = n;
@@ -46,53 +46,46 @@ class ThesisModel final : public LegModelImpl {
     calibrate_up(trial, r, window);
     rate_ = trial.rate > 0.0 ? trial.rate : 100.0;
     const std::size_t n = legs_[0].chain.joint_count;
-    for (Side side : kSides) {
-      Leg& leg = legs_[index(side)];
-      leg.rest_samples.clear();
-      std::vector<JointArray<Vec3>> poses;  // chain joints relative to the root, pelvis frame
-      std::vector<PosePrior::Key> keys;
-      std::vector<double> lengths[kMaxChainJoints];
-      bool have_prev = false;
-      std::size_t prev_frame = 0;
-      Vec3 prev_toe = Vec3::Zero();
-      for (std::size_t f : window.frames) {
-        JointArray<Vec3> p;
-        Mat3 frame;
-        if (!chain_points(trial.frame(f), r, side, p, frame)) continue;
-        JointArray<Vec3> local{};
-        for (std::size_t j = 0; j < n; ++j) local[j] = frame.transpose() * (p[j] - p[0]);
-        for (std::size_t j = 0; j + 1 < n; ++j) lengths[j].push_back((p[j + 1] - p[j]).norm());
-        const Vec3 toe = local[n - 1];
-        if (have_prev && prev_frame + 1 == f) {
-          keys.push_back(
-              PosePrior::make_key(toe, (toe - prev_toe) * rate_, config_.prior.velocity_weight_s));
-          poses.push_back(local);
-        }
-        have_prev = true;
-        prev_frame = f;
-        prev_toe = toe;
-        leg.rest_samples.push_back(local);
-      }
-      if (leg.rest_samples.size() < 3 || poses.empty()) {
+    std::array<Samples, 2> samples;
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      Samples& sm = samples[leg_index(side)];
+      collect(trial, r, window, side, sm);
+      if (sm.rest.size() < 3 || sm.poses.empty()) {
         throw std::invalid_argument("thesis model: too few usable calibration frames for the " +
                                     std::string(to_string(side)) + " leg");
       }
-      for (std::size_t j = 0; j + 1 < n; ++j) leg.chain.lengths[j] = median(lengths[j]);
+      for (std::size_t j = 0; j + 1 < n; ++j) leg.chain.lengths[j] = median(sm.lengths[j]);
       leg.chain.validate();
       for (std::size_t j = 0; j < n; ++j) {
         std::vector<Vec3> pts;
-        for (const auto& s : leg.rest_samples) pts.push_back(s[j]);
+        for (const auto& pose : sm.rest) pts.push_back(pose[j]);
         leg.rest[j] = median(pts);
       }
-      leg.rest_samples.clear();
-      if (config_.variant == ThesisVariant::Prior) {
-        PosePriorOptions opts = config_.prior;
-        leg.prior.build(keys, poses, n, opts);
-        prior_samples_ = leg.prior.sample_count();
-      }
-      layouts_[index(side)].segment_lengths.assign(leg.chain.lengths.begin(),
+      layouts_[leg_index(side)].segment_lengths.assign(leg.chain.lengths.begin(),
                                                    leg.chain.lengths.begin() +
                                                        static_cast<std::ptrdiff_t>(n - 1));
+    }
+    if (config_.variant != ThesisVariant::Prior) return;
+    for (LegSide side : kLegSides) {
+      std::vector<PosePrior::Key> keys = samples[leg_index(side)].keys;
+      std::vector<JointArray<Vec3>> poses = samples[leg_index(side)].poses;
+      if (config_.prior.mirror_other_leg) {
+        // The other leg walks the same pattern half a cycle later: mirrored about the pelvis's
+        // sagittal plane it doubles the poses the window shows.
+        const Samples& other = samples[1 - leg_index(side)];
+        for (std::size_t i = 0; i < other.keys.size(); ++i) {
+          PosePrior::Key k = other.keys[i];
+          k(0) = -k(0);
+          k(3) = -k(3);
+          JointArray<Vec3> pose = other.poses[i];
+          for (std::size_t j = 0; j < n; ++j) pose[j].x() = -pose[j].x();
+          keys.push_back(k);
+          poses.push_back(pose);
+        }
+      }
+      legs_[leg_index(side)].prior.build(keys, poses, n, config_.prior);
+      prior_samples_ = legs_[leg_index(side)].prior.sample_count();
     }
   }
 
@@ -102,10 +95,10 @@ class ThesisModel final : public LegModelImpl {
     const Vec3 right = marker_at(frame, stream_.legs[1].chain[0]);
     Mat3 pelvis;
     const bool have_frame = pelvis_frame(left, right, up_, pelvis);
-    for (Side side : kSides) {
-      Leg& leg = legs_[index(side)];
-      LegResult& res = out.legs[index(side)];
-      const std::vector<std::size_t>& idx = stream_.legs[index(side)].chain;
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      LegResult& res = out.legs[leg_index(side)];
+      const std::vector<std::size_t>& idx = stream_.legs[leg_index(side)].chain;
       for (std::size_t j = 1; j + 1 < n; ++j) res.measured[j - 1] = marker_at(frame, idx[j]);
       const Vec3 root = config_.variant == ThesisVariant::Sacrum ? Vec3(0.5 * (left + right))
                                                                  : marker_at(frame, idx[0]);
@@ -144,16 +137,49 @@ class ThesisModel final : public LegModelImpl {
  private:
   struct Leg : LegSolve {
     JointArray<Vec3> rest{};  //!< calibration pose relative to the root, pelvis frame
-    std::vector<JointArray<Vec3>> rest_samples;
     PosePrior prior;
     JointArray<Vec3> prior_pose{};
     bool has_prev = false;
     Vec3 prev_toe = Vec3::Zero();
   };
 
-  void apply_limits(Side side, Chain& chain) const {
+  //! Calibration samples of one leg: poses relative to the root in the pelvis frame.
+  struct Samples {
+    std::vector<JointArray<Vec3>> rest;   //!< every usable window frame
+    std::vector<PosePrior::Key> keys;     //!< frames whose predecessor is usable (velocity)
+    std::vector<JointArray<Vec3>> poses;  //!< pose of each key
+    std::array<std::vector<double>, kMaxChainJoints> lengths;
+  };
+
+  void collect(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
+               LegSide side, Samples& out) const {
+    const std::size_t n = legs_[0].chain.joint_count;
+    bool have_prev = false;
+    std::size_t prev_frame = 0;
+    Vec3 prev_toe = Vec3::Zero();
+    for (std::size_t f : window.frames) {
+      JointArray<Vec3> p;
+      Mat3 frame;
+      if (!chain_points(trial.frame(f), r, side, p, frame)) continue;
+      JointArray<Vec3> local{};
+      for (std::size_t j = 0; j < n; ++j) local[j] = frame.transpose() * (p[j] - p[0]);
+      for (std::size_t j = 0; j + 1 < n; ++j) out.lengths[j].push_back((p[j + 1] - p[j]).norm());
+      const Vec3 toe = local[n - 1];
+      if (have_prev && prev_frame + 1 == f) {
+        out.keys.push_back(
+            PosePrior::make_key(toe, (toe - prev_toe) * rate_, config_.prior.velocity_weight_s));
+        out.poses.push_back(local);
+      }
+      have_prev = true;
+      prev_frame = f;
+      prev_toe = toe;
+      out.rest.push_back(local);
+    }
+  }
+
+  void apply_limits(LegSide side, Chain& chain) const {
     const std::size_t n = chain.joint_count;
-    std::vector<JointLimit> limits = config_.limits[index(side)];
+    std::vector<JointLimit> limits = config_.limits[leg_index(side)];
     if (limits.empty()) limits = thesis_table2_limits(n);
     if (limits.size() != n) {
       throw std::invalid_argument("constrained variant: the " + std::string(to_string(side)) +
@@ -164,15 +190,15 @@ class ThesisModel final : public LegModelImpl {
       chain.limits[j] = limits[j];
       chain.kinds[j] = JointKind::Ball;
     }
-    const auto& roles = set_.legs[index(side)].roles;
+    const auto& roles = set_.legs[leg_index(side)].roles;
     for (std::size_t j = 0; j < n && j < roles.size(); ++j) {
       if (roles[j] == "knee") chain.kinds[j] = JointKind::Hinge;
     }
   }
 
-  void fill_layout(Side side) {
-    const LegMarkerNames& names = set_.legs[index(side)];
-    LegLayout& layout = layouts_[index(side)];
+  void fill_layout(LegSide side) {
+    const LegMarkerNames& names = set_.legs[leg_index(side)];
+    LegLayout& layout = layouts_[leg_index(side)];
     const std::size_t n = names.chain.size();
     layout = {};
     for (std::size_t j = 0; j < n; ++j) {
@@ -188,12 +214,12 @@ class ThesisModel final : public LegModelImpl {
   }
 
   //! The chain's points (root replaced by the sacrum in that variant) and the pelvis frame.
-  bool chain_points(std::span<const Marker> frame, const ResolvedMarkerSet& r, Side side,
+  bool chain_points(std::span<const Marker> frame, const ResolvedMarkerSet& r, LegSide side,
                     JointArray<Vec3>& p, Mat3& pelvis) const {
     const Vec3 left = marker_at(frame, r.legs[0].chain[0]);
     const Vec3 right = marker_at(frame, r.legs[1].chain[0]);
     if (!pelvis_frame(left, right, up_, pelvis)) return false;
-    const auto& idx = r.legs[index(side)].chain;
+    const auto& idx = r.legs[leg_index(side)].chain;
     for (std::size_t j = 0; j < idx.size(); ++j) p[j] = marker_at(frame, idx[j]);
     if (config_.variant == ThesisVariant::Sacrum) p[0] = 0.5 * (left + right);
     return true;
@@ -236,7 +262,7 @@ class ThesisModel final : public LegModelImpl {
 
 }  // namespace
 
-std::unique_ptr<LegModelImpl> make_thesis_model(const LegModelConfig& config, MarkerSet set,
+std::unique_ptr<LegModelImpl> make_thesis_model(const LegModelConfig& config, LegMarkerSet set,
                                                 std::string description) {
   return std::make_unique<ThesisModel>(config, std::move(set), std::move(description));
 }

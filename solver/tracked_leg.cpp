@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "solver/leg_model_impl.hpp"
+#include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
 #include "solver/rigid_fit.hpp"
@@ -18,6 +21,67 @@ namespace {
 constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
 constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
 
+//! sqrt(l1 + l2 - d): grows like the knee's distance from the hip-ankle line (steep near full
+//! extension, where the bend angle changes fastest), so the angle law below stays smooth.
+double flexion_measure(const Chain& chain, double dist) noexcept {
+  return std::sqrt(std::max(chain.lengths[0] + chain.lengths[1] - dist, 0.0));
+}
+
+//! The knee marker's bend direction about the hip-ankle line u: angle phi(d) = c0 + c1 d + c2 d^2
+//! (d = flexion_measure()) from the reference axis `ref_local` of a rigid body projected off u.
+struct BendModel {
+  Vec3 ref_local = Vec3::UnitX();
+  Eigen::Vector3d coef = Eigen::Vector3d::Zero();
+
+  static bool basis(const Mat3& rotation, const Vec3& ref_local, const Vec3& u, Vec3& ea,
+                    Vec3& eb) noexcept {
+    ea = rotation * ref_local;
+    ea -= ea.dot(u) * u;
+    const double n = ea.norm();
+    if (!(n > 1e-6)) return false;
+    ea /= n;
+    eb = u.cross(ea);
+    return true;
+  }
+  [[nodiscard]] Vec3 predict(const Mat3& rotation, const Vec3& u, double dist) const noexcept {
+    Vec3 ea, eb;
+    if (!basis(rotation, ref_local, u, ea, eb)) return Vec3::Zero();
+    const double phi = coef(0) + dist * (coef(1) + dist * coef(2));
+    return std::cos(phi) * ea + std::sin(phi) * eb;
+  }
+};
+
+//! Fits a BendModel: the reference is the mean direction in the body frame; the angle law by
+//! least squares (ridge-damped, so a narrow range of distances falls back to a constant).
+BendModel fit_bend(const std::vector<RigidPose>& poses, const std::vector<Vec3>& u,
+                   const std::vector<Vec3>& dirs, const std::vector<double>& dists) {
+  BendModel m;
+  Vec3 mean = Vec3::Zero();
+  for (std::size_t i = 0; i < dirs.size(); ++i) mean += poses[i].rotation.transpose() * dirs[i];
+  if (mean.norm() > 1e-9) m.ref_local = mean.normalized();
+  double d0 = 0.0;
+  for (double d : dists) d0 += d;
+  d0 /= static_cast<double>(dists.size());
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    Vec3 ea, eb;
+    if (!BendModel::basis(poses[i].rotation, m.ref_local, u[i], ea, eb)) continue;
+    const double phi = std::atan2(dirs[i].dot(eb), dirs[i].dot(ea));
+    const double x = dists[i] - d0;
+    const Eigen::Vector3d a(1.0, x, x * x);
+    ata += a * a.transpose();
+    atb += a * phi;
+  }
+  const char* order = std::getenv("LEGIK_BEND_ORDER");
+  const int ord = order ? std::atoi(order) : 2;
+  ata.diagonal() += Eigen::Vector3d(1e-9, ord >= 1 ? 1e-6 : 1e6, ord >= 2 ? 1e-8 : 1e6) * static_cast<double>(dirs.size());
+  const Eigen::Vector3d c = ata.ldlt().solve(atb);
+  // Back from the centred variable x = d - d0 to d.
+  m.coef << c(0) - c(1) * d0 + c(2) * d0 * d0, c(1) - 2.0 * c(2) * d0, c(2);
+  return m;
+}
+
 class TrackedModel final : public LegModelImpl {
  public:
   using LegModelImpl::LegModelImpl;
@@ -26,18 +90,18 @@ class TrackedModel final : public LegModelImpl {
 
   void setup(std::span<const std::string> labels) override {
     stream_ = resolve_marker_set(set_, labels, MarkerNeeds::Tracked);
-    for (Side side : kSides) {
-      Leg& leg = legs_[index(side)];
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
       leg.solver = make_solver(config_.algorithm, config_.solver);
       leg.chain.name = std::string(to_string(side));
       leg.chain.joint_count = 3;
       leg.chain.kinds[1] = JointKind::Ball;
-      LegLayout& layout = layouts_[index(side)];
+      LegLayout& layout = layouts_[leg_index(side)];
       layout = {};
       layout.joint_names = {"hip", "knee_marker", "ankle"};
       layout.segment_lengths = {0.0, 0.0};
       layout.point_names = {"knee_marker", "knee"};
-      layout.point_markers = {set_.legs[index(side)].knee, ""};
+      layout.point_markers = {set_.legs[leg_index(side)].knee, ""};
     }
   }
 
@@ -59,11 +123,11 @@ class TrackedModel final : public LegModelImpl {
                                   std::to_string(stream_.pelvis.size()));
     }
     pelvis_ = cluster_template(trial, r.pelvis, window);
-    for (Side side : kSides) {
-      Leg& leg = legs_[index(side)];
-      leg.foot = cluster_template(trial, r.legs[index(side)].foot, window);
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      leg.foot = cluster_template(trial, r.legs[leg_index(side)].foot, window);
       calibrate_leg(trial, r, window, side);
-      layouts_[index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1]};
+      layouts_[leg_index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1]};
     }
   }
 
@@ -72,12 +136,12 @@ class TrackedModel final : public LegModelImpl {
     gather(frame, stream_.pelvis, pts);
     RigidPose pelvis;
     const bool have_pelvis = fit_rigid(pelvis_, pts, pelvis);
-    for (Side side : kSides) {
-      Leg& leg = legs_[index(side)];
-      LegResult& res = out.legs[index(side)];
-      res.measured[0] = marker_at(frame, stream_.legs[index(side)].knee);
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      LegResult& res = out.legs[leg_index(side)];
+      res.measured[0] = marker_at(frame, stream_.legs[leg_index(side)].knee);
       res.measured[1] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-      gather(frame, stream_.legs[index(side)].foot, pts);
+      gather(frame, stream_.legs[leg_index(side)].foot, pts);
       RigidPose foot;
       if (!have_pelvis || !fit_rigid(leg.foot, pts, foot)) {
         mark_invalid(res, 3, 2);
@@ -114,8 +178,8 @@ class TrackedModel final : public LegModelImpl {
     RigidTemplate foot;
     Vec3 hip_local = Vec3::Zero();     //!< pelvis template frame
     Vec3 ankle_local = Vec3::Zero();   //!< foot template frame
-    Vec3 bend_in_foot = Vec3::UnitX(); //!< unit knee bend direction, foot frame
-    Vec3 bend_in_pelvis = Vec3::UnitX();
+    BendModel bend_foot;
+    BendModel bend_pelvis;
     Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
   };
 
@@ -137,7 +201,7 @@ class TrackedModel final : public LegModelImpl {
 
   //! The Bell/Davis regression hip centre of one frame (world): from the mid-ASIS point, 36 %
   //! of the inter-ASIS width lateral, 19 % posterior, 30 % inferior.
-  Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, Side side,
+  Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, LegSide side,
                       Mat3& axes) const {
     const Vec3 la = marker_at(frame, r.pelvis[0]);
     const Vec3 ra = marker_at(frame, r.pelvis[1]);
@@ -153,14 +217,14 @@ class TrackedModel final : public LegModelImpl {
     axes.col(0) = lateral;
     axes.col(1) = forward;
     axes.col(2) = up;
-    const double sign = side == Side::Left ? -1.0 : 1.0;
+    const double sign = side == LegSide::Left ? -1.0 : 1.0;
     return mid + width * (sign * 0.36 * lateral - 0.19 * forward - 0.30 * up);
   }
 
   void calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
-                     Side side);
+                     LegSide side);
   Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
-  Vec3 knee_centre(const Leg& leg, Side side) const noexcept;
+  Vec3 knee_centre(const Leg& leg, LegSide side) const noexcept;
   static void seed_from_pole(Leg& leg) noexcept;
 
   ResolvedMarkerSet stream_;
@@ -169,14 +233,14 @@ class TrackedModel final : public LegModelImpl {
 };
 
 void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
-                                 const WindowFrames& window, Side side) {
+                                 const WindowFrames& window, LegSide side) {
   if (r.pelvis.size() < 3 || r.pelvis[0] != find_label(trial.labels, set_.pelvis[0]) ||
       r.pelvis[1] != find_label(trial.labels, set_.pelvis[1])) {
     throw std::invalid_argument("tracked model: the pelvis cluster needs both front markers (" +
                                 set_.pelvis[0] + ", " + set_.pelvis[1] + ") and a back marker");
   }
-  Leg& leg = legs_[index(side)];
-  const ResolvedLeg& idx = r.legs[index(side)];
+  Leg& leg = legs_[leg_index(side)];
+  const ResolvedLeg& idx = r.legs[leg_index(side)];
   std::vector<Vec3> knee_in_pelvis, knee_in_foot, hip_guess, ankle_guess, pelvis_axes_cols[3];
   std::vector<RigidPose> pelvis_poses, foot_poses;
   std::vector<Vec3> knees;
@@ -205,6 +269,11 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   }
   const SphereFit hip = fit_sphere(knee_in_pelvis, median(hip_guess), kHipGuessSigma);
   const SphereFit ankle = fit_sphere(knee_in_foot, median(ankle_guess), kAnkleGuessSigma);
+  if (std::getenv("LEGIK_DEBUG")) {
+    std::fprintf(stderr, "hip fit %s: off guess %.3f r %.3f rms %.4f | ankle off marker %.3f r %.3f rms %.4f n %zu\n",
+                 std::string(to_string(side)).c_str(), (hip.centre - median(hip_guess)).norm(), hip.radius, hip.rms_residual,
+                 (ankle.centre - median(ankle_guess)).norm(), ankle.radius, ankle.rms_residual, knees.size());
+  }
   leg.hip_local = hip.centre;
   leg.ankle_local = ankle.centre;
   leg.chain.lengths[0] = hip.radius;
@@ -215,28 +284,34 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   // Re-orthonormalise the median axes into a rotation (chain frame in the pelvis template).
   const Eigen::JacobiSVD<Mat3> svd(axes, Eigen::ComputeFullU | Eigen::ComputeFullV);
   leg.chain_frame_local = svd.matrixU() * svd.matrixV().transpose();
-  // Bend direction: the knee's offset from the hip-ankle line, in the foot and pelvis frames.
-  Vec3 in_foot = Vec3::Zero();
-  Vec3 in_pelvis = Vec3::Zero();
+  // Bend direction: the knee marker's direction from the hip-ankle line, as an angle about that
+  // line against a body-fixed reference, as a function of the hip-ankle distance. The marker
+  // sits on the knee axis, off the bend plane, so its direction turns as the knee flexes.
+  std::vector<Vec3> dirs;
+  std::vector<Vec3> axes_u;
+  std::vector<double> dists;
   for (std::size_t i = 0; i < knees.size(); ++i) {
     const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
     const Vec3 a = foot_poses[i].to_world(leg.ankle_local);
     const Vec3 u = (a - h).normalized();
     Vec3 d = knees[i] - h;
     d -= d.dot(u) * u;
-    if (!(d.norm() > 1e-4)) continue;
-    d.normalize();
-    in_foot += foot_poses[i].rotation.transpose() * d;
-    in_pelvis += pelvis_poses[i].rotation.transpose() * d;
+    dirs.push_back(d.normalized());
+    axes_u.push_back(u);
+    dists.push_back(flexion_measure(leg.chain, (a - h).norm()));
   }
-  leg.bend_in_foot = in_foot.normalized();
-  leg.bend_in_pelvis = in_pelvis.normalized();
+  leg.bend_foot = fit_bend(foot_poses, axes_u, dirs, dists);
+  leg.bend_pelvis = fit_bend(pelvis_poses, axes_u, dirs, dists);
 }
 
 Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
                                   const RigidPose& foot) const noexcept {
-  const Vec3 f = foot.rotation * leg.bend_in_foot;
-  const Vec3 p = pelvis.rotation * leg.bend_in_pelvis;
+  const Vec3 axis = leg.targets.tip - leg.targets.root;
+  const double dist = axis.norm();
+  const Vec3 u = axis / dist;
+  const double flex = flexion_measure(leg.chain, dist);
+  const Vec3 f = leg.bend_foot.predict(foot.rotation, u, flex);
+  const Vec3 p = leg.bend_pelvis.predict(pelvis.rotation, u, flex);
   switch (config_.tracked.pole) {
     case PoleSource::Foot: return f;
     case PoleSource::Pelvis: return p;
@@ -272,7 +347,7 @@ void TrackedModel::seed_from_pole(Leg& leg) noexcept {
   t.has_seed = true;
 }
 
-Vec3 TrackedModel::knee_centre(const Leg& leg, Side side) const noexcept {
+Vec3 TrackedModel::knee_centre(const Leg& leg, LegSide side) const noexcept {
   const Vec3& h = leg.result.joints[0];
   const Vec3& k = leg.result.joints[1];
   const Vec3& a = leg.result.joints[2];
@@ -281,13 +356,13 @@ Vec3 TrackedModel::knee_centre(const Leg& leg, Side side) const noexcept {
   if (!(n > 1e-9) || config_.tracked.knee_marker_offset == 0.0) return k;
   axis /= n;
   // Medial is toward the subject's right for the left leg and toward the left for the right.
-  const double sign = side == Side::Left ? -1.0 : 1.0;
+  const double sign = side == LegSide::Left ? -1.0 : 1.0;
   return k + sign * config_.tracked.knee_marker_offset * axis;
 }
 
 }  // namespace
 
-std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config, MarkerSet set,
+std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config, LegMarkerSet set,
                                                  std::string description) {
   return std::make_unique<TrackedModel>(config, std::move(set), std::move(description));
 }
