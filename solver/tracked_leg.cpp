@@ -5,8 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 
 #include "solver/leg_model_impl.hpp"
@@ -73,9 +71,7 @@ BendModel fit_bend(const std::vector<RigidPose>& poses, const std::vector<Vec3>&
     ata += a * a.transpose();
     atb += a * phi;
   }
-  const char* order = std::getenv("LEGIK_BEND_ORDER");
-  const int ord = order ? std::atoi(order) : 2;
-  ata.diagonal() += Eigen::Vector3d(1e-9, ord >= 1 ? 1e-6 : 1e6, ord >= 2 ? 1e-8 : 1e6) * static_cast<double>(dirs.size());
+  ata.diagonal() += Eigen::Vector3d(1e-9, 1e-6, 1e-8) * static_cast<double>(dirs.size());
   const Eigen::Vector3d c = ata.ldlt().solve(atb);
   // Back from the centred variable x = d - d0 to d.
   m.coef << c(0) - c(1) * d0 + c(2) * d0 * d0, c(1) - 2.0 * c(2) * d0, c(2);
@@ -269,11 +265,6 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   }
   const SphereFit hip = fit_sphere(knee_in_pelvis, median(hip_guess), kHipGuessSigma);
   const SphereFit ankle = fit_sphere(knee_in_foot, median(ankle_guess), kAnkleGuessSigma);
-  if (std::getenv("LEGIK_DEBUG")) {
-    std::fprintf(stderr, "hip fit %s: off guess %.3f r %.3f rms %.4f | ankle off marker %.3f r %.3f rms %.4f n %zu\n",
-                 std::string(to_string(side)).c_str(), (hip.centre - median(hip_guess)).norm(), hip.radius, hip.rms_residual,
-                 (ankle.centre - median(ankle_guess)).norm(), ankle.radius, ankle.rms_residual, knees.size());
-  }
   leg.hip_local = hip.centre;
   leg.ankle_local = ankle.centre;
   leg.chain.lengths[0] = hip.radius;
@@ -350,14 +341,16 @@ void TrackedModel::seed_from_pole(Leg& leg) noexcept {
 Vec3 TrackedModel::knee_centre(const Leg& leg, LegSide side) const noexcept {
   const Vec3& h = leg.result.joints[0];
   const Vec3& k = leg.result.joints[1];
-  const Vec3& a = leg.result.joints[2];
-  Vec3 axis = (h - k).cross(a - k);  // points to the subject's left for a knee bent forward
+  if (config_.tracked.knee_marker_offset == 0.0) return k;
+  // The knee axis is taken as the pelvis's lateral axis made perpendicular to the thigh; medial
+  // is toward the subject's right for the left leg (+lateral) and toward the left for the right.
+  const Vec3 thigh = (h - k).normalized();
+  Vec3 axis = leg.targets.frame.col(0);
+  axis -= axis.dot(thigh) * thigh;
   const double n = axis.norm();
-  if (!(n > 1e-9) || config_.tracked.knee_marker_offset == 0.0) return k;
-  axis /= n;
-  // Medial is toward the subject's right for the left leg and toward the left for the right.
-  const double sign = side == LegSide::Left ? -1.0 : 1.0;
-  return k + sign * config_.tracked.knee_marker_offset * axis;
+  if (!(n > 1e-9)) return k;
+  const double sign = side == LegSide::Left ? 1.0 : -1.0;
+  return k + (sign * config_.tracked.knee_marker_offset / n) * axis;
 }
 
 }  // namespace

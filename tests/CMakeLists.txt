@@ -30,3 +30,6 @@ legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::
 legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS legik::solver)
 legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
 add_dependencies(test_synthetic_c3d legik)
+legik_add_test(test_marker_sets SOURCES solver/test_marker_sets.cpp LIBS legik::solver)
+legik_add_test(test_metrics SOURCES solver/test_metrics.cpp LIBS legik::solver)
+legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp solver/alloc_counter.cpp LIBS legik::solver)

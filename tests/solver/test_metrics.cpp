@@ -1,0 +1,76 @@
+#include "solver/metrics.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace legik {
+namespace {
+
+TEST(Metrics, StatsOfKnownSamples) {
+  std::vector<double> v{4.0, 1.0, 3.0, 2.0, 5.0};
+  const ErrorStats s = compute_stats(v);
+  EXPECT_EQ(s.count, 5u);
+  EXPECT_DOUBLE_EQ(s.min, 1.0);
+  EXPECT_DOUBLE_EQ(s.max, 5.0);
+  EXPECT_DOUBLE_EQ(s.mean, 3.0);
+  EXPECT_DOUBLE_EQ(s.median, 3.0);
+  EXPECT_DOUBLE_EQ(s.var, 2.0);
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(2.0));
+  EXPECT_DOUBLE_EQ(s.rmse, std::sqrt(11.0));
+  EXPECT_DOUBLE_EQ(s.p95, 4.8);
+  std::vector<double> none;
+  EXPECT_EQ(compute_stats(none).count, 0u);
+}
+
+LegLayout layout() {
+  LegLayout l;
+  l.joint_names = {"origin", "knee", "toe"};
+  l.segment_lengths = {1.0, 1.0};
+  l.point_names = {"knee"};
+  l.point_markers = {"KNE"};
+  return l;
+}
+
+FrameResult frame(double knee_err, double length_err, SolveStatus status) {
+  FrameResult f;
+  for (LegResult& leg : f.legs) {
+    leg.joint_count = 3;
+    leg.joints[0] = Vec3::Zero();
+    leg.joints[1] = Vec3(0, 0, -1.0 - length_err);
+    leg.joints[2] = leg.joints[1] + Vec3(1, 0, 0);
+    leg.point_count = 1;
+    leg.estimated[0] = leg.joints[1];
+    leg.measured[0] = leg.joints[1] + Vec3(0, knee_err, 0);
+    leg.status = status;
+    leg.iterations = 2;
+  }
+  return f;
+}
+
+TEST(Metrics, OnlyFramesAfterTheWindowCount) {
+  std::vector<FrameResult> frames{frame(0.5, 0.3, SolveStatus::Converged),
+                                  frame(0.1, 0.0, SolveStatus::Converged),
+                                  frame(0.3, 0.001, SolveStatus::Degraded),
+                                  frame(9.0, 5.0, SolveStatus::InvalidInput)};
+  const TrialMetrics m = compute_trial_metrics({layout(), layout()}, frames, 1);
+  EXPECT_EQ(m.first_evaluated_frame, 1u);
+  EXPECT_EQ(m.frames_evaluated, 3u);
+  EXPECT_EQ(m.legs_invalid, 2u);
+  EXPECT_EQ(m.legs_degraded, 2u);
+  ASSERT_NE(m.point("left.knee"), nullptr);
+  EXPECT_EQ(m.point("left.knee")->marker, "KNE");
+  EXPECT_EQ(m.point("left.knee")->magnitude.count, 2u);
+  EXPECT_NEAR(m.mean_error("knee"), 0.2, 1e-12);
+  EXPECT_NEAR(m.max_error("knee"), 0.3, 1e-12);
+  EXPECT_NEAR(m.point("right.knee")->abs_y.mean, 0.2, 1e-12);
+  EXPECT_NEAR(m.point("right.knee")->abs_x.max, 0.0, 1e-12);
+  EXPECT_NEAR(m.max_segment_deviation(), 0.001, 1e-9);
+  EXPECT_EQ(m.segments.size(), 4u);
+  EXPECT_EQ(m.segments[0].name, "left.origin-knee");
+  EXPECT_DOUBLE_EQ(m.iterations.median, 2.0);
+}
+
+}  // namespace
+}  // namespace legik
