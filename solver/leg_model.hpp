@@ -32,6 +32,11 @@ enum class ThesisVariant {
 };
 //! Where the tracked model takes the knee's bend direction from.
 enum class PoleSource { Foot, Pelvis, Both };
+//! What the tracked model's shank ends at.
+enum class AnkleSource {
+  Marker,  ///< the ankle (lateral malleolus) marker: rigid with the shank, like the knee marker
+  Fit,     ///< the centre of the knee marker's sphere in the foot frame (functional ankle centre)
+};
 
 [[nodiscard]] LegModelKind parse_leg_model(std::string_view name);     //!< "thesis" | "tracked"
 [[nodiscard]] ThesisVariant parse_thesis_variant(std::string_view name);
@@ -57,7 +62,8 @@ struct CalibrationWindow {
 };
 
 struct TrackedOptions {
-  PoleSource pole = PoleSource::Foot;
+  PoleSource pole = PoleSource::Both;
+  AnkleSource ankle = AnkleSource::Fit;
   //! Metres from the knee marker to the knee joint centre along the knee axis (medial). Used
   //! only for the reported knee centre; the compared knee marker does not depend on it.
   double knee_marker_offset = 0.0;

@@ -145,7 +145,7 @@ class TrackedModel final : public LegModelImpl {
       }
       ChainTargets& t = leg.targets;
       t.root = pelvis.to_world(leg.hip_local);
-      t.tip = foot.to_world(leg.ankle_local);
+      t.tip = ankle_point(leg, foot, pts[2]);
       t.frame = pelvis.rotation * leg.chain_frame_local;
       t.has_pole = true;
       t.pole = pole_direction(leg, pelvis, foot);
@@ -222,6 +222,12 @@ class TrackedModel final : public LegModelImpl {
   Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
   Vec3 knee_centre(const Leg& leg, LegSide side) const noexcept;
   static void seed_from_pole(Leg& leg) noexcept;
+  //! The chain's tip: the ankle marker itself (AnkleSource::Marker, when seen) or the fitted
+  //! ankle centre carried by the foot body.
+  Vec3 ankle_point(const Leg& leg, const RigidPose& foot, const Vec3& ankle_marker) const noexcept {
+    if (config_.tracked.ankle == AnkleSource::Marker && all_finite(ankle_marker)) return ankle_marker;
+    return foot.to_world(leg.ankle_local);
+  }
 
   ResolvedMarkerSet stream_;
   RigidTemplate pelvis_;
@@ -239,7 +245,7 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   const ResolvedLeg& idx = r.legs[leg_index(side)];
   std::vector<Vec3> knee_in_pelvis, knee_in_foot, hip_guess, ankle_guess, pelvis_axes_cols[3];
   std::vector<RigidPose> pelvis_poses, foot_poses;
-  std::vector<Vec3> knees;
+  std::vector<Vec3> knees, ankles;
   for (std::size_t f : window.frames) {
     const std::span<const Marker> frame = trial.frame(f);
     JointArray<Vec3> pts;
@@ -258,6 +264,7 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
     pelvis_poses.push_back(pelvis);
     foot_poses.push_back(foot);
     knees.push_back(knee);
+    ankles.push_back(marker_at(frame, idx.foot[2]));
   }
   if (knees.size() < 10) {
     throw std::invalid_argument("tracked model: too few calibration frames with fitted pelvis "
@@ -266,9 +273,16 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   const SphereFit hip = fit_sphere(knee_in_pelvis, median(hip_guess), kHipGuessSigma);
   const SphereFit ankle = fit_sphere(knee_in_foot, median(ankle_guess), kAnkleGuessSigma);
   leg.hip_local = hip.centre;
-  leg.ankle_local = ankle.centre;
   leg.chain.lengths[0] = hip.radius;
-  leg.chain.lengths[1] = ankle.radius;
+  if (config_.tracked.ankle == AnkleSource::Marker) {
+    leg.ankle_local = leg.foot.local[2];
+    std::vector<double> shank;
+    for (std::size_t i = 0; i < knees.size(); ++i) shank.push_back((knees[i] - ankles[i]).norm());
+    leg.chain.lengths[1] = median(shank);
+  } else {
+    leg.ankle_local = ankle.centre;
+    leg.chain.lengths[1] = ankle.radius;
+  }
   leg.chain.validate();
   Mat3 axes;
   for (int c = 0; c < 3; ++c) axes.col(c) = median(pelvis_axes_cols[c]);
@@ -283,7 +297,7 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   std::vector<double> dists;
   for (std::size_t i = 0; i < knees.size(); ++i) {
     const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
-    const Vec3 a = foot_poses[i].to_world(leg.ankle_local);
+    const Vec3 a = ankle_point(leg, foot_poses[i], ankles[i]);
     const Vec3 u = (a - h).normalized();
     Vec3 d = knees[i] - h;
     d -= d.dot(u) * u;

@@ -1,0 +1,108 @@
+// Accuracy of the leg models on the shared real gait trials, against their measured markers,
+// on the frames after the calibration window only. Prints one table row per run (the source of
+// docs/accuracy.md).
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "solver/trial_runner.hpp"
+#include "tests/solver/real_trials.hpp"
+#include "tests/support/test_data.hpp"
+
+namespace legik {
+namespace {
+
+void print_row(const std::string& trial, const TrialRun& run) {
+  const TrialMetrics& m = run.metrics;
+  const bool tracked = run.config.model == LegModelKind::Tracked;
+  const std::string knee = tracked ? "knee_marker" : "knee";
+  std::printf("| %s | %s | %s | %s | %.1f / %.1f / %.1f | %s | %.4f | %zu | %.0f | %.2f |\n",
+              trial.c_str(), std::string(to_string(run.config.model)).c_str(),
+              tracked ? "-" : std::string(to_string(run.config.variant)).c_str(),
+              run.config.algorithm.c_str(), 100 * m.mean_error(knee), 100 * m.p95_error(knee),
+              100 * m.max_error(knee),
+              tracked ? "-"
+                      : (std::to_string(100 * m.mean_error("heel")).substr(0, 4) + " / " +
+                         std::to_string(100 * m.p95_error("heel")).substr(0, 4) + " / " +
+                         std::to_string(100 * m.max_error("heel")).substr(0, 4))
+                            .c_str(),
+              1000 * m.max_segment_deviation(), m.frames_evaluated, m.iterations.median,
+              m.leg_solve_us.median);
+}
+
+//! Every leg either has a finite pose or reports missing input with NaN estimates.
+void expect_no_garbage(const TrialRun& run, const std::string& what) {
+  for (const FrameResult& f : run.frames) {
+    for (const LegResult& leg : f.legs) {
+      if (leg.status == SolveStatus::InvalidInput) {
+        ASSERT_TRUE(std::isnan(leg.estimated[0].x())) << what;
+      } else {
+        for (std::size_t j = 0; j < leg.joint_count; ++j) ASSERT_TRUE(all_finite(leg.joints[j])) << what;
+      }
+    }
+  }
+}
+
+class RealTrials : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const Trial trial = test::load_c3d_trial(data / "c3d" / GetParam());
+  double plain_knee = 0.0;
+  for (std::string_view alg : solver_names()) {
+    for (std::string_view v : thesis_variant_names()) {
+      LegModelConfig config;
+      config.variant = parse_thesis_variant(v);
+      config.algorithm = std::string(alg);
+      const TrialRun run = run_trial(trial, config);
+      print_row(GetParam(), run);
+      const std::string what = GetParam() + " " + std::string(v) + " " + std::string(alg);
+      EXPECT_GT(run.metrics.frames_evaluated, 50u) << what;
+      EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << what;
+      expect_no_garbage(run, what);
+      if (config.variant == ThesisVariant::Unconstrained && alg == "fabrik") {
+        plain_knee = run.metrics.mean_error("knee");
+      }
+      if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
+        // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm.
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.04) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.05) << what;
+        EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
+      }
+    }
+  }
+}
+
+TEST_P(RealTrials, TrackedModelKneeMarker) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const Trial trial = test::load_c3d_trial(data / "c3d" / GetParam());
+  for (std::string_view alg : solver_names()) {
+    LegModelConfig config;
+    config.model = LegModelKind::Tracked;
+    config.algorithm = std::string(alg);
+    const TrialRun run = run_trial(trial, config);
+    print_row(GetParam(), run);
+    const std::string what = GetParam() + " tracked " + std::string(alg);
+    EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << what;
+    expect_no_garbage(run, what);
+    // The issue's target is mean <= 2 cm and max <= 5 cm; it is NOT met on every trial yet (see
+    // docs/accuracy.md). These bounds guard the measured level against regressions.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.03) << what;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.10) << what;
+  }
+}
+
+std::string trial_test_name(const ::testing::TestParamInfo<std::string>& param_info) {
+  std::string name;
+  for (char c : param_info.param) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Gait, RealTrials, ::testing::ValuesIn(test::real_gait_trials()),
+                         trial_test_name);
+
+}  // namespace
+}  // namespace legik
