@@ -34,3 +34,10 @@ legik_add_test(test_marker_sets SOURCES solver/test_marker_sets.cpp LIBS legik::
 legik_add_test(test_metrics SOURCES solver/test_metrics.cpp LIBS legik::solver)
 legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp solver/alloc_counter.cpp LIBS legik::solver)
 legik_add_test(test_leg_accuracy SOURCES solver/test_leg_accuracy.cpp LIBS legik::solver legik::protocol)
+
+add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
+target_include_directories(legik_test_chains PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(legik_test_chains PUBLIC legik::solver GTest::gtest)
+legik_target(legik_test_chains)
+legik_add_test(test_solver_conformance SOURCES solver/test_solver_conformance.cpp
+               LIBS legik_test_chains)
