@@ -21,8 +21,8 @@ enum class PriorMethod {
 
 struct PosePriorOptions {
   PriorMethod method = PriorMethod::Knn;
-  std::size_t neighbours = 4;       //!< k (1..16)
-  double velocity_weight_s = 0.05;  //!< seconds: key = [toe position, velocity × this]
+  std::size_t neighbours = 8;       //!< k (1..16)
+  double velocity_weight_s = 0.1;   //!< seconds: key = [toe position, velocity × this]
   std::size_t max_samples = 600;    //!< calibration samples kept (evenly thinned); bounds lookup cost
   bool mirror_other_leg = true;     //!< add the other leg's samples mirrored about the sagittal plane
 };

@@ -252,6 +252,9 @@ class ThesisModel final : public LegModelImpl {
     }
     for (std::size_t j = 0; j < n; ++j) leg.targets.seed[j] = root + pelvis * (*local)[j];
     leg.targets.seed[0] = root;
+    // The analytic solver bends toward the pole: the seeded knee (the joint before the heel).
+    leg.targets.has_pole = n >= 3;
+    leg.targets.pole = leg.targets.seed[n >= 4 ? n - 3 : 1] - root;
   }
 
   ResolvedMarkerSet stream_;

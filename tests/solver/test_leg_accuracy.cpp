@@ -19,7 +19,7 @@ void print_row(const std::string& trial, const TrialRun& run) {
   const TrialMetrics& m = run.metrics;
   const bool tracked = run.config.model == LegModelKind::Tracked;
   const std::string knee = tracked ? "knee_marker" : "knee";
-  std::printf("| %s | %s | %s | %s | %.1f / %.1f / %.1f | %s | %.4f | %zu | %.0f | %.2f |\n",
+  std::printf("| %s | %s | %s | %s | %.1f / %.1f / %.1f | %s | %.4f | %zu | %.0f | %.2f | %.2f |\n",
               trial.c_str(), std::string(to_string(run.config.model)).c_str(),
               tracked ? "-" : std::string(to_string(run.config.variant)).c_str(),
               run.config.algorithm.c_str(), 100 * m.mean_error(knee), 100 * m.p95_error(knee),
@@ -30,7 +30,7 @@ void print_row(const std::string& trial, const TrialRun& run) {
                          std::to_string(100 * m.max_error("heel")).substr(0, 4))
                             .c_str(),
               1000 * m.max_segment_deviation(), m.frames_evaluated, m.iterations.median,
-              m.leg_solve_us.median);
+              m.leg_solve_us.median, m.frame_solve_us.median);
 }
 
 //! Every leg either has a finite pose or reports missing input with NaN estimates.
