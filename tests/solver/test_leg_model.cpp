@@ -1,6 +1,7 @@
 #include "solver/leg_model.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -99,6 +100,9 @@ TEST(LegModel, ThesisVariantsKeepSegmentLengthsExactly) {
 TEST(LegModel, PriorBeatsThePlainThesisOnSyntheticGait) {
   const TrialRun plain = run_trial(synthetic_walk(), thesis(ThesisVariant::Unconstrained));
   const TrialRun prior = run_trial(synthetic_walk(), thesis(ThesisVariant::Prior));
+  std::printf("synthetic walk: plain knee %.2f heel %.2f cm, prior knee %.2f heel %.2f cm\n",
+              100 * plain.metrics.mean_error("knee"), 100 * plain.metrics.mean_error("heel"),
+              100 * prior.metrics.mean_error("knee"), 100 * prior.metrics.mean_error("heel"));
   EXPECT_LE(prior.metrics.mean_error("knee"), 0.02);
   EXPECT_LE(prior.metrics.mean_error("heel"), 0.02);
   EXPECT_LT(prior.metrics.mean_error("knee"), plain.metrics.mean_error("knee"));
@@ -108,6 +112,12 @@ TEST(LegModel, PriorBeatsThePlainThesisOnSyntheticGait) {
 TEST(LegModel, TrackedModelAgainstTrueJointCentres) {
   const Trial& trial = synthetic_walk();
   const TrialRun run = run_trial(trial, tracked());
+  std::printf("synthetic walk tracked: knee marker mean %.2f max %.2f cm; LHJC %.2f LAJC %.2f "
+              "RKJC %.2f cm\n",
+              100 * run.metrics.mean_error("knee_marker"), 100 * run.metrics.max_error("knee_marker"),
+              100 * mean_joint_error(run, trial, 0, 0, "LHJC"),
+              100 * mean_joint_error(run, trial, 0, 2, "LAJC"),
+              100 * mean_joint_error(run, trial, 1, 1, "RKJC", true));
   EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.01);
   EXPECT_LE(run.metrics.max_error("knee_marker"), 0.03);
   EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4);
