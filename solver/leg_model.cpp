@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "solver/leg_model_impl.hpp"
@@ -71,6 +72,36 @@ std::vector<JointLimit> thesis_table2_limits(std::size_t joint_count) {
   std::vector<JointLimit> out(joint_count, ten);
   if (joint_count >= 3) out[joint_count - 3] = knee;
   out[joint_count - 1] = tip;
+  return out;
+}
+
+std::vector<JointLimit> parse_joint_limits(std::string_view spec, std::size_t joint_count) {
+  std::vector<JointLimit> out(joint_count);
+  std::size_t pos = 0;
+  while (pos < spec.size()) {
+    std::size_t end = spec.find(';', pos);
+    if (end == std::string_view::npos) end = spec.size();
+    const std::string entry(spec.substr(pos, end - pos));
+    pos = end + 1;
+    if (entry.find_first_not_of(" \t") == std::string::npos) continue;
+    const std::string who = "joint limit '" + entry + "': ";
+    std::size_t joint = 0;
+    std::array<double, 4> a{};
+    char tail = 0;
+    const int n = std::sscanf(entry.c_str(), " %zu -> [ %lf , %lf , %lf , %lf ] %c", &joint, &a[0],
+                              &a[1], &a[2], &a[3], &tail);
+    if (n != 5) throw std::invalid_argument(who + "expected <joint>->[up,down,left,right]");
+    if (joint >= joint_count) {
+      throw std::invalid_argument(who + "joint " + std::to_string(joint) + " is not in a chain of " +
+                                  std::to_string(joint_count) + " joints");
+    }
+    for (double v : a) {
+      if (!(v >= 0.0 && v <= 180.0)) {
+        throw std::invalid_argument(who + "angles must be within [0, 180] degrees");
+      }
+    }
+    out[joint] = {true, a[0], a[1], a[2], a[3]};
+  }
   return out;
 }
 

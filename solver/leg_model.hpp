@@ -50,6 +50,13 @@ enum class AnkleSource {
 //! origin 10/10/10/10, knee 30/30/1/1, heel 10/10/10/10, toe 0 (5-marker chains: Table 2 (a)).
 [[nodiscard]] std::vector<JointLimit> thesis_table2_limits(std::size_t joint_count);
 
+//! Parses the thesis CLI's limit syntax (Appendix A): "<joint>->[up,down,left,right];..." with
+//! 0-based joint ids, e.g. "1->[30,30,1,1];2->[10,10,10,10]". Joints not named stay unlimited.
+//! Throws std::invalid_argument naming the offending entry (syntax, joint out of range, angle
+//! outside [0, 180]).
+[[nodiscard]] std::vector<JointLimit> parse_joint_limits(std::string_view spec,
+                                                         std::size_t joint_count);
+
 //! Which frames calibrate the model. Auto: the first `fraction` of the trial's frames in which
 //! every marker the model uses is visible, at most `max_seconds`.
 struct CalibrationWindow {

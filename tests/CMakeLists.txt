@@ -41,3 +41,4 @@ target_link_libraries(legik_test_chains PUBLIC legik::solver GTest::gtest)
 legik_target(legik_test_chains)
 legik_add_test(test_solver_conformance SOURCES solver/test_solver_conformance.cpp
                LIBS legik_test_chains)
+legik_add_test(test_rigid_fit SOURCES solver/test_rigid_fit.cpp LIBS legik::solver)

@@ -46,6 +46,25 @@ void expect_no_garbage(const TrialRun& run, const std::string& what) {
   }
 }
 
+TEST(SeparateCalibration, StaticPluginGaitTrialCalibratesTheWalk) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const Trial cal = test::load_c3d_trial(data / "c3d/btk/PiG/PiG_Calibration-FlatFoot-Full.c3d");
+  const Trial walk = test::load_c3d_trial(data / "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d");
+  ASSERT_NE(cal.find("LKNE"), walk.find("LKNE"));  // different label order: resolved per trial
+  TrialRunOptions options;
+  options.calibration_trial = &cal;
+  const TrialRun run = run_trial(walk, LegModelConfig{}, options);
+  EXPECT_EQ(run.metrics.frames_evaluated, walk.frame_count);
+  EXPECT_EQ(run.calibration.source, cal.source);
+  EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4);
+  EXPECT_EQ(run.metrics.legs_invalid, 0u);
+  // Same subject: the static trial's lengths land within 2 cm of the walk's own calibration.
+  const TrialRun own = run_trial(walk, LegModelConfig{});
+  for (std::size_t s = 0; s < 3; ++s) {
+    EXPECT_NEAR(run.layouts[0].segment_lengths[s], own.layouts[0].segment_lengths[s], 0.02) << s;
+  }
+}
+
 class RealTrials : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {

@@ -163,6 +163,23 @@ TEST(LegModel, MissingInputsGiveInvalidInputNeverGarbage) {
   EXPECT_TRUE(std::isnan(run2.frames[455].legs[0].estimated[0].x()));
 }
 
+TEST(LegModel, ThesisCliLimitSyntax) {
+  const auto limits = parse_joint_limits("1->[30,30,1,1]; 2 -> [10, 10, 10, 10]", 4);
+  ASSERT_EQ(limits.size(), 4u);
+  EXPECT_FALSE(limits[0].active);
+  EXPECT_TRUE(limits[1].active);
+  EXPECT_DOUBLE_EQ(limits[1].up_deg, 30.0);
+  EXPECT_DOUBLE_EQ(limits[1].right_deg, 1.0);
+  EXPECT_DOUBLE_EQ(limits[2].left_deg, 10.0);
+  EXPECT_THROW((void)parse_joint_limits("1->[30;30,1,1]", 4), std::invalid_argument);
+  EXPECT_THROW((void)parse_joint_limits("4->[1,1,1,1]", 4), std::invalid_argument);
+  EXPECT_THROW((void)parse_joint_limits("1->[200,1,1,1]", 4), std::invalid_argument);
+  LegModelConfig c = thesis(ThesisVariant::Constrained);
+  c.limits[0] = c.limits[1] = parse_joint_limits("0->[20,20,20,20];1->[40,40,5,5]", 4);
+  const TrialRun run = run_trial(synthetic_walk(), c);
+  EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4);
+}
+
 TEST(LegModel, UncalibratedTrackerReportsInvalidInput) {
   LegTracker tracker(thesis(ThesisVariant::Prior), synthetic_walk().labels);
   FrameResult out;

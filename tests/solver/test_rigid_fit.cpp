@@ -1,0 +1,90 @@
+#include "solver/rigid_fit.hpp"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "solver/pose_prior.hpp"
+
+namespace legik {
+namespace {
+
+TEST(RigidFit, KabschRecoversAKnownTransform) {
+  RigidTemplate t;
+  t.count = 4;
+  t.local[0] = Vec3(0.1, 0.0, 0.0);
+  t.local[1] = Vec3(-0.1, 0.0, 0.0);
+  t.local[2] = Vec3(0.0, 0.12, 0.02);
+  t.local[3] = Vec3(0.0, -0.05, 0.1);
+  const Mat3 r = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  const Vec3 tr(1.0, -2.0, 0.9);
+  JointArray<Vec3> world;
+  for (std::size_t i = 0; i < 4; ++i) world[i] = r * t.local[i] + tr;
+  RigidPose pose;
+  ASSERT_TRUE(fit_rigid(t, world, pose));
+  EXPECT_LT((pose.rotation - r).norm(), 1e-12);
+  EXPECT_LT((pose.translation - tr).norm(), 1e-12);
+  world[3] = Vec3::Constant(std::nan(""));  // 3 of 4 visible is still a fit
+  ASSERT_TRUE(fit_rigid(t, world, pose));
+  EXPECT_LT((pose.rotation - r).norm(), 1e-9);
+  world[2] = Vec3::Constant(std::nan(""));
+  EXPECT_FALSE(fit_rigid(t, world, pose));
+}
+
+TEST(RigidFit, SphereFitFindsTheCentreOfAnArcUpToThePrior) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  const Vec3 centre(0.1, 0.2, 1.0);
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 200; ++i) {
+    const double a = -0.6 + 1.2 * i / 199.0;   // flexion-like sweep
+    const double b = 0.3 * std::sin(3.0 * a);  // some abduction
+    pts.push_back(centre + 0.4 * Vec3(std::sin(a) * std::cos(b), std::sin(b), -std::cos(a) * std::cos(b)) +
+                  Vec3(noise(rng), noise(rng), noise(rng)));
+  }
+  const SphereFit fit = fit_sphere(pts, centre + Vec3(0.02, -0.02, 0.02), 0.03);
+  EXPECT_LT((fit.centre - centre).norm(), 0.005);
+  EXPECT_NEAR(fit.radius, 0.4, 0.005);
+  EXPECT_LT(fit.rms_residual, 0.002);
+  EXPECT_THROW((void)fit_sphere(std::vector<Vec3>(3, centre), centre, 0.03), std::invalid_argument);
+}
+
+TEST(RigidFit, MedianIsRobustToOutliers) {
+  std::vector<double> v{1.0, 1.1, 0.9, 50.0, 1.05};
+  EXPECT_DOUBLE_EQ(median(v), 1.05);
+  std::vector<double> even{4.0, 1.0, 3.0, 2.0};
+  EXPECT_DOUBLE_EQ(median(even), 2.5);
+}
+
+TEST(PosePrior, NearestNeighbourReturnsTheSampleAtItsKey) {
+  std::vector<PosePrior::Key> keys;
+  std::vector<JointArray<Vec3>> poses;
+  for (int i = 0; i < 50; ++i) {
+    PosePrior::Key k = PosePrior::Key::Zero();
+    k(0) = 0.01 * i;
+    keys.push_back(k);
+    JointArray<Vec3> p{};
+    p[1] = Vec3(0.0, 0.0, -0.01 * i);
+    poses.push_back(p);
+  }
+  PosePrior prior;
+  PosePriorOptions o;
+  o.neighbours = 1;
+  prior.build(keys, poses, 2, o);
+  JointArray<Vec3> out{};
+  prior.lookup(keys[17], out);
+  EXPECT_NEAR(out[1].z(), -0.17, 1e-12);
+  o.method = PriorMethod::Linear;
+  prior.build(keys, poses, 2, o);
+  prior.lookup(keys[33], out);
+  EXPECT_NEAR(out[1].z(), -0.33, 1e-3);  // affine data; the ridge term biases slightly
+  EXPECT_THROW(prior.build({}, {}, 2, o), std::invalid_argument);
+  o.neighbours = 99;
+  EXPECT_THROW(prior.build(keys, poses, 2, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace legik
