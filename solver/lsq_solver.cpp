@@ -11,7 +11,8 @@ namespace legik {
 
 namespace {
 
-constexpr double kStep = 1e-6;  // central-difference step, radians
+constexpr double kStep = 1e-6;     // central-difference step, radians
+constexpr double kMinStep = 1e-7;  // radians: a smaller LM step ends the solve
 
 bool visible(const ChainTargets& t, std::size_t j) noexcept {
   return t.weight[j] > 0.0 && std::isfinite(t.weight[j]) && all_finite(t.observed[j]);
@@ -128,6 +129,7 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets) noexcep
   double cost = residuals(chain, targets, q_, r_);
   double lambda = 1e-3;
   int iterations = 0;
+  const double min_decrease = 1e-2 * options_.lsq_tip_weight * options_.tolerance * options_.tolerance;
   while (iterations < options_.max_iterations && cost > 1e-24) {
     ++iterations;
     const int m = residual_count_;
@@ -152,7 +154,10 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets) noexcep
     trial_ = q_ + step_;
     const double trial_cost = residuals(chain, targets, trial_, r_plus_);
     if (trial_cost < cost) {
-      const bool tiny = cost - trial_cost < 1e-15 * cost || step_.norm() < 1e-12;
+      // Done when the step no longer moves a joint measurably (1e-7 rad ~ 0.05 um at 0.5 m) or
+      // the cost falls by less than 1 % of what a tip error at the tolerance would cost.
+      const bool tiny = step_.lpNorm<Eigen::Infinity>() < kMinStep ||
+                        cost - trial_cost < min_decrease;
       q_ = trial_;
       r_ = r_plus_;
       cost = trial_cost;

@@ -7,3 +7,6 @@ function(legik_add_bench name)
   target_link_libraries(${name} PRIVATE benchmark::benchmark ${B_LIBS})
   legik_target(${name})
 endfunction()
+
+legik_add_bench(bench_solvers SOURCES bench_solvers.cpp gait.cpp
+                ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)
