@@ -32,7 +32,7 @@ legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS leg
 add_dependencies(test_synthetic_c3d legik)
 legik_add_test(test_marker_sets SOURCES solver/test_marker_sets.cpp LIBS legik::solver)
 legik_add_test(test_metrics SOURCES solver/test_metrics.cpp LIBS legik::solver)
-legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp solver/alloc_counter.cpp LIBS legik::solver)
+legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp LIBS legik::solver)
 legik_add_test(test_leg_accuracy SOURCES solver/test_leg_accuracy.cpp LIBS legik::solver legik::protocol)
 
 add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
@@ -51,3 +51,7 @@ legik_add_test(test_no_alloc SOURCES solver/test_no_alloc.cpp support/alloc_guar
                LIBS legik::protocol Eigen3::Eigen)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
+legik_add_test(test_leg_no_alloc SOURCES solver/test_leg_no_alloc.cpp support/alloc_guard.cpp
+               ${legik_no_alloc_solver_sources} LIBS legik::protocol Eigen3::Eigen)
+target_compile_definitions(test_leg_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(test_leg_no_alloc PRIVATE -UNDEBUG)

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -11,7 +10,6 @@
 
 #include "solver/synthetic_trial.hpp"
 #include "solver/trial_runner.hpp"
-#include "tests/solver/alloc_counter.hpp"
 
 namespace legik {
 namespace {
@@ -204,33 +202,6 @@ TEST(LegModel, BadConfigurationIsNamed) {
   LegModelConfig preset = thesis(ThesisVariant::Unconstrained);
   preset.marker_set = "optitrack";
   EXPECT_THROW((void)LegTracker(preset, labels), std::invalid_argument);
-}
-
-TEST(LegModel, AllocCounterSeesAllocations) {
-  test::AllocCounter guard;
-  auto p = std::make_unique<int>(1);
-  EXPECT_EQ(guard.count(), 1u);
-}
-
-TEST(LegModel, PerFrameSolveAllocatesNothing) {
-  const Trial& trial = synthetic_walk();
-  std::vector<LegModelConfig> configs;
-  for (std::string_view alg : solver_names()) {
-    for (std::string_view v : thesis_variant_names()) {
-      configs.push_back(thesis(parse_thesis_variant(v), std::string(alg)));
-    }
-    configs.push_back(tracked(std::string(alg)));
-  }
-  for (const LegModelConfig& config : configs) {
-    LegTracker tracker(config, trial.labels);
-    (void)tracker.calibrate(trial);
-    FrameResult out;
-    tracker.solve(trial.frame(0), out);  // first call outside the guard
-    test::AllocCounter guard;
-    for (std::size_t f = 300; f < 400; ++f) tracker.solve(trial.frame(f), out);
-    EXPECT_EQ(guard.count(), 0u) << to_string(config.model) << " " << to_string(config.variant)
-                                 << " " << config.algorithm;
-  }
 }
 
 TEST(LegModel, IdenticalInputGivesIdenticalOutput) {

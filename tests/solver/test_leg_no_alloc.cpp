@@ -1,0 +1,52 @@
+// The leg tracker's per-frame solve allocates nothing: counted operator new, and (this executable
+// compiles the solver sources with EIGEN_RUNTIME_NO_MALLOC) any Eigen heap allocation aborts.
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "solver/leg_model.hpp"
+#include "solver/synthetic_trial.hpp"
+#include "tests/support/alloc_guard.hpp"
+
+namespace legik {
+namespace {
+
+TEST(LegNoAlloc, EveryModelVariantAndAlgorithmSolvesWithoutAllocating) {
+  SynthOptions o;
+  o.seconds = 4.0;
+  o.noise_mm = 1.0;
+  const Trial trial = make_synthetic_trial(o);
+  std::vector<LegModelConfig> configs;
+  for (std::string_view alg : solver_names()) {
+    for (std::string_view v : thesis_variant_names()) {
+      LegModelConfig c;
+      c.variant = parse_thesis_variant(v);
+      c.algorithm = std::string(alg);
+      configs.push_back(c);
+    }
+    LegModelConfig t;
+    t.model = LegModelKind::Tracked;
+    t.algorithm = std::string(alg);
+    configs.push_back(t);
+  }
+  Trial gappy = trial;  // missing markers take the invalid-input path: no allocation either
+  for (std::size_t f = 250; f < 260; ++f) gappy.frame(f)[*gappy.find("LTOE")] = Marker::missing();
+  for (const LegModelConfig& config : configs) {
+    LegTracker tracker(config, trial.labels);
+    (void)tracker.calibrate(trial);
+    FrameResult out;
+    tracker.solve(trial.frame(0), out);  // first call outside the guard
+    std::size_t count = 0;
+    {
+      const test::AllocGuard guard;
+      for (std::size_t f = 200; f < 300; ++f) tracker.solve(gappy.frame(f), out);
+      count = guard.count();
+    }
+    EXPECT_EQ(count, 0u) << to_string(config.model) << " " << to_string(config.variant) << " "
+                         << config.algorithm;
+  }
+}
+
+}  // namespace
+}  // namespace legik
