@@ -40,6 +40,10 @@ legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS
 legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
 add_dependencies(test_synthetic_c3d legik)
 legik_add_test(test_c3d_quirks SOURCES protocol/test_c3d_quirks.cpp LIBS legik::protocol)
+legik_add_test(test_marker_sets SOURCES solver/test_marker_sets.cpp LIBS legik::solver)
+legik_add_test(test_metrics SOURCES solver/test_metrics.cpp LIBS legik::solver)
+legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp LIBS legik::solver)
+legik_add_test(test_leg_accuracy SOURCES solver/test_leg_accuracy.cpp LIBS legik::solver legik::protocol)
 
 add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
 target_include_directories(legik_test_chains PUBLIC ${PROJECT_SOURCE_DIR})
@@ -47,6 +51,7 @@ target_link_libraries(legik_test_chains PUBLIC legik::solver GTest::gtest)
 legik_target(legik_test_chains)
 legik_add_test(test_solver_conformance SOURCES solver/test_solver_conformance.cpp
                LIBS legik_test_chains)
+legik_add_test(test_rigid_fit SOURCES solver/test_rigid_fit.cpp LIBS legik::solver)
 
 # The no-allocation test compiles the solver sources itself, with Eigen's runtime malloc check and
 # asserts enabled (NDEBUG off) so that any Eigen heap allocation aborts it.
@@ -65,3 +70,7 @@ add_dependencies(test_natnet_sim legik)
 legik_add_test(test_natnet_client SOURCES server/test_natnet_client.cpp LIBS legik::server)
 legik_add_test(test_natnet_no_alloc SOURCES protocol/test_natnet_no_alloc.cpp LIBS legik::protocol)
 legik_add_test(test_natnet_trial SOURCES protocol/test_natnet_trial.cpp LIBS legik::protocol)
+legik_add_test(test_leg_no_alloc SOURCES solver/test_leg_no_alloc.cpp support/alloc_guard.cpp
+               ${legik_no_alloc_solver_sources} LIBS legik::protocol Eigen3::Eigen)
+target_compile_definitions(test_leg_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(test_leg_no_alloc PRIVATE -UNDEBUG)

@@ -15,3 +15,5 @@ target_compile_definitions(bench_c3d PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_
 legik_add_bench(bench_natnet_parser SOURCES bench_natnet_parser.cpp LIBS legik::protocol)
 target_compile_definitions(bench_natnet_parser PRIVATE
   LEGIK_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+legik_add_bench(bench_solvers SOURCES bench_solvers.cpp gait.cpp
+                ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)

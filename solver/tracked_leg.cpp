@@ -1,0 +1,377 @@
+// The tracked model (three-tracker VR setting): pelvis and feet are rigid bodies fitted to their
+// marker clusters; hip and ankle centres come from calibrated offsets in those bodies; the knee
+// (the point on the knee axis where the knee marker sits) is solved between them and compared
+// with the measured knee marker.
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "solver/leg_model_impl.hpp"
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
+#include "solver/rigid_fit.hpp"
+
+namespace legik {
+namespace {
+
+constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
+constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
+
+//! sqrt(l1 + l2 - d): grows like the knee's distance from the hip-ankle line (steep near full
+//! extension, where the bend angle changes fastest), so the angle law below stays smooth.
+double flexion_measure(const Chain& chain, double dist) noexcept {
+  return std::sqrt(std::max(chain.lengths[0] + chain.lengths[1] - dist, 0.0));
+}
+
+//! The knee marker's bend direction about the hip-ankle line u: angle phi(d) = c0 + c1 d + c2 d^2
+//! (d = flexion_measure()) from the reference axis `ref_local` of a rigid body projected off u.
+struct BendModel {
+  Vec3 ref_local = Vec3::UnitX();
+  Eigen::Vector3d coef = Eigen::Vector3d::Zero();
+
+  static bool basis(const Mat3& rotation, const Vec3& ref_local, const Vec3& u, Vec3& ea,
+                    Vec3& eb) noexcept {
+    ea = rotation * ref_local;
+    ea -= ea.dot(u) * u;
+    const double n = ea.norm();
+    if (!(n > 1e-6)) return false;
+    ea /= n;
+    eb = u.cross(ea);
+    return true;
+  }
+  [[nodiscard]] Vec3 predict(const Mat3& rotation, const Vec3& u, double dist) const noexcept {
+    Vec3 ea, eb;
+    if (!basis(rotation, ref_local, u, ea, eb)) return Vec3::Zero();
+    const double phi = coef(0) + dist * (coef(1) + dist * coef(2));
+    return std::cos(phi) * ea + std::sin(phi) * eb;
+  }
+};
+
+//! Fits a BendModel: the reference is the mean direction in the body frame; the angle law by
+//! least squares (ridge-damped, so a narrow range of distances falls back to a constant).
+BendModel fit_bend(const std::vector<RigidPose>& poses, const std::vector<Vec3>& u,
+                   const std::vector<Vec3>& dirs, const std::vector<double>& dists) {
+  BendModel m;
+  Vec3 mean = Vec3::Zero();
+  for (std::size_t i = 0; i < dirs.size(); ++i) mean += poses[i].rotation.transpose() * dirs[i];
+  if (mean.norm() > 1e-9) m.ref_local = mean.normalized();
+  double d0 = 0.0;
+  for (double d : dists) d0 += d;
+  d0 /= static_cast<double>(dists.size());
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    Vec3 ea, eb;
+    if (!BendModel::basis(poses[i].rotation, m.ref_local, u[i], ea, eb)) continue;
+    const double phi = std::atan2(dirs[i].dot(eb), dirs[i].dot(ea));
+    const double x = dists[i] - d0;
+    const Eigen::Vector3d a(1.0, x, x * x);
+    ata += a * a.transpose();
+    atb += a * phi;
+  }
+  ata.diagonal() += Eigen::Vector3d(1e-9, 1e-6, 1e-8) * static_cast<double>(dirs.size());
+  const Eigen::Vector3d c = ata.ldlt().solve(atb);
+  // Back from the centred variable x = d - d0 to d.
+  m.coef << c(0) - c(1) * d0 + c(2) * d0 * d0, c(1) - 2.0 * c(2) * d0, c(2);
+  return m;
+}
+
+class TrackedModel final : public LegModelImpl {
+ public:
+  using LegModelImpl::LegModelImpl;
+
+  [[nodiscard]] MarkerNeeds needs() const noexcept override { return MarkerNeeds::Tracked; }
+
+  void setup(std::span<const std::string> labels) override {
+    stream_ = resolve_marker_set(set_, labels, MarkerNeeds::Tracked);
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      leg.solver = make_solver(config_.algorithm, config_.solver);
+      leg.chain.name = std::string(to_string(side));
+      leg.chain.joint_count = 3;
+      leg.chain.kinds[1] = JointKind::Ball;
+      LegLayout& layout = layouts_[leg_index(side)];
+      layout = {};
+      layout.joint_names = {"hip", "knee_marker", "ankle"};
+      layout.segment_lengths = {0.0, 0.0};
+      layout.point_names = {"knee_marker", "knee"};
+      layout.point_markers = {set_.legs[leg_index(side)].knee, ""};
+    }
+  }
+
+  [[nodiscard]] std::vector<std::size_t> calibration_markers(
+      const ResolvedMarkerSet& r) const override {
+    std::vector<std::size_t> out = r.pelvis;
+    for (const ResolvedLeg& leg : r.legs) {
+      out.insert(out.end(), leg.foot.begin(), leg.foot.end());
+      out.push_back(leg.knee);
+    }
+    return out;
+  }
+
+  void calibrate(const Trial& trial, const ResolvedMarkerSet& r,
+                 const WindowFrames& window) override {
+    if (r.pelvis.size() != stream_.pelvis.size()) {
+      throw std::invalid_argument("tracked model: the calibration trial has " +
+                                  std::to_string(r.pelvis.size()) + " pelvis markers, the stream " +
+                                  std::to_string(stream_.pelvis.size()));
+    }
+    pelvis_ = cluster_template(trial, r.pelvis, window);
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      leg.foot = cluster_template(trial, r.legs[leg_index(side)].foot, window);
+      calibrate_leg(trial, r, window, side);
+      layouts_[leg_index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1]};
+    }
+  }
+
+  void solve(std::span<const Marker> frame, FrameResult& out) noexcept override {
+    JointArray<Vec3> pts;
+    gather(frame, stream_.pelvis, pts);
+    RigidPose pelvis;
+    const bool have_pelvis = fit_rigid(pelvis_, pts, pelvis);
+    for (LegSide side : kLegSides) {
+      Leg& leg = legs_[leg_index(side)];
+      LegResult& res = out.legs[leg_index(side)];
+      res.measured[0] = marker_at(frame, stream_.legs[leg_index(side)].knee);
+      res.measured[1] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      gather(frame, stream_.legs[leg_index(side)].foot, pts);
+      RigidPose foot;
+      if (!have_pelvis || !fit_rigid(leg.foot, pts, foot)) {
+        mark_invalid(res, 3, 2);
+        continue;
+      }
+      ChainTargets& t = leg.targets;
+      t.root = pelvis.to_world(leg.hip_local);
+      t.tip = ankle_point(leg, foot, pts[2]);
+      t.frame = pelvis.rotation * leg.chain_frame_local;
+      t.has_pole = true;
+      t.pole = pole_direction(leg, pelvis, foot);
+      seed_from_pole(leg);
+      t.observed[0] = t.root;
+      t.observed[2] = t.tip;
+      t.weight.fill(0.0);
+      t.weight[0] = t.weight[2] = 1.0;
+      leg.solver->solve(leg.chain, t, leg.result);
+      leg.copy_to(res);
+      res.point_count = 2;
+      res.estimated[0] = leg.result.joints[1];
+      res.estimated[1] = knee_centre(leg, side);
+      if (res.status == SolveStatus::InvalidInput) mark_invalid(res, 3, 2);
+    }
+  }
+
+  void reset() noexcept override {
+    for (Leg& leg : legs_) {
+      if (leg.solver) leg.solver->reset();
+    }
+  }
+
+ private:
+  struct Leg : LegSolve {
+    RigidTemplate foot;
+    Vec3 hip_local = Vec3::Zero();     //!< pelvis template frame
+    Vec3 ankle_local = Vec3::Zero();   //!< foot template frame
+    BendModel bend_foot;
+    BendModel bend_pelvis;
+    Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
+  };
+
+  static void gather(std::span<const Marker> frame, const std::vector<std::size_t>& idx,
+                     JointArray<Vec3>& out) noexcept {
+    for (std::size_t i = 0; i < idx.size() && i < out.size(); ++i) out[i] = marker_at(frame, idx[i]);
+  }
+
+  static RigidTemplate cluster_template(const Trial& trial, const std::vector<std::size_t>& idx,
+                                        const WindowFrames& window) {
+    std::vector<JointArray<Vec3>> samples;
+    for (std::size_t f : window.frames) {
+      JointArray<Vec3> p;
+      gather(trial.frame(f), idx, p);
+      samples.push_back(p);
+    }
+    return build_template(samples, idx.size());
+  }
+
+  //! The Bell/Davis regression hip centre of one frame (world): from the mid-ASIS point, 36 %
+  //! of the inter-ASIS width lateral, 19 % posterior, 30 % inferior.
+  Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, LegSide side,
+                      Mat3& axes) const {
+    const Vec3 la = marker_at(frame, r.pelvis[0]);
+    const Vec3 ra = marker_at(frame, r.pelvis[1]);
+    Vec3 back = Vec3::Zero();
+    for (std::size_t i = 2; i < r.pelvis.size(); ++i) back += marker_at(frame, r.pelvis[i]);
+    back /= static_cast<double>(r.pelvis.size() - 2);
+    const Vec3 mid = 0.5 * (la + ra);
+    const double width = (ra - la).norm();
+    const Vec3 lateral = (ra - la).normalized();
+    Vec3 forward = mid - back;
+    forward = (forward - forward.dot(lateral) * lateral).normalized();
+    const Vec3 up = lateral.cross(forward);
+    axes.col(0) = lateral;
+    axes.col(1) = forward;
+    axes.col(2) = up;
+    const double sign = side == LegSide::Left ? -1.0 : 1.0;
+    return mid + width * (sign * 0.36 * lateral - 0.19 * forward - 0.30 * up);
+  }
+
+  void calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
+                     LegSide side);
+  Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
+  Vec3 knee_centre(const Leg& leg, LegSide side) const noexcept;
+  static void seed_from_pole(Leg& leg) noexcept;
+  //! The chain's tip: the ankle marker itself (AnkleSource::Marker, when seen) or the fitted
+  //! ankle centre carried by the foot body.
+  Vec3 ankle_point(const Leg& leg, const RigidPose& foot, const Vec3& ankle_marker) const noexcept {
+    if (config_.tracked.ankle == AnkleSource::Marker && all_finite(ankle_marker)) return ankle_marker;
+    return foot.to_world(leg.ankle_local);
+  }
+
+  ResolvedMarkerSet stream_;
+  RigidTemplate pelvis_;
+  std::array<Leg, 2> legs_;
+};
+
+void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
+                                 const WindowFrames& window, LegSide side) {
+  if (r.pelvis.size() < 3 || r.pelvis[0] != find_label(trial.labels, set_.pelvis[0]) ||
+      r.pelvis[1] != find_label(trial.labels, set_.pelvis[1])) {
+    throw std::invalid_argument("tracked model: the pelvis cluster needs both front markers (" +
+                                set_.pelvis[0] + ", " + set_.pelvis[1] + ") and a back marker");
+  }
+  Leg& leg = legs_[leg_index(side)];
+  const ResolvedLeg& idx = r.legs[leg_index(side)];
+  std::vector<Vec3> knee_in_pelvis, knee_in_foot, hip_guess, ankle_guess, pelvis_axes_cols[3];
+  std::vector<RigidPose> pelvis_poses, foot_poses;
+  std::vector<Vec3> knees, ankles;
+  for (std::size_t f : window.frames) {
+    const std::span<const Marker> frame = trial.frame(f);
+    JointArray<Vec3> pts;
+    RigidPose pelvis, foot;
+    gather(frame, r.pelvis, pts);
+    if (!fit_rigid(pelvis_, pts, pelvis)) continue;
+    gather(frame, idx.foot, pts);
+    if (!fit_rigid(leg.foot, pts, foot)) continue;
+    const Vec3 knee = marker_at(frame, idx.knee);
+    Mat3 axes;
+    hip_guess.push_back(pelvis.to_local(regression_hip(frame, r, side, axes)));
+    for (int c = 0; c < 3; ++c) pelvis_axes_cols[c].push_back(pelvis.rotation.transpose() * axes.col(c));
+    ankle_guess.push_back(foot.to_local(marker_at(frame, idx.foot[2])));
+    knee_in_pelvis.push_back(pelvis.to_local(knee));
+    knee_in_foot.push_back(foot.to_local(knee));
+    pelvis_poses.push_back(pelvis);
+    foot_poses.push_back(foot);
+    knees.push_back(knee);
+    ankles.push_back(marker_at(frame, idx.foot[2]));
+  }
+  if (knees.size() < 10) {
+    throw std::invalid_argument("tracked model: too few calibration frames with fitted pelvis "
+                                "and foot for the " + std::string(to_string(side)) + " leg");
+  }
+  const SphereFit hip = fit_sphere(knee_in_pelvis, median(hip_guess), kHipGuessSigma);
+  const SphereFit ankle = fit_sphere(knee_in_foot, median(ankle_guess), kAnkleGuessSigma);
+  leg.hip_local = hip.centre;
+  leg.chain.lengths[0] = hip.radius;
+  if (config_.tracked.ankle == AnkleSource::Marker) {
+    leg.ankle_local = leg.foot.local[2];
+    std::vector<double> shank;
+    for (std::size_t i = 0; i < knees.size(); ++i) shank.push_back((knees[i] - ankles[i]).norm());
+    leg.chain.lengths[1] = median(shank);
+  } else {
+    leg.ankle_local = ankle.centre;
+    leg.chain.lengths[1] = ankle.radius;
+  }
+  leg.chain.validate();
+  Mat3 axes;
+  for (int c = 0; c < 3; ++c) axes.col(c) = median(pelvis_axes_cols[c]);
+  // Re-orthonormalise the median axes into a rotation (chain frame in the pelvis template).
+  const Eigen::JacobiSVD<Mat3> svd(axes, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  leg.chain_frame_local = svd.matrixU() * svd.matrixV().transpose();
+  // Bend direction: the knee marker's direction from the hip-ankle line, as an angle about that
+  // line against a body-fixed reference, as a function of the hip-ankle distance. The marker
+  // sits on the knee axis, off the bend plane, so its direction turns as the knee flexes.
+  std::vector<Vec3> dirs;
+  std::vector<Vec3> axes_u;
+  std::vector<double> dists;
+  for (std::size_t i = 0; i < knees.size(); ++i) {
+    const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
+    const Vec3 a = ankle_point(leg, foot_poses[i], ankles[i]);
+    const Vec3 u = (a - h).normalized();
+    Vec3 d = knees[i] - h;
+    d -= d.dot(u) * u;
+    dirs.push_back(d.normalized());
+    axes_u.push_back(u);
+    dists.push_back(flexion_measure(leg.chain, (a - h).norm()));
+  }
+  leg.bend_foot = fit_bend(foot_poses, axes_u, dirs, dists);
+  leg.bend_pelvis = fit_bend(pelvis_poses, axes_u, dirs, dists);
+}
+
+Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
+                                  const RigidPose& foot) const noexcept {
+  const Vec3 axis = leg.targets.tip - leg.targets.root;
+  const double dist = axis.norm();
+  const Vec3 u = axis / dist;
+  const double flex = flexion_measure(leg.chain, dist);
+  const Vec3 f = leg.bend_foot.predict(foot.rotation, u, flex);
+  const Vec3 p = leg.bend_pelvis.predict(pelvis.rotation, u, flex);
+  switch (config_.tracked.pole) {
+    case PoleSource::Foot: return f;
+    case PoleSource::Pelvis: return p;
+    case PoleSource::Both: return f + p;
+  }
+  return f;
+}
+
+//! Seeds the iterative solvers with the knee on the hip-ankle circle toward the pole (the
+//! iterative solvers do not read the pole themselves).
+void TrackedModel::seed_from_pole(Leg& leg) noexcept {
+  ChainTargets& t = leg.targets;
+  const Vec3 axis = t.tip - t.root;
+  const double d = axis.norm();
+  const double l1 = leg.chain.lengths[0];
+  const double l2 = leg.chain.lengths[1];
+  if (!(d > 1e-9)) {
+    t.has_seed = false;
+    return;
+  }
+  const Vec3 u = axis / d;
+  Vec3 bend = t.pole - t.pole.dot(u) * u;
+  if (!(bend.norm() > 1e-9)) {
+    t.has_seed = false;
+    return;
+  }
+  bend.normalize();
+  const double a = std::clamp((l1 * l1 - l2 * l2 + d * d) / (2.0 * d), -l1, l1);
+  const double r = std::sqrt(std::max(l1 * l1 - a * a, 0.0));
+  t.seed[0] = t.root;
+  t.seed[1] = t.root + a * u + std::max(r, 0.01) * bend;
+  t.seed[2] = t.tip;
+  t.has_seed = true;
+}
+
+Vec3 TrackedModel::knee_centre(const Leg& leg, LegSide side) const noexcept {
+  const Vec3& h = leg.result.joints[0];
+  const Vec3& k = leg.result.joints[1];
+  if (config_.tracked.knee_marker_offset == 0.0) return k;
+  // The knee axis is taken as the pelvis's lateral axis made perpendicular to the thigh; medial
+  // is toward the subject's right for the left leg (+lateral) and toward the left for the right.
+  const Vec3 thigh = (h - k).normalized();
+  Vec3 axis = leg.targets.frame.col(0);
+  axis -= axis.dot(thigh) * thigh;
+  const double n = axis.norm();
+  if (!(n > 1e-9)) return k;
+  const double sign = side == LegSide::Left ? 1.0 : -1.0;
+  return k + (sign * config_.tracked.knee_marker_offset / n) * axis;
+}
+
+}  // namespace
+
+std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config, LegMarkerSet set,
+                                                 std::string description) {
+  return std::make_unique<TrackedModel>(config, std::move(set), std::move(description));
+}
+
+}  // namespace legik
