@@ -20,3 +20,6 @@ function(legik_add_test name)
 endfunction()
 
 legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
+legik_add_test(test_chain_config SOURCES config/test_chain_config.cpp LIBS legik::config)
+target_compile_definitions(test_chain_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS legik::config)

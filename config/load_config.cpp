@@ -1,0 +1,36 @@
+#include "config/load_config.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "config/config_error.hpp"
+
+namespace legik {
+
+ChainConfig parse_chain_config(std::string_view text) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/true,
+                              /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    // Drop nlohmann's "[json.exception.parse_error.101] " prefix; keep its line/column detail.
+    std::string what = e.what();
+    if (const auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
+    throw ConfigError("", "invalid JSON: " + what);
+  }
+  return chain_config_from_json(j);
+}
+
+ChainConfig load_chain_config(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("", "cannot open config file " + path.string());
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError("", "cannot read config file " + path.string());
+  return parse_chain_config(text.str());
+}
+
+}  // namespace legik

@@ -1,0 +1,17 @@
+#pragma once
+
+#include <filesystem>
+#include <string_view>
+
+#include "config/chain_config.hpp"
+
+namespace legik {
+
+//! Parses chain-config JSON text (// and /* */ comments allowed). A syntax error throws
+//! ConfigError with path "" and the line and column; content errors carry the JSON pointer path.
+[[nodiscard]] ChainConfig parse_chain_config(std::string_view text);
+
+//! Reads and parses a chain-config file. An unreadable file throws ConfigError naming the file.
+[[nodiscard]] ChainConfig load_chain_config(const std::filesystem::path& path);
+
+}  // namespace legik
