@@ -1,0 +1,83 @@
+#include "tools/chain_options.hpp"
+
+#include <vector>
+
+#include "config/config_error.hpp"
+#include "config/load_config.hpp"
+#include "config/thesis_syntax.hpp"
+#include "tools/commands.hpp"
+
+namespace legik::cli {
+namespace {
+
+std::vector<std::string> to_strings(const std::vector<std::string_view>& names) {
+  return {names.begin(), names.end()};
+}
+
+void apply_chain(std::optional<ChainSpec>& chain, const std::string& joints, const std::string& constraints,
+                 const char* joints_option, const char* constraints_option) {
+  if (!joints.empty()) {
+    ChainSpec spec;
+    spec.joints = parse_joint_list(joints, joints_option);
+    if (chain && constraints.empty()) spec.constraints = chain->constraints;
+    chain = spec;
+  }
+  if (!constraints.empty()) {
+    if (!chain) chain = ChainSpec{};
+    chain->constraints = parse_joint_constraints(constraints, constraints_option);
+  }
+}
+
+}  // namespace
+
+void add_chain_options(CLI::App& cmd, ChainOptions& o) {
+  cmd.add_option("--config", o.config_file, "JSON chain configuration (see config/examples/lower_body.json)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--markerset", o.markerset, "auto | plugin-gait | optitrack-baseline | rizzoli (default auto)")
+      ->check(CLI::IsMember(to_strings(markerset_names())));
+  cmd.add_option("--joints-left", o.joints_left,
+                 "left chain, root first, in this order: {j;j;j;j} (j = 0-based point index or label)");
+  cmd.add_option("--joints-right", o.joints_right, "right chain: {j;j;j;j}");
+  cmd.add_option("--joints-constraints-left", o.constraints_left,
+                 "left limits in degrees: {j->[up,down,left,right];...}");
+  cmd.add_option("--joints-constraints-right", o.constraints_right, "right limits: {j->[up,down,left,right];...}");
+  auto* frames = cmd.add_option("--calibration-frames", o.calibration_frames,
+                                "segment lengths from the first N frames (excluded from the metrics)")
+                     ->check(CLI::Range(std::size_t{1}, std::size_t{100'000'000}));
+  auto* seconds = cmd.add_option("--calibration-seconds", o.calibration_seconds,
+                                 "segment lengths from the first S seconds (excluded from the metrics)")
+                      ->check(CLI::PositiveNumber);
+  auto* trial = cmd.add_option("--calibration-trial", o.calibration_trial,
+                               "segment lengths from a separate (static) trial")
+                    ->check(CLI::ExistingFile);
+  frames->excludes(seconds)->excludes(trial);
+  seconds->excludes(trial);
+}
+
+ChainConfig make_chain_config(const ChainOptions& o) {
+  ChainConfig c;
+  if (!o.config_file.empty()) {
+    try {
+      c = load_chain_config(o.config_file);
+    } catch (const ConfigError& e) {
+      throw UsageError("--config " + o.config_file + ": " + e.what());
+    }
+  }
+  if (!o.markerset.empty()) c.markerset = o.markerset;
+  apply_chain(c.left, o.joints_left, o.constraints_left, "--joints-left", "--joints-constraints-left");
+  apply_chain(c.right, o.joints_right, o.constraints_right, "--joints-right", "--joints-constraints-right");
+  if (o.calibration_frames) {
+    c.calibration = {CalibrationKind::Frames, *o.calibration_frames, 0.0, {}};
+  } else if (o.calibration_seconds) {
+    c.calibration = {CalibrationKind::Seconds, 0, *o.calibration_seconds, {}};
+  } else if (!o.calibration_trial.empty()) {
+    c.calibration = {CalibrationKind::Trial, 0, 0.0, o.calibration_trial};
+  }
+  return c;
+}
+
+bool has_explicit_chains(const ChainConfig& c) {
+  return c.left && !c.left->joints.empty() && c.right && !c.right->joints.empty();
+}
+
+}  // namespace legik::cli

@@ -1,0 +1,30 @@
+#pragma once
+
+// What `legik solve` and `legik bench` hand to their writers: one model × variant × algorithm run
+// over one trial, frame by frame, plus the metrics over the frames after the calibration window.
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "tools/interim_leg_types.hpp"
+
+namespace legik::cli {
+
+struct SolvedTrial {
+  std::string source;     //!< input file (for messages and the summary)
+  double rate = 0.0;      //!< frames per second
+  std::string markerset;  //!< the marker set used (auto-detection resolved)
+  std::string model;
+  std::string variant;
+  std::string algorithm;
+  std::array<LegLayout, 2> layouts;   //!< [0] left, [1] right
+  std::vector<FrameResult> frames;    //!< one per trial frame
+  std::size_t first_evaluated_frame = 0;  //!< frames before it are the calibration window
+  TrialMetrics metrics;
+};
+
+inline constexpr std::array<const char*, 2> kLegNames{"left", "right"};
+
+}  // namespace legik::cli
