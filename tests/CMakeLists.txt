@@ -24,3 +24,5 @@ legik_add_test(test_chain_config SOURCES config/test_chain_config.cpp LIBS legik
 target_compile_definitions(test_chain_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS legik::config)
 legik_add_test(test_solve_outputs SOURCES tools/test_solve_outputs.cpp LIBS legik::tools)
+legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
+               LIBS legik::protocol nlohmann_json::nlohmann_json)
