@@ -26,3 +26,5 @@ legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS leg
 legik_add_test(test_solve_outputs SOURCES tools/test_solve_outputs.cpp LIBS legik::tools)
 legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
+legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
+legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
