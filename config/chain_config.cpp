@@ -210,7 +210,8 @@ void validate_chain(const ChainSpec& chain, const std::string& path) {
 std::string JointRef::text() const { return index ? std::to_string(*index) : label; }
 
 const std::vector<std::string_view>& markerset_names() {
-  static const std::vector<std::string_view> k{"auto", "plugin-gait", "optitrack-baseline", "rizzoli"};
+  static const std::vector<std::string_view> k{"auto",         "plugin-gait",  "optitrack-baseline", "rizzoli",
+                                               "rizzoli-asis", "rizzoli-psis", "codamotion",         "opensim"};
   return k;
 }
 const std::vector<std::string_view>& model_names() {

@@ -61,7 +61,7 @@ struct SolverSettings {
 };
 
 struct ChainConfig {
-  std::string markerset = "auto";        //!< auto | plugin-gait | optitrack-baseline | rizzoli
+  std::string markerset = "auto";        //!< auto | plugin-gait | optitrack-baseline | rizzoli | ...
   std::string model = "thesis";          //!< thesis | tracked
   std::string variant = "unconstrained"; //!< unconstrained | sacrum | constrained | prior
   std::string algorithm = "fabrik";      //!< fabrik | ccd | analytic | lsq

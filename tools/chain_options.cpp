@@ -76,6 +76,19 @@ ChainConfig make_chain_config(const ChainOptions& o) {
   return c;
 }
 
+std::array<ChainOrigin, 2> chain_origins(const ChainOptions& o) {
+  std::array<ChainOrigin, 2> out;
+  const std::array<const std::string*, 4> given{&o.joints_left, &o.constraints_left, &o.joints_right,
+                                                &o.constraints_right};
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    const std::string side = leg == 0 ? "left" : "right";
+    const std::string file = "--config " + o.config_file + ": /chains/" + side;
+    out[leg].joints = given[2 * leg]->empty() ? file + "/joints" : "--joints-" + side;
+    out[leg].constraints = given[2 * leg + 1]->empty() ? file + "/constraints" : "--joints-constraints-" + side;
+  }
+  return out;
+}
+
 bool has_explicit_chains(const ChainConfig& c) {
   return c.left && !c.left->joints.empty() && c.right && !c.right->joints.empty();
 }

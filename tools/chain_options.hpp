@@ -4,12 +4,14 @@
 // --joints-* syntax and the calibration window. Parsing and merging only; no trial is read here.
 
 #include <cstddef>
+#include <array>
 #include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "config/chain_config.hpp"
+#include "config/resolve_chain.hpp"
 
 namespace legik::cli {
 
@@ -31,6 +33,10 @@ void add_chain_options(CLI::App& cmd, ChainOptions& options);
 //! The config file (if any) with every given option applied over it. The --joints-* values are
 //! parsed here (thesis syntax); errors throw ConfigError naming the option.
 [[nodiscard]] ChainConfig make_chain_config(const ChainOptions& options);
+
+//! Where each leg's joints and constraints came from, for messages: the option when given on
+//! the command line, else "--config FILE /chains/<side>/...".
+[[nodiscard]] std::array<ChainOrigin, 2> chain_origins(const ChainOptions& options);
 
 //! True when the command line or the config names both chains explicitly.
 [[nodiscard]] bool has_explicit_chains(const ChainConfig& config);

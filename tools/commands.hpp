@@ -16,5 +16,9 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! `legik solve IN OUT.c3d [options]`: the thesis's program (tools/cmd_solve.cpp).
+void add_solve(CLI::App& app, int& exit_code);
+//! `legik bench FILES... [options]`: the leaderboard (tools/cmd_bench.cpp).
+void add_bench(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
 
   int exit_code = 0;
   // Each subcommand registers itself here (tools/cmd_<name>.cpp).
+  legik::cli::add_solve(app, exit_code);
+  legik::cli::add_bench(app, exit_code);
 
   try {
     app.parse(argc, argv);

@@ -29,16 +29,6 @@ std::string segment_name(std::size_t leg, const LegLayout& layout, std::size_t j
   return std::string(kLegNames[leg]) + "." + layout.joint_names[j] + "-" + layout.joint_names[j + 1];
 }
 
-std::size_t frames_solved(const SolvedTrial& run) {
-  std::size_t n = 0;
-  for (std::size_t f = run.first_evaluated_frame; f < run.frames.size(); ++f) {
-    bool ok = true;
-    for (const auto& leg : run.frames[f].legs) ok = ok && leg.status != SolveStatus::InvalidInput;
-    n += ok ? 1 : 0;
-  }
-  return n;
-}
-
 void put_stats_row(Buffer& out, std::string_view kind, std::string_view name, std::string_view marker,
                    std::string_view quantity, std::string_view unit, const ErrorStats& s) {
   fmt::format_to(std::back_inserter(out), "{},{},{},{},{},{}", kind, name, marker, quantity, unit, s.count);
@@ -64,6 +54,16 @@ nlohmann::json stats_json(const ErrorStats& s) {
 }
 
 }  // namespace
+
+std::size_t frames_solved(const SolvedTrial& run) {
+  std::size_t n = 0;
+  for (std::size_t f = run.first_evaluated_frame; f < run.frames.size(); ++f) {
+    bool ok = true;
+    for (const auto& leg : run.frames[f].legs) ok = ok && leg.status != SolveStatus::InvalidInput;
+    n += ok ? 1 : 0;
+  }
+  return n;
+}
 
 std::string distances_csv(const SolvedTrial& run) {
   Buffer out;
@@ -135,7 +135,7 @@ std::string summary_csv(const SolvedTrial& run) {
   put_stats_row(out, "solve", "leg", "", "iterations", "count", m.iterations);
   put_stats_row(out, "solve", "leg", "", "leg_solve_us", "us", m.leg_solve_us);
   put_stats_row(out, "solve", "frame", "", "frame_solve_us", "us", m.frame_solve_us);
-  put_count_row(out, "total", run.frames.size());
+  put_count_row(out, "total", run.frame_count);
   put_count_row(out, "evaluated", m.frames_evaluated);
   put_count_row(out, "solved", frames_solved(run));
   return fmt::to_string(out);
@@ -162,7 +162,7 @@ nlohmann::json summary_json(const SolvedTrial& run) {
           {"model", run.model},
           {"variant", run.variant},
           {"algorithm", run.algorithm},
-          {"frames_total", run.frames.size()},
+          {"frames_total", run.frame_count},
           {"first_evaluated_frame", m.first_evaluated_frame},
           {"frames_evaluated", m.frames_evaluated},
           {"frames_solved", frames_solved(run)},

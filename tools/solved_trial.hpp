@@ -15,15 +15,20 @@ namespace legik::cli {
 struct SolvedTrial {
   std::string source;     //!< input file (for messages and the summary)
   double rate = 0.0;      //!< frames per second
+  std::size_t frame_count = 0;  //!< frames in the trial
   std::string markerset;  //!< the marker set used (auto-detection resolved)
   std::string model;
   std::string variant;
   std::string algorithm;
   std::array<LegLayout, 2> layouts;   //!< [0] left, [1] right
+  std::array<std::vector<std::string>, 2> chain_labels;  //!< the point label of each chain joint
   std::vector<FrameResult> frames;    //!< one per trial frame
   std::size_t first_evaluated_frame = 0;  //!< frames before it are the calibration window
   TrialMetrics metrics;
 };
+
+//! Frames after the calibration window in which both legs were solved.
+[[nodiscard]] std::size_t frames_solved(const SolvedTrial& run);
 
 inline constexpr std::array<const char*, 2> kLegNames{"left", "right"};
 

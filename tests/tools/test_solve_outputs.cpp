@@ -27,6 +27,7 @@ SolvedTrial sample_run() {
   SolvedTrial run;
   run.source = "walk.c3d";
   run.rate = 100.0;
+  run.frame_count = 3;
   run.markerset = "plugin-gait";
   run.model = "thesis";
   run.variant = "unconstrained";

@@ -1,0 +1,201 @@
+// `legik solve IN OUT.c3d [options]`: the thesis's ./IKAlgorithms, with its options kept.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "config/thesis_syntax.hpp"
+#include "tools/chain_options.hpp"
+#include "tools/commands.hpp"
+#include "tools/input_file.hpp"
+#include "tools/output_set.hpp"
+#include "tools/progress.hpp"
+#include "tools/report_html.hpp"
+#include "tools/run_setup.hpp"
+#include "tools/solve_outputs.hpp"
+#include "tools/solve_pipeline.hpp"
+#include "tools/solved_points.hpp"
+
+namespace legik::cli {
+namespace {
+
+struct SolveArgs {
+  std::string input;
+  std::string output;
+  std::string results = "result";
+  std::string report;
+  std::string model;
+  std::string algorithm;
+  std::string variant;
+  bool unconstrained = false;
+  bool constrained = false;
+  bool sacrum = false;
+  bool test = false;
+  bool quiet = false;
+  ChainOptions chain;
+};
+
+std::vector<std::string> names(const std::vector<std::string_view>& v) { return {v.begin(), v.end()}; }
+
+bool has_constraints(const ChainConfig& c) {
+  return (c.left && !c.left->constraints.empty()) || (c.right && !c.right->constraints.empty());
+}
+
+//! The config file, then every option over it; -u/-c/-s are the thesis's names for --variant.
+ChainConfig final_config(const SolveArgs& a) {
+  ChainConfig c = make_chain_config(a.chain);
+  if (!a.model.empty()) c.model = a.model;
+  if (!a.algorithm.empty()) c.algorithm = a.algorithm;
+  std::string variant = a.variant;
+  if (a.unconstrained) variant = "unconstrained";
+  if (a.constrained) variant = "constrained";
+  if (a.sacrum) variant = "sacrum";
+  if (!variant.empty()) {
+    c.variant = variant;
+  } else if (has_constraints(c) && c.variant == "unconstrained") {
+    c.variant = "constrained";  // constraints given: the thesis's -c is implied
+  }
+  if (has_constraints(c) && c.variant != "constrained") {
+    throw UsageError("joint constraints need the constrained variant (-c), not " + c.variant);
+  }
+  return c;
+}
+
+//! -t: the bundled sample with the thesis's chain preselected (Plug-in Gait labels).
+void apply_test_run(SolveArgs& a) {
+  a.input = sample_trial_path().string();
+  if (a.output.empty()) a.output = (std::filesystem::path(a.results) / "synthetic_walk_test.c3d").string();
+  if (a.chain.joints_left.empty() && a.chain.joints_right.empty() && a.chain.config_file.empty()) {
+    a.chain.joints_left = "{LASI;LKNE;LHEE;LTOE}";
+    a.chain.joints_right = "{RASI;RKNE;RHEE;RTOE}";
+  }
+}
+
+//! The thesis's interactive flow: list the points, ask for each leg's joints.
+void ask_for_chains(ChainConfig& config, const Trial& trial) {
+  std::fprintf(stderr, "%s: no chain given and no known marker set. Points:\n", trial.source.c_str());
+  for (std::size_t i = 0; i < trial.labels.size(); ++i) std::fprintf(stderr, "  %3zu  %s\n", i, trial.labels[i].c_str());
+  const std::array<std::pair<const char*, std::optional<ChainSpec>*>, 2> legs{
+      {{"left", &config.left}, {"right", &config.right}}};
+  for (const auto& [side, chain] : legs) {
+    for (;;) {
+      std::fprintf(stderr, "%s leg joints, root first, e.g. {0;4;8;10}: ", side);
+      std::string line;
+      if (!std::getline(std::cin, line)) throw UsageError(std::string("no --joints-") + side + " given");
+      try {
+        ChainSpec spec;
+        spec.joints = parse_joint_list(line, std::string("--joints-") + side);
+        if (*chain) spec.constraints = (*chain)->constraints;
+        *chain = spec;
+        break;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+      }
+    }
+  }
+}
+
+RunSetup setup_for(const SolveArgs& a, ChainConfig& config, const Trial& trial, const Trial* calibration) {
+  const auto origins = chain_origins(a.chain);
+  if (auto setup = make_run_setup(config, trial, calibration, origins)) return *setup;
+  if (!interactive_terminal()) {
+    throw UsageError("missing --joints-left and --joints-right: no chain given and no known marker set in " +
+                     trial.source + " (" + detection_failure(config, trial) + ")");
+  }
+  ask_for_chains(config, trial);
+  if (auto setup = make_run_setup(config, trial, calibration, origins)) return *setup;
+  throw UsageError("missing --joints-left and --joints-right");
+}
+
+void probe_outputs(const SolveArgs& a, const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw UsageError("--results " + dir.string() + ": cannot create the directory: " + ec.message());
+  OutputSet::probe(a.output);
+  OutputSet::probe(dir / "summary.json");
+  if (!a.report.empty()) OutputSet::probe(a.report);
+}
+
+void print_summary(const SolveArgs& a, const SolvedTrial& run, double solve_s, double total_s) {
+  const auto& m = run.metrics;
+  fmt::print("{} -> {}: model {} / {} / {}, marker set {}\n", run.source, a.output, run.model, run.variant,
+             run.algorithm, run.markerset);
+  fmt::print("frames: {} total, {} in the calibration window, {} evaluated, {} solved\n", run.frame_count,
+             m.first_evaluated_frame, m.frames_evaluated, frames_solved(run));
+  for (const auto& p : m.points) {
+    fmt::print("  {:<18} mean {:7.2f} cm  p95 {:7.2f} cm  max {:7.2f} cm\n", p.name, 100 * p.magnitude.mean,
+               100 * p.magnitude.p95, 100 * p.magnitude.max);
+  }
+  const double frames_per_s = m.frame_solve_us.count > 0 && m.frame_solve_us.mean > 0 ? 1e6 / m.frame_solve_us.mean : 0;
+  fmt::print("solve: p50 {:.2f} us, p99 {:.2f} us per frame ({:.0f} frames/s); run {:.1f} ms of {:.1f} ms total\n",
+             m.frame_solve_us.median, m.frame_solve_us.p99, frames_per_s, 1e3 * solve_s, 1e3 * total_s);
+  fmt::print("results: {}/{{distances,delta,summary}}.csv, summary.json{}\n", a.results,
+             a.report.empty() ? "" : ", " + a.report);
+}
+
+int run_solve(SolveArgs a) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  if (a.test) apply_test_run(a);
+  if (a.input.empty() || a.output.empty()) throw UsageError("solve needs IN and OUT.c3d (or -t)");
+  ChainConfig config = final_config(a);
+  const std::filesystem::path dir = a.results;
+  probe_outputs(a, dir);
+  Progress progress(a.quiet, 3);
+  progress.step("reading " + a.input);
+  InputFile in = load_input(a.input);
+  std::optional<Trial> calibration;
+  if (config.calibration.kind == CalibrationKind::Trial) calibration = load_trial(config.calibration.trial);
+  const RunSetup setup = setup_for(a, config, in.trial, calibration ? &*calibration : nullptr);
+  if (!a.quiet && !setup.markerset_note.empty()) {
+    std::fprintf(stderr, "markerset auto: picked %s (%s)\n", setup.markerset.c_str(), setup.markerset_note.c_str());
+  }
+  progress.step(fmt::format("solving {} frames", in.trial.frame_count));
+  const auto t1 = Clock::now();
+  const SolvedTrial run = solve_trial(in.trial, setup, config, /*keep_frames=*/true);
+  const double solve_s = std::chrono::duration<double>(Clock::now() - t1).count();
+  progress.step("writing results");
+  add_solved_points(in.c3d, run);
+  OutputSet out;
+  out.add(a.output, encode_c3d(in.c3d));
+  out.add(dir / "distances.csv", distances_csv(run));
+  out.add(dir / "delta.csv", delta_csv(run));
+  out.add(dir / "summary.csv", summary_csv(run));
+  out.add(dir / "summary.json", summary_json(run).dump(2) + "\n");
+  if (!a.report.empty()) out.add(a.report, report_html(run));
+  out.commit();
+  progress.finish();
+  if (!a.quiet) print_summary(a, run, solve_s, std::chrono::duration<double>(Clock::now() - t0).count());
+  return 0;
+}
+
+}  // namespace
+
+void add_solve(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("solve", "solve the leg chains of a C3D/TRC trial; write OUT.c3d + CSV results");
+  auto a = std::make_shared<SolveArgs>();
+  cmd->add_option("IN", a->input, "input trial (C3D or TRC)");
+  cmd->add_option("OUT", a->output, "output C3D: the input plus each solved joint as <label>_<algorithm>");
+  auto* u = cmd->add_flag("-u", a->unconstrained, "unconstrained chains (the thesis's -u)");
+  auto* c = cmd->add_flag("-c", a->constrained, "constrained chains: per-joint limits (the thesis's -c)");
+  auto* s = cmd->add_flag("-s", a->sacrum, "both chains start at the sacrum between the waist markers (-s)");
+  auto* v = cmd->add_option("--variant", a->variant, "unconstrained | sacrum | constrained | prior")
+                ->check(CLI::IsMember(names(variant_names())));
+  u->excludes(c)->excludes(s)->excludes(v);
+  c->excludes(s)->excludes(v);
+  s->excludes(v);
+  cmd->add_flag("-t", a->test, "test run: the bundled synthetic_walk.c3d with the thesis chain preselected");
+  cmd->add_option("--model", a->model, "thesis | tracked (default thesis)")->check(CLI::IsMember(names(model_names())));
+  cmd->add_option("--algorithm", a->algorithm, "fabrik | ccd | analytic | lsq (default fabrik)")
+      ->check(CLI::IsMember(names(algorithm_names())));
+  add_chain_options(*cmd, a->chain);
+  cmd->add_option("--results", a->results, "directory for distances.csv, delta.csv, summary.csv/json")
+      ->capture_default_str();
+  cmd->add_option("--report", a->report, "also write a self-contained HTML report with the plots");
+  cmd->add_flag("--quiet", a->quiet, "print nothing but errors");
+  cmd->callback([a, &exit_code] { exit_code = run_solve(*a); });
+}
+
+}  // namespace legik::cli

@@ -1,0 +1,34 @@
+#include "tools/solve_pipeline.hpp"
+
+#include <stdexcept>
+
+#include "tools/commands.hpp"
+
+namespace legik::cli {
+
+SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainConfig& config, bool keep_frames) {
+  TrialRunOptions options = setup.options;
+  options.keep_frames = keep_frames;
+  TrialRun run;
+  try {
+    run = run_trial(trial, setup.model, options);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(trial.source + ": " + e.what());
+  }
+  SolvedTrial out;
+  out.source = trial.source;
+  out.rate = trial.rate;
+  out.frame_count = trial.frame_count;
+  out.markerset = setup.markerset;
+  out.model = config.model;
+  out.variant = config.variant;
+  out.algorithm = config.algorithm;
+  out.layouts = run.layouts;
+  out.chain_labels = setup.chain_labels;
+  out.frames = std::move(run.frames);
+  out.first_evaluated_frame = run.metrics.first_evaluated_frame;
+  out.metrics = std::move(run.metrics);
+  return out;
+}
+
+}  // namespace legik::cli

@@ -1,0 +1,65 @@
+#include "tools/solved_points.hpp"
+
+#include <algorithm>
+
+namespace legik::cli {
+namespace {
+
+//! The marker behind chain joint j of a leg: the chain label, or the compared point's marker.
+std::string joint_marker(const SolvedTrial& run, std::size_t leg, std::size_t j) {
+  const LegLayout& layout = run.layouts[leg];
+  const auto& chain = run.chain_labels[leg];
+  if (j < chain.size() && !chain[j].empty() && run.model == "thesis" && layout.joint_names[j] != "sacrum") {
+    return chain[j];
+  }
+  for (std::size_t p = 0; p < layout.point_names.size(); ++p) {
+    if (layout.point_names[p] == layout.joint_names[j] && p < layout.point_markers.size()) {
+      return layout.point_markers[p];
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
+  std::vector<std::string> out;
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    const LegLayout& layout = run.layouts[leg];
+    for (std::size_t j = 0; j < layout.joint_names.size(); ++j) {
+      const std::string marker = joint_marker(run, leg, j);
+      std::string label = marker.empty() ? std::string(leg == 0 ? "L_" : "R_") + layout.joint_names[j] : marker;
+      label += "_" + run.algorithm;
+      // Both legs may share a joint (the sacrum): keep the labels unique.
+      while (std::find(out.begin(), out.end(), label) != out.end()) label.insert(label.size() - run.algorithm.size() - 1, "2");
+      out.push_back(label);
+    }
+  }
+  return out;
+}
+
+void add_solved_points(C3dFile& file, const SolvedTrial& run) {
+  const std::vector<std::string> labels = solved_point_labels(run);
+  std::vector<std::string> descriptions;
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    for (const auto& joint : run.layouts[leg].joint_names) {
+      descriptions.push_back(std::string(kLegNames[leg]) + " " + joint + " solved by legik " + run.algorithm);
+    }
+  }
+  std::vector<Marker> points;
+  points.reserve(file.frame_count * labels.size());
+  for (std::size_t f = 0; f < file.frame_count; ++f) {
+    for (std::size_t leg = 0; leg < 2; ++leg) {
+      const std::size_t n = run.layouts[leg].joint_names.size();
+      const LegResult* r = f < run.frames.size() ? &run.frames[f].legs[leg] : nullptr;
+      const bool solved = r != nullptr && r->status != SolveStatus::InvalidInput;
+      for (std::size_t j = 0; j < n; ++j) {
+        points.push_back(solved && j < r->joint_count && all_finite(r->joints[j]) ? to_marker(r->joints[j])
+                                                                                   : Marker::missing());
+      }
+    }
+  }
+  add_points(file, labels, descriptions, points);
+}
+
+}  // namespace legik::cli
