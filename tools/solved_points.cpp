@@ -28,10 +28,12 @@ std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
     const LegLayout& layout = run.layouts[leg];
     for (std::size_t j = 0; j < layout.joint_names.size(); ++j) {
       const std::string marker = joint_marker(run, leg, j);
-      std::string label = marker.empty() ? std::string(leg == 0 ? "L_" : "R_") + layout.joint_names[j] : marker;
-      label += "_" + run.algorithm;
-      // Both legs may share a joint (the sacrum): keep the labels unique.
-      while (std::find(out.begin(), out.end(), label) != out.end()) label.insert(label.size() - run.algorithm.size() - 1, "2");
+      const std::string base = marker.empty() ? std::string(leg == 0 ? "L_" : "R_") + layout.joint_names[j] : marker;
+      // Both chains may use the same point (e.g. a shared root): keep the labels unique.
+      std::string label = base + "_" + run.algorithm;
+      for (int k = 2; std::find(out.begin(), out.end(), label) != out.end(); ++k) {
+        label = base + std::to_string(k) + "_" + run.algorithm;
+      }
       out.push_back(label);
     }
   }

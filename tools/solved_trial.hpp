@@ -8,7 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "tools/interim_leg_types.hpp"
+#include "solver/leg_result.hpp"
+#include "solver/metrics.hpp"
 
 namespace legik::cli {
 
