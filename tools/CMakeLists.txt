@@ -7,8 +7,8 @@ add_library(legik::tools ALIAS legik_tools)
 target_include_directories(legik_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(legik_tools PUBLIC legik::protocol legik::solver legik::config legik_version
                                          CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
-# The bundled sample for `legik solve -t`, found relative to the executable's build tree.
-target_compile_definitions(legik_tools PRIVATE LEGIK_SAMPLE_DIR="${CMAKE_CURRENT_BINARY_DIR}/sample")
+# The bundled sample for `legik solve -t` (the legik_sample target in the top CMakeLists.txt).
+target_compile_definitions(legik_tools PRIVATE LEGIK_SAMPLE_DIR="${CMAKE_BINARY_DIR}/sample")
 legik_target(legik_tools)
 
 add_executable(legik main.cpp)

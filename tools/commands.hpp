@@ -20,5 +20,7 @@ class UsageError : public std::runtime_error {
 void add_solve(CLI::App& app, int& exit_code);
 //! `legik bench FILES... [options]`: the leaderboard (tools/cmd_bench.cpp).
 void add_bench(CLI::App& app, int& exit_code);
+//! `legik synth OUT.c3d [options]`: the synthetic gait trial (tools/cmd_synth.cpp).
+void add_synth(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

@@ -33,8 +33,10 @@ std::filesystem::path sample_trial_path() {
   std::error_code ec;
   const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const auto p = exe.parent_path() / "sample" / "synthetic_walk.c3d";
-    if (std::filesystem::exists(p, ec)) return p;
+    for (const auto& dir : {exe.parent_path() / "sample", exe.parent_path().parent_path() / "sample"}) {
+      const auto p = dir / "synthetic_walk.c3d";
+      if (std::filesystem::exists(p, ec)) return p;
+    }
   }
   const auto built = std::filesystem::path(LEGIK_SAMPLE_DIR) / "synthetic_walk.c3d";
   if (std::filesystem::exists(built, ec)) return built;

@@ -18,8 +18,8 @@ struct InputFile {
 //! Reads a C3D or TRC file, chosen by content. Throws FileError naming the file.
 [[nodiscard]] InputFile load_input(const std::filesystem::path& path);
 
-//! The `legik solve -t` sample: <executable dir>/sample/synthetic_walk.c3d, else the build
-//! tree's copy. Throws UsageError when neither exists.
+//! The `legik solve -t` sample: sample/synthetic_walk.c3d next to the executable or one level
+//! up (the build tree's layout), else the configured build tree's copy. Throws UsageError when neither exists.
 [[nodiscard]] std::filesystem::path sample_trial_path();
 
 }  // namespace legik::cli

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   // Each subcommand registers itself here (tools/cmd_<name>.cpp).
   legik::cli::add_solve(app, exit_code);
   legik::cli::add_bench(app, exit_code);
+  legik::cli::add_synth(app, exit_code);
 
   try {
     app.parse(argc, argv);
