@@ -20,14 +20,6 @@ function(legik_add_test name)
 endfunction()
 
 legik_add_test(test_trial SOURCES protocol/test_trial.cpp LIBS legik::protocol)
-legik_add_test(test_chain_config SOURCES config/test_chain_config.cpp LIBS legik::config)
-target_compile_definitions(test_chain_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS legik::config)
-legik_add_test(test_solve_outputs SOURCES tools/test_solve_outputs.cpp LIBS legik::tools)
-legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
-               LIBS legik::protocol nlohmann_json::nlohmann_json)
-legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
-legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
 legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_c3d_roundtrip SOURCES protocol/test_c3d_roundtrip.cpp LIBS legik::protocol)
@@ -38,3 +30,7 @@ legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::
 legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS legik::solver)
 legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
 add_dependencies(test_synthetic_c3d legik)
+legik_add_test(test_chain_config SOURCES config/test_chain_config.cpp LIBS legik::config)
+target_compile_definitions(test_chain_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS legik::config)
+legik_add_test(test_solve_outputs SOURCES tools/test_solve_outputs.cpp LIBS legik::tools)

@@ -1,5 +1,155 @@
-// placeholder replaced below
+// `legik bench FILES...`: every model × variant × algorithm on every file, as a leaderboard.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "solver/marker_sets.hpp"
+#include "solver/solver.hpp"
+#include "tools/bench_table.hpp"
+#include "tools/chain_options.hpp"
 #include "tools/commands.hpp"
+#include "tools/run_setup.hpp"
+#include "tools/solve_pipeline.hpp"
+
 namespace legik::cli {
-void add_bench(CLI::App&, int&) {}
+namespace {
+
+struct BenchArgs {
+  std::vector<std::string> files;
+  std::vector<std::string> models;
+  std::vector<std::string> algorithms;
+  std::vector<std::string> variants;
+  bool json = false;
+  ChainOptions chain;
+};
+
+struct Job {
+  std::size_t file = 0;
+  ChainConfig config;
+};
+
+std::vector<std::string> names(const std::vector<std::string_view>& v) { return {v.begin(), v.end()}; }
+
+//! The models that apply to a trial: thesis when its chains resolve, tracked when the tracked
+//! marker clusters are found (never with explicit chains).
+std::vector<std::string> applicable_models(const ChainConfig& base, const Trial& trial) {
+  std::vector<std::string> out;
+  const bool explicit_chains = has_explicit_chains(base);
+  if (explicit_chains || base.markerset != "auto" || detection_failure(base, trial).empty()) out.push_back("thesis");
+  ChainConfig tracked = base;
+  tracked.model = "tracked";
+  if (!explicit_chains && detection_failure(tracked, trial).empty()) out.push_back("tracked");
+  return out;
+}
+
+std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const std::vector<Trial>& trials) {
+  std::vector<Job> jobs;
+  for (std::size_t f = 0; f < trials.size(); ++f) {
+    const auto models = a.models.empty() ? applicable_models(base, trials[f]) : a.models;
+    for (const auto& model : models) {
+      // The tracked model has no thesis variants: it runs once.
+      const auto variants = model == "tracked" ? std::vector<std::string>{base.variant}
+                            : a.variants.empty() ? names(variant_names())
+                                                 : a.variants;
+      for (const auto& variant : variants) {
+        // Default: every algorithm the solver library provides.
+        for (const auto& algorithm : a.algorithms.empty() ? names(solver_names()) : a.algorithms) {
+          Job job{f, base};
+          job.config.model = model;
+          job.config.variant = variant;
+          job.config.algorithm = algorithm;
+          jobs.push_back(std::move(job));
+        }
+      }
+    }
+  }
+  return jobs;
+}
+
+BenchResult run_job(const Job& job, const Trial& trial, const Trial* calibration,
+                    const std::array<ChainOrigin, 2>& origins) {
+  BenchResult r;
+  r.file = trial.source;
+  r.model = job.config.model;
+  r.variant = job.config.model == "tracked" ? "-" : job.config.variant;
+  r.algorithm = job.config.algorithm;
+  try {
+    const auto setup = make_run_setup(job.config, trial, calibration, origins);
+    if (!setup) throw UsageError("no chain given and no known marker set (" + detection_failure(job.config, trial) + ")");
+    SolvedTrial run = solve_trial(trial, *setup, job.config, /*keep_frames=*/true);
+    r.frames_solved = frames_solved(run);
+    r.frames_total = run.frame_count;
+    run.frames.clear();
+    r.metrics = std::move(run.metrics);
+  } catch (const std::exception& e) {
+    r.error = e.what();
+  }
+  return r;
+}
+
+//! Runs every job on all cores; results keep the jobs' order whatever the scheduling.
+std::vector<BenchResult> run_all(const std::vector<Job>& jobs, const std::vector<Trial>& trials,
+                                 const Trial* calibration, const std::array<ChainOrigin, 2>& origins) {
+  std::vector<BenchResult> results(jobs.size());
+  std::atomic<std::size_t> next{0};
+  const std::size_t workers = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, jobs.size());
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < workers; ++w) {
+    pool.emplace_back([&] {
+      for (std::size_t i = next++; i < jobs.size(); i = next++) {
+        results[i] = run_job(jobs[i], trials[jobs[i].file], calibration, origins);
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  return results;
+}
+
+int run_bench(const BenchArgs& a) {
+  const ChainConfig base = make_chain_config(a.chain);
+  std::vector<Trial> trials;
+  for (const auto& f : a.files) trials.push_back(load_trial(f));
+  std::optional<Trial> calibration;
+  if (base.calibration.kind == CalibrationKind::Trial) calibration = load_trial(base.calibration.trial);
+  const auto jobs = make_jobs(a, base, trials);
+  if (jobs.empty()) throw UsageError("bench: no model applies to the given files (give --joints-left/--joints-right)");
+  const auto results = run_all(jobs, trials, calibration ? &*calibration : nullptr, chain_origins(a.chain));
+  if (a.json) {
+    std::fputs((bench_json(results).dump(2) + "\n").c_str(), stdout);
+  } else {
+    std::fputs(bench_markdown(results).c_str(), stdout);
+  }
+  for (const auto& r : results) {
+    if (!r.error.empty()) std::fprintf(stderr, "bench: %s %s/%s/%s failed: %s\n", r.file.c_str(), r.model.c_str(),
+                                       r.variant.c_str(), r.algorithm.c_str(), r.error.c_str());
+  }
+  const bool all_failed = std::all_of(results.begin(), results.end(), [](const auto& r) { return !r.error.empty(); });
+  return all_failed ? 2 : 0;
+}
+
+}  // namespace
+
+void add_bench(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("bench", "run models x variants x algorithms on trials; print a leaderboard");
+  auto a = std::make_shared<BenchArgs>();
+  cmd->add_option("FILES", a->files, "trials (C3D or TRC)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--models", a->models, "thesis, tracked (default: all that apply)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(names(model_names())));
+  cmd->add_option("--algorithms", a->algorithms, "fabrik, ccd, analytic, lsq (default: all that are built)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(names(algorithm_names())));
+  cmd->add_option("--variants", a->variants, "unconstrained, sacrum, constrained, prior (default: all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(names(variant_names())));
+  add_chain_options(*cmd, a->chain);
+  cmd->add_flag("--json", a->json, "print the results as JSON instead of a Markdown table");
+  cmd->callback([a, &exit_code] { exit_code = run_bench(*a); });
+}
+
 }  // namespace legik::cli
