@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(legik_test_support STATIC support/test_data.cpp)
+add_library(legik_test_support STATIC support/test_data.cpp support/run_cli.cpp)
 target_include_directories(legik_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(legik_test_support PUBLIC GTest::gtest)
 target_compile_definitions(legik_test_support PRIVATE
@@ -34,3 +34,10 @@ legik_add_test(test_chain_config SOURCES config/test_chain_config.cpp LIBS legik
 target_compile_definitions(test_chain_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS legik::config)
 legik_add_test(test_solve_outputs SOURCES tools/test_solve_outputs.cpp LIBS legik::tools)
+legik_add_test(test_cli_solve SOURCES tools/test_cli_solve.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_solve PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           LEGIK_SAMPLE_TRIAL="${LEGIK_SAMPLE_TRIAL}")
+add_dependencies(test_cli_solve legik legik_sample)
+legik_add_test(test_cli_solve_errors SOURCES tools/test_cli_solve_errors.cpp LIBS legik::protocol)
+target_compile_definitions(test_cli_solve_errors PRIVATE LEGIK_SAMPLE_TRIAL="${LEGIK_SAMPLE_TRIAL}")
+add_dependencies(test_cli_solve_errors legik legik_sample)
