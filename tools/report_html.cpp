@@ -79,28 +79,33 @@ std::string segment_plot(const SolvedTrial& run, std::size_t leg) {
                        series);
 }
 
-//! Measured vs solved trajectory of every compared point of one leg on one plane.
+//! Measured vs solved trajectory of every compared point of one leg on one plane, relative to
+//! the leg's solved root (the origin marker): over-ground walks then stay in view.
 std::string plane_plot(const SolvedTrial& run, std::size_t leg, const char* plane, int ax, int ay,
                        const std::array<std::string, 3>& axis_names) {
   std::vector<PlotSeries> series;
   const LegLayout& layout = run.layouts[leg];
+  const auto add = [](PlotSeries& s, const Vec3& v, int a, int b) {
+    s.x.push_back(100 * v[a]);
+    s.y.push_back(100 * v[b]);
+  };
   for (std::size_t p = 0; p < layout.point_names.size(); ++p) {
     PlotSeries measured{layout.point_markers[p] + " measured", kColors[(2 * p) % kColors.size()], {}, {}};
     PlotSeries solved{layout.point_names[p] + " solved", kColors[(2 * p + 1) % kColors.size()], {}, {}};
     for (const auto& frame : run.frames) {
       const LegResult& r = frame.legs[leg];
-      const bool ok = r.status != SolveStatus::InvalidInput && p < r.point_count;
-      measured.x.push_back(p < r.point_count ? 100 * r.measured[p][ax] : NAN);
-      measured.y.push_back(p < r.point_count ? 100 * r.measured[p][ay] : NAN);
-      solved.x.push_back(ok ? 100 * r.estimated[p][ax] : NAN);
-      solved.y.push_back(ok ? 100 * r.estimated[p][ay] : NAN);
+      const bool ok = r.status != SolveStatus::InvalidInput && p < r.point_count && r.joint_count > 0;
+      const Vec3 root = ok ? r.joints[0] : Vec3::Constant(NAN);
+      add(measured, ok ? Vec3(r.measured[p] - root) : root, ax, ay);
+      add(solved, ok ? Vec3(r.estimated[p] - root) : root, ax, ay);
     }
     series.push_back(std::move(measured));
     series.push_back(std::move(solved));
   }
-  const std::string title = std::string(plane) + " plane, " + kLegNames[leg] + " leg";
+  const std::string title = std::string(plane) + " plane, " + kLegNames[leg] + " leg, relative to " +
+                            (layout.joint_names.empty() ? std::string("root") : layout.joint_names[0]);
   return svg_line_plot({title, axis_names[static_cast<std::size_t>(ax)] + " (cm)",
-                        axis_names[static_cast<std::size_t>(ay)] + " (cm)", true, 380, 340},
+                        axis_names[static_cast<std::size_t>(ay)] + " (cm)", true, 380, 360},
                        series);
 }
 

@@ -12,7 +12,7 @@ namespace {
 
 constexpr double kLeft = 58;
 constexpr double kRight = 12;
-constexpr double kTop = 26;
+constexpr double kTitle = 26;  // title line; the legend rows follow, then the frame
 constexpr double kBottom = 40;
 constexpr std::size_t kMaxPoints = 4000;
 
@@ -47,9 +47,9 @@ double tick_step(double span, int count) {
 
 struct Frame {
   Range x, y;
-  double w = 0, h = 0;
+  double top = kTitle, w = 0, h = 0;
   [[nodiscard]] double px(double v) const { return kLeft + (v - x.lo) / x.span() * w; }
-  [[nodiscard]] double py(double v) const { return kTop + h - (v - y.lo) / y.span() * h; }
+  [[nodiscard]] double py(double v) const { return top + h - (v - y.lo) / y.span() * h; }
 };
 
 void equalize(Frame& f) {
@@ -63,12 +63,12 @@ void equalize(Frame& f) {
 
 void draw_axes(fmt::memory_buffer& out, const Frame& f, const PlotSpec& spec) {
   auto o = std::back_inserter(out);
-  fmt::format_to(o, "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' class='frame'/>", kLeft, kTop, f.w, f.h);
+  fmt::format_to(o, "<rect x='{:.1f}' y='{:.1f}' width='{:.1f}' height='{:.1f}' class='frame'/>", kLeft, f.top, f.w, f.h);
   const double xs = tick_step(f.x.span(), 6);
   for (double v = std::ceil(f.x.lo / xs) * xs; v <= f.x.hi + 1e-9 * xs; v += xs) {
     fmt::format_to(o, "<line x1='{0:.1f}' x2='{0:.1f}' y1='{1:.1f}' y2='{2:.1f}' class='grid'/>"
                       "<text x='{0:.1f}' y='{3:.1f}' class='tick' text-anchor='middle'>{4:g}</text>",
-                   f.px(v), kTop, kTop + f.h, kTop + f.h + 14, std::abs(v) < xs * 1e-6 ? 0.0 : v);
+                   f.px(v), f.top, f.top + f.h, f.top + f.h + 14, std::abs(v) < xs * 1e-6 ? 0.0 : v);
   }
   const double ys = tick_step(f.y.span(), 5);
   for (double v = std::ceil(f.y.lo / ys) * ys; v <= f.y.hi + 1e-9 * ys; v += ys) {
@@ -78,9 +78,9 @@ void draw_axes(fmt::memory_buffer& out, const Frame& f, const PlotSpec& spec) {
   }
   fmt::format_to(o, "<text x='{:.1f}' y='16' class='title'>{}</text>", kLeft, html_escape(spec.title));
   fmt::format_to(o, "<text x='{:.1f}' y='{:.1f}' class='label' text-anchor='middle'>{}</text>", kLeft + f.w / 2,
-                 kTop + f.h + 32, html_escape(spec.x_label));
+                 f.top + f.h + 32, html_escape(spec.x_label));
   fmt::format_to(o, "<text transform='translate(14 {:.1f}) rotate(-90)' class='label' text-anchor='middle'>{}</text>",
-                 kTop + f.h / 2, html_escape(spec.y_label));
+                 f.top + f.h / 2, html_escape(spec.y_label));
 }
 
 void draw_series(fmt::memory_buffer& out, const Frame& f, const PlotSeries& s) {
@@ -117,10 +117,35 @@ std::string html_escape(const std::string& text) {
   return out;
 }
 
+namespace {
+
+//! Legend entries, wrapped into rows above the frame; returns the number of rows.
+int draw_legend(fmt::memory_buffer& out, const std::vector<PlotSeries>& series, double width, bool draw) {
+  double lx = kLeft;
+  double ly = kTitle - 4;
+  int rows = series.empty() ? 0 : 1;
+  for (const auto& s : series) {
+    const double w = 20 + 6.0 * static_cast<double>(s.name.size());
+    if (lx + w > width && lx > kLeft) lx = kLeft, ly += 12, ++rows;
+    if (draw) {
+      fmt::format_to(std::back_inserter(out),
+                     "<rect x='{:.1f}' y='{:.1f}' width='10' height='3' fill='{}'/><text x='{:.1f}' y='{:.1f}' "
+                     "class='legend'>{}</text>",
+                     lx, ly, s.color, lx + 13, ly + 4, html_escape(s.name));
+    }
+    lx += w;
+  }
+  return rows;
+}
+
+}  // namespace
+
 std::string svg_line_plot(const PlotSpec& spec, const std::vector<PlotSeries>& series) {
+  fmt::memory_buffer out;
   Frame f;
+  f.top = kTitle + 12.0 * draw_legend(out, series, spec.width - kRight, false);
   f.w = spec.width - kLeft - kRight;
-  f.h = spec.height - kTop - kBottom;
+  f.h = spec.height - f.top - kBottom;
   for (const auto& s : series) {
     for (double v : s.x) f.x.add(v);
     for (double v : s.y) f.y.add(v);
@@ -128,22 +153,13 @@ std::string svg_line_plot(const PlotSpec& spec, const std::vector<PlotSeries>& s
   f.x.finish();
   f.y.finish();
   if (spec.equal_axes) equalize(f);
-  fmt::memory_buffer out;
   auto o = std::back_inserter(out);
   fmt::format_to(o, "<svg xmlns='http://www.w3.org/2000/svg' class='plot' width='{0}' height='{1}' viewBox='0 0 {0} {1}'>",
                  spec.width, spec.height);
   draw_axes(out, f, spec);
+  draw_legend(out, series, spec.width - kRight, true);
   // Ranges come from the data, so every point is inside the frame: no clipping needed.
   for (const auto& s : series) draw_series(out, f, s);
-  double lx = kLeft + 8;
-  double ly = kTop + 8;
-  for (const auto& s : series) {
-    const double w = 20 + 6.0 * static_cast<double>(s.name.size());
-    if (lx + w > kLeft + f.w && lx > kLeft + 8) lx = kLeft + 8, ly += 12;  // wrap the legend
-    fmt::format_to(o, "<rect x='{:.1f}' y='{:.1f}' width='10' height='3' fill='{}'/><text x='{:.1f}' y='{:.1f}' class='legend'>{}</text>",
-                   lx, ly, s.color, lx + 13, ly + 4, html_escape(s.name));
-    lx += w;
-  }
   fmt::format_to(o, "</svg>");
   return fmt::to_string(out);
 }
