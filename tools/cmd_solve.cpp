@@ -118,7 +118,15 @@ void probe_outputs(const SolveArgs& a, const std::filesystem::path& dir) {
   if (!a.report.empty()) OutputSet::probe(a.report);
 }
 
-void print_summary(const SolveArgs& a, const SolvedTrial& run, double solve_s, double total_s) {
+//! Wall-clock seconds of each phase of one solve.
+struct Timings {
+  double read = 0.0;
+  double run = 0.0;  //!< the leg models over the whole trial: calibration, every frame, metrics
+  double write = 0.0;
+  double total = 0.0;
+};
+
+void print_summary(const SolveArgs& a, const SolvedTrial& run, const Timings& t) {
   const auto& m = run.metrics;
   fmt::print("{} -> {}: model {} / {} / {}, marker set {}\n", run.source, a.output, run.model, run.variant,
              run.algorithm, run.markerset);
@@ -128,9 +136,13 @@ void print_summary(const SolveArgs& a, const SolvedTrial& run, double solve_s, d
     fmt::print("  {:<18} mean {:7.2f} cm  p95 {:7.2f} cm  max {:7.2f} cm\n", p.name, 100 * p.magnitude.mean,
                100 * p.magnitude.p95, 100 * p.magnitude.max);
   }
-  const double frames_per_s = m.frame_solve_us.count > 0 && m.frame_solve_us.mean > 0 ? 1e6 / m.frame_solve_us.mean : 0;
-  fmt::print("solve: p50 {:.2f} us, p99 {:.2f} us per frame ({:.0f} frames/s); run {:.1f} ms of {:.1f} ms total\n",
-             m.frame_solve_us.median, m.frame_solve_us.p99, frames_per_s, 1e3 * solve_s, 1e3 * total_s);
+  // Solving rate: evaluated frames over the summed per-frame solve times (both legs per frame).
+  const double solve_s = 1e-6 * m.frame_solve_us.mean * static_cast<double>(m.frame_solve_us.count);
+  const double rate = solve_s > 0 ? static_cast<double>(m.frame_solve_us.count) / solve_s : 0.0;
+  fmt::print("solve: p50 {:.2f} us, p99 {:.2f} us per frame; {:.0f} frames/s ({:.1f} ms for {} frames)\n",
+             m.frame_solve_us.median, m.frame_solve_us.p99, rate, 1e3 * solve_s, m.frame_solve_us.count);
+  fmt::print("time: read {:.1f} ms, run {:.1f} ms (calibration, solve, metrics), write {:.1f} ms, total {:.1f} ms\n",
+             1e3 * t.read, 1e3 * t.run, 1e3 * t.write, 1e3 * t.total);
   fmt::print("results: {}/{{distances,delta,summary}}.csv, summary.json{}\n", a.results,
              a.report.empty() ? "" : ", " + a.report);
 }
@@ -145,7 +157,13 @@ int run_solve(SolveArgs a) {
   probe_outputs(a, dir);
   Progress progress(a.quiet, 3);
   progress.step("reading " + a.input);
+  Timings time;
+  const auto seconds_since = [](Clock::time_point from) {
+    return std::chrono::duration<double>(Clock::now() - from).count();
+  };
+  const auto t_read = Clock::now();
   InputFile in = load_input(a.input);
+  time.read = seconds_since(t_read);
   std::optional<Trial> calibration;
   if (config.calibration.kind == CalibrationKind::Trial) calibration = load_trial(config.calibration.trial);
   const RunSetup setup = setup_for(a, config, in.trial, calibration ? &*calibration : nullptr);
@@ -153,10 +171,11 @@ int run_solve(SolveArgs a) {
     std::fprintf(stderr, "markerset auto: picked %s (%s)\n", setup.markerset.c_str(), setup.markerset_note.c_str());
   }
   progress.step(fmt::format("solving {} frames", in.trial.frame_count));
-  const auto t1 = Clock::now();
+  const auto t_run = Clock::now();
   const SolvedTrial run = solve_trial(in.trial, setup, config, /*keep_frames=*/true);
-  const double solve_s = std::chrono::duration<double>(Clock::now() - t1).count();
+  time.run = seconds_since(t_run);
   progress.step("writing results");
+  const auto t_write = Clock::now();
   add_solved_points(in.c3d, run);
   OutputSet out;
   out.add(a.output, encode_c3d(in.c3d));
@@ -166,8 +185,10 @@ int run_solve(SolveArgs a) {
   out.add(dir / "summary.json", summary_json(run).dump(2) + "\n");
   if (!a.report.empty()) out.add(a.report, report_html(run));
   out.commit();
+  time.write = seconds_since(t_write);
+  time.total = seconds_since(t0);
   progress.finish();
-  if (!a.quiet) print_summary(a, run, solve_s, std::chrono::duration<double>(Clock::now() - t0).count());
+  if (!a.quiet) print_summary(a, run, time);
   return 0;
 }
 
