@@ -32,6 +32,11 @@ enum class ThesisVariant {
 };
 //! Where the tracked model takes the knee's bend direction from.
 enum class PoleSource { Foot, Pelvis, Both };
+//! What the tracked model's shank ends at.
+enum class AnkleSource {
+  Marker,  ///< the ankle (lateral malleolus) marker: rigid with the shank, like the knee marker
+  Fit,     ///< the centre of the knee marker's sphere in the foot frame (functional ankle centre)
+};
 
 [[nodiscard]] LegModelKind parse_leg_model(std::string_view name);     //!< "thesis" | "tracked"
 [[nodiscard]] ThesisVariant parse_thesis_variant(std::string_view name);
@@ -57,7 +62,8 @@ struct CalibrationWindow {
 };
 
 struct TrackedOptions {
-  PoleSource pole = PoleSource::Foot;
+  PoleSource pole = PoleSource::Both;
+  AnkleSource ankle = AnkleSource::Fit;
   //! Metres from the knee marker to the knee joint centre along the knee axis (medial). Used
   //! only for the reported knee centre; the compared knee marker does not depend on it.
   double knee_marker_offset = 0.0;
@@ -69,7 +75,7 @@ struct LegModelConfig {
   std::string algorithm = "fabrik";   //!< any name make_solver() accepts
   SolverOptions solver{};
   std::string marker_set = "auto";    //!< a preset name or "auto"; ignored with explicit_set
-  std::optional<MarkerSet> explicit_set;
+  std::optional<LegMarkerSet> explicit_set;
   //! Constrained variant: per leg, one limit per chain joint; empty = thesis_table2_limits().
   std::array<std::vector<JointLimit>, 2> limits;
   PosePriorOptions prior{};
@@ -99,7 +105,7 @@ class LegTracker {
 
   //! Which marker set is used and why (auto-detection says which preset it picked).
   [[nodiscard]] const std::string& marker_set_description() const noexcept;
-  [[nodiscard]] const MarkerSet& marker_set() const noexcept;
+  [[nodiscard]] const LegMarkerSet& marker_set() const noexcept;
   [[nodiscard]] const LegModelConfig& config() const noexcept;
 
   //! Calibrates lengths, offsets and the pose prior from `trial` (this stream's recording or a
