@@ -67,3 +67,7 @@ legik_add_test(test_no_alloc SOURCES solver/test_no_alloc.cpp support/alloc_guar
                LIBS legik::protocol Eigen3::Eigen)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
+legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
+               LIBS legik::protocol nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_inspect legik)
+legik_add_test(test_c3d_quirks SOURCES protocol/test_c3d_quirks.cpp LIBS legik::protocol)

@@ -22,5 +22,7 @@ void add_solve(CLI::App& app, int& exit_code);
 void add_bench(CLI::App& app, int& exit_code);
 //! `legik synth OUT.c3d [options]`: the synthetic gait trial (tools/cmd_synth.cpp).
 void add_synth(CLI::App& app, int& exit_code);
+//! legik inspect FILE [--json] [--frame K] (tools/cmd_inspect.cpp).
+void add_inspect(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   legik::cli::add_solve(app, exit_code);
   legik::cli::add_bench(app, exit_code);
   legik::cli::add_synth(app, exit_code);
+  legik::cli::add_inspect(app, exit_code);
 
   try {
     app.parse(argc, argv);
