@@ -10,3 +10,5 @@ endfunction()
 
 legik_add_bench(bench_c3d SOURCES bench_c3d.cpp LIBS legik::protocol)
 target_compile_definitions(bench_c3d PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+legik_add_bench(bench_trc_synth SOURCES bench_trc_synth.cpp LIBS legik::solver)
+target_compile_definitions(bench_trc_synth PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
