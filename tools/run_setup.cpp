@@ -57,7 +57,7 @@ CalibrationWindow window_of(const CalibrationSpec& spec) {
 }
 
 //! The point labels of each leg's chain for a preset or explicit set resolved on `trial`.
-std::array<std::vector<std::string>, 2> chain_labels_of(const MarkerSet& set, const Trial& trial) {
+std::array<std::vector<std::string>, 2> chain_labels_of(const LegMarkerSet& set, const Trial& trial) {
   std::array<std::vector<std::string>, 2> out;
   for (std::size_t leg = 0; leg < 2; ++leg) {
     for (const std::string& l : set.legs[leg].chain) {
@@ -117,7 +117,7 @@ std::optional<RunSetup> make_run_setup(const ChainConfig& config, const Trial& t
                      " is missing");
   }
   try {
-    MarkerSet set;
+    LegMarkerSet set;
     if (explicit_chains) {
       if (config.model == "tracked") throw UsageError("--joints-left/--joints-right apply to --model thesis only");
       const ResolvedChain left = resolve_chain("left", *config.left, trial.labels, origins[0], trial.source);
