@@ -51,6 +51,10 @@ std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const st
   std::vector<Job> jobs;
   for (std::size_t f = 0; f < trials.size(); ++f) {
     const auto models = a.models.empty() ? applicable_models(base, trials[f]) : a.models;
+    if (models.empty()) {
+      std::fprintf(stderr, "bench: %s: skipped, no model applies (%s)\n", trials[f].source.c_str(),
+                   detection_failure(base, trials[f]).c_str());
+    }
     for (const auto& model : models) {
       // The tracked model has no thesis variants: it runs once.
       const auto variants = model == "tracked" ? std::vector<std::string>{base.variant}

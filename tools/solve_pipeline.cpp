@@ -13,7 +13,8 @@ SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainCo
   try {
     run = run_trial(trial, setup.model, options);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(trial.source + ": " + e.what());
+    const std::string what = e.what();
+    throw UsageError(what.find(trial.source) == std::string::npos ? trial.source + ": " + what : what);
   }
   SolvedTrial out;
   out.source = trial.source;
