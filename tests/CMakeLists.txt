@@ -71,3 +71,5 @@ legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_inspect legik)
 legik_add_test(test_c3d_quirks SOURCES protocol/test_c3d_quirks.cpp LIBS legik::protocol)
+legik_add_test(test_cli_interactive SOURCES tools/test_cli_interactive.cpp LIBS legik::protocol)
+add_dependencies(test_cli_interactive legik)

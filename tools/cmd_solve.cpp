@@ -97,13 +97,15 @@ void ask_for_chains(ChainConfig& config, const Trial& trial) {
   }
 }
 
-RunSetup setup_for(const SolveArgs& a, ChainConfig& config, const Trial& trial, const Trial* calibration) {
+RunSetup setup_for(const SolveArgs& a, ChainConfig& config, const Trial& trial, const Trial* calibration,
+                   Progress& progress) {
   const auto origins = chain_origins(a.chain);
   if (auto setup = make_run_setup(config, trial, calibration, origins)) return *setup;
   if (!interactive_terminal()) {
     throw UsageError("missing --joints-left and --joints-right: no chain given and no known marker set in " +
                      trial.source + " (" + detection_failure(config, trial) + ")");
   }
+  progress.finish();
   ask_for_chains(config, trial);
   if (auto setup = make_run_setup(config, trial, calibration, origins)) return *setup;
   throw UsageError("missing --joints-left and --joints-right");
@@ -166,7 +168,7 @@ int run_solve(SolveArgs a) {
   time.read = seconds_since(t_read);
   std::optional<Trial> calibration;
   if (config.calibration.kind == CalibrationKind::Trial) calibration = load_trial(config.calibration.trial);
-  const RunSetup setup = setup_for(a, config, in.trial, calibration ? &*calibration : nullptr);
+  const RunSetup setup = setup_for(a, config, in.trial, calibration ? &*calibration : nullptr, progress);
   if (!a.quiet && !setup.markerset_note.empty()) {
     std::fprintf(stderr, "markerset auto: picked %s (%s)\n", setup.markerset.c_str(), setup.markerset_note.c_str());
   }
