@@ -16,11 +16,15 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-//! legik inspect FILE [--json] [--frame K] (tools/cmd_inspect.cpp).
-void add_inspect(CLI::App& app, int& exit_code);
+//! `legik solve IN OUT.c3d [options]`: the thesis's program (tools/cmd_solve.cpp).
+void add_solve(CLI::App& app, int& exit_code);
+//! `legik bench FILES... [options]`: the leaderboard (tools/cmd_bench.cpp).
+void add_bench(CLI::App& app, int& exit_code);
 //! `legik synth OUT.c3d [options]`: the synthetic gait trial (tools/cmd_synth.cpp).
 void add_synth(CLI::App& app, int& exit_code);
 //! `legik natnet dump` and `legik natnet-sim` (tools/cmd_natnet.cpp).
 void add_natnet(CLI::App& app, int& exit_code);
+//! legik inspect FILE [--json] [--frame K] (tools/cmd_inspect.cpp).
+void add_inspect(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

@@ -14,9 +14,11 @@ int main(int argc, char** argv) {
 
   int exit_code = 0;
   // Each subcommand registers itself here (tools/cmd_<name>.cpp).
-  legik::cli::add_inspect(app, exit_code);
+  legik::cli::add_solve(app, exit_code);
+  legik::cli::add_bench(app, exit_code);
   legik::cli::add_synth(app, exit_code);
   legik::cli::add_natnet(app, exit_code);
+  legik::cli::add_inspect(app, exit_code);
 
   try {
     app.parse(argc, argv);

@@ -8,6 +8,7 @@ packages=(build-essential cmake ninja-build pkg-config ccache
           libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev)
 if [[ "${1:-}" == "--test" ]]; then
   packages+=(python3 python3-websockets clang libclang-rt-14-dev)
+  packages+=(python3 python3-websockets chromium)
 fi
 
 missing=()
