@@ -1,0 +1,168 @@
+#include "server/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+
+#include <fmt/format.h>
+
+namespace legik::server {
+namespace {
+
+constexpr std::array<double, 6> kSteps = {1.0, 1.5, 2.0, 3.0, 5.0, 7.0};
+
+// Bucket upper bounds, computed once at compile time (record() runs per frame).
+constexpr std::array<double, LatencyHistogram::kBuckets - 1> make_bounds() {
+  std::array<double, LatencyHistogram::kBuckets - 1> b{};
+  double decade = 1.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (i > 0 && i % kSteps.size() == 0) decade *= 10.0;
+    b[i] = kSteps[i % kSteps.size()] * decade;
+  }
+  return b;
+}
+constexpr auto kBounds = make_bounds();
+
+void histogram_text(fmt::memory_buffer& out, std::string_view name, std::string_view help,
+                    const LatencyHistogram& h) {
+  auto o = fmt::appender(out);
+  fmt::format_to(o, "# HELP {} {}\n# TYPE {} histogram\n", name, help, name);
+  std::uint64_t cumulative = 0;
+  for (std::size_t i = 0; i < LatencyHistogram::kBuckets; ++i) {
+    cumulative += h.bucket_count(i);
+    const double b = LatencyHistogram::bound(i);
+    if (std::isinf(b)) {
+      fmt::format_to(o, "{}_bucket{{le=\"+Inf\"}} {}\n", name, cumulative);
+    } else {
+      fmt::format_to(o, "{}_bucket{{le=\"{:.6g}\"}} {}\n", name, b * 1e-6, cumulative);
+    }
+  }
+  fmt::format_to(o, "{}_sum {:.9g}\n{}_count {}\n", name, h.sum() * 1e-6, name, h.count());
+}
+
+void counter_text(fmt::memory_buffer& out, std::string_view name, std::string_view type,
+                  std::string_view help, std::uint64_t value) {
+  fmt::format_to(fmt::appender(out), "# HELP {} {}\n# TYPE {} {}\n{} {}\n", name, help, name,
+                 type, name, value);
+}
+
+void quantiles_json(fmt::memory_buffer& out, const LatencyHistogram& h) {
+  fmt::format_to(fmt::appender(out), "{{\"p50\":{:.1f},\"p95\":{:.1f},\"p99\":{:.1f},\"max\":{:.1f},\"n\":{}}}",
+                 h.quantile(0.50), h.quantile(0.95), h.quantile(0.99), h.max(), h.count());
+}
+
+}  // namespace
+
+double LatencyHistogram::bound(std::size_t i) noexcept {
+  if (i + 1 >= kBuckets) return std::numeric_limits<double>::infinity();
+  return kBounds[i];
+}
+
+void LatencyHistogram::record(double us) noexcept {
+  if (!std::isfinite(us) || us < 0.0) us = 0.0;
+  const auto it = std::lower_bound(kBounds.begin(), kBounds.end(), us);
+  const auto i = static_cast<std::size_t>(it - kBounds.begin());
+  ++counts_[i];
+  ++count_;
+  sum_ += us;
+  max_ = std::max(max_, us);
+}
+
+double LatencyHistogram::quantile(double q) const noexcept {
+  if (count_ == 0) return 0.0;
+  const double rank = std::clamp(q, 0.0, 1.0) * static_cast<double>(count_);
+  std::uint64_t below = 0;
+  for (std::size_t i = 0; i < kBuckets; ++i) {
+    const std::uint64_t n = counts_[i];
+    if (n > 0 && static_cast<double>(below + n) >= rank) {
+      const double lo = i == 0 ? 0.0 : bound(i - 1);
+      const double hi = std::min(bound(i), max_);
+      const double frac = (rank - static_cast<double>(below)) / static_cast<double>(n);
+      return std::min(lo + std::clamp(frac, 0.0, 1.0) * std::max(0.0, hi - lo), max_);
+    }
+    below += n;
+  }
+  return max_;
+}
+
+void Metrics::record_latency(double solve, double total) noexcept {
+  solve_us.record(solve);
+  total_us.record(total);
+  window_solve_us.record(solve);
+  window_total_us.record(total);
+}
+
+void Metrics::roll_window() noexcept {
+  last_solve_us = window_solve_us;
+  last_total_us = window_total_us;
+  window_solve_us.reset();
+  window_total_us.reset();
+}
+
+std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clients) {
+  fmt::memory_buffer out;
+  const Counters& c = m.counters;
+  counter_text(out, "legik_frames_in_total", "counter", "Frames received from the source.", c.frames_in);
+  counter_text(out, "legik_frames_solved_total", "counter", "Frames solved.", c.frames_solved);
+  counter_text(out, "legik_frames_published_total", "counter", "Frames published (seq).", c.frames_published);
+  counter_text(out, "legik_frames_dropped_total", "counter",
+               "Frames skipped because a newer frame arrived before they were solved.", c.frames_dropped);
+  counter_text(out, "legik_frames_degraded_total", "counter", "Frames published as degraded.", c.frames_degraded);
+  counter_text(out, "legik_frames_over_budget_total", "counter", "Frames not solved within budget_us.",
+               c.frames_over_budget);
+  counter_text(out, "legik_malformed_input_total", "counter",
+               "Malformed source packets and client messages.", c.malformed_input);
+  counter_text(out, "legik_clients", "gauge", "WebSocket clients connected.", c.clients);
+  counter_text(out, "legik_clients_total", "counter", "WebSocket clients accepted.", c.clients_total);
+  counter_text(out, "legik_clients_rejected_total", "counter",
+               "WebSocket upgrades refused (limit, origin, subprotocol).", c.clients_rejected);
+  counter_text(out, "legik_client_drops_total", "counter",
+               "Frames dropped from slow clients' queues.", c.client_drops);
+  counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);
+  counter_text(out, "legik_udp_errors_total", "counter", "UDP sends that failed.", c.udp_errors);
+  auto o = fmt::appender(out);
+  fmt::format_to(o, "# HELP legik_client_sent_total Frames sent to each connected client.\n"
+                    "# TYPE legik_client_sent_total counter\n");
+  for (const ClientStats& s : clients) fmt::format_to(o, "legik_client_sent_total{{client=\"{}\"}} {}\n", s.id, s.sent);
+  fmt::format_to(o, "# HELP legik_client_dropped_total Frames dropped for each connected client.\n"
+                    "# TYPE legik_client_dropped_total counter\n");
+  for (const ClientStats& s : clients) fmt::format_to(o, "legik_client_dropped_total{{client=\"{}\"}} {}\n", s.id, s.dropped);
+  histogram_text(out, "legik_solve_seconds", "Per-frame solve time.", m.solve_us);
+  histogram_text(out, "legik_total_seconds", "Receive to publish time.", m.total_us);
+  return fmt::to_string(out);
+}
+
+std::string stats_message(const Metrics& m, const ClientStats& you) {
+  fmt::memory_buffer out;
+  const Counters& c = m.counters;
+  fmt::format_to(fmt::appender(out),
+                 "{{\"op\":\"stats\",\"frames\":{{\"in\":{},\"solved\":{},\"published\":{},"
+                 "\"dropped\":{},\"degraded\":{},\"over_budget\":{}}},\"malformed\":{},"
+                 "\"clients\":{},\"client\":{{\"id\":{},\"sent\":{},\"dropped\":{}}},"
+                 "\"lat_us\":{{\"solve\":",
+                 c.frames_in, c.frames_solved, c.frames_published, c.frames_dropped,
+                 c.frames_degraded, c.frames_over_budget, c.malformed_input, c.clients, you.id,
+                 you.sent, you.dropped);
+  quantiles_json(out, m.last_solve_us);
+  fmt::format_to(fmt::appender(out), ",\"total\":");
+  quantiles_json(out, m.last_total_us);
+  fmt::format_to(fmt::appender(out), "}}}}");
+  return fmt::to_string(out);
+}
+
+std::string status_line(const Metrics& m, const Counters& a_second_ago) {
+  const Counters& c = m.counters;
+  return fmt::format(
+      "in {}/s solved {}/s published {}/s dropped {} degraded {} clients {} client-drops {} "
+      "solve p50 {:.1f} p99 {:.1f} us, total p50 {:.1f} p99 {:.1f} max {:.1f} us",
+      c.frames_in - a_second_ago.frames_in, c.frames_solved - a_second_ago.frames_solved,
+      c.frames_published - a_second_ago.frames_published,
+      c.frames_dropped - a_second_ago.frames_dropped,
+      c.frames_degraded - a_second_ago.frames_degraded, c.clients,
+      c.client_drops - a_second_ago.client_drops, m.last_solve_us.quantile(0.5),
+      m.last_solve_us.quantile(0.99), m.last_total_us.quantile(0.5),
+      m.last_total_us.quantile(0.99), m.last_total_us.max());
+}
+
+}  // namespace legik::server

@@ -1,0 +1,87 @@
+#pragma once
+
+// Server counters and fixed-bucket latency histograms; Prometheus text for GET /metrics and the
+// once-a-second `stats` message. Single-threaded (the io_context thread): plain integers, no
+// atomics, no allocation when recording.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+namespace legik::server {
+
+//! A latency histogram in microseconds with fixed bucket bounds (1-1.5-2-3-5-7 per decade,
+//! 1 µs .. 10 s, plus overflow). Percentiles interpolate inside a bucket; max is exact.
+class LatencyHistogram {
+ public:
+  static constexpr std::size_t kBuckets = 43;  //!< 42 finite bounds + overflow
+  //! Upper bound of bucket i in microseconds (+inf for the last).
+  [[nodiscard]] static double bound(std::size_t i) noexcept;
+
+  void record(double us) noexcept;
+  void reset() noexcept { *this = LatencyHistogram{}; }
+  //! q in [0, 1]; 0 when empty.
+  [[nodiscard]] double quantile(double q) const noexcept;
+  [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
+  [[nodiscard]] double sum() const noexcept { return sum_; }
+  [[nodiscard]] double max() const noexcept { return max_; }
+  [[nodiscard]] std::uint64_t bucket_count(std::size_t i) const noexcept { return counts_[i]; }
+
+ private:
+  std::array<std::uint64_t, kBuckets> counts_{};
+  std::uint64_t count_ = 0;
+  double sum_ = 0.0;
+  double max_ = 0.0;
+};
+
+//! Totals since start (counters only go up; `clients` is a gauge).
+struct Counters {
+  std::uint64_t frames_in = 0;         //!< frames received from the source
+  std::uint64_t frames_solved = 0;     //!< frames that went through the solver
+  std::uint64_t frames_published = 0;  //!< frames handed to the publishers (seq count)
+  std::uint64_t frames_dropped = 0;    //!< frames skipped because a newer one arrived (newest wins)
+  std::uint64_t frames_degraded = 0;   //!< published frames with status degraded (incl. over budget)
+  std::uint64_t frames_over_budget = 0;
+  std::uint64_t malformed_input = 0;   //!< unparsable source packets and bad client messages
+  std::uint64_t clients = 0;           //!< WebSocket clients connected now
+  std::uint64_t clients_total = 0;     //!< WebSocket clients accepted since start
+  std::uint64_t clients_rejected = 0;  //!< refused: limit, origin, subprotocol
+  std::uint64_t client_drops = 0;      //!< frames dropped from slow clients' queues (all clients)
+  std::uint64_t udp_datagrams = 0;     //!< datagrams sent
+  std::uint64_t udp_errors = 0;        //!< datagram sends that failed
+};
+
+//! One connected client as /metrics shows it.
+struct ClientStats {
+  std::uint64_t id = 0;
+  std::uint64_t sent = 0;
+  std::uint64_t dropped = 0;
+};
+
+//! Everything the server measures. Owned by the app, shared by reference (io_context thread).
+struct Metrics {
+  Counters counters;
+  LatencyHistogram solve_us;         //!< since start
+  LatencyHistogram total_us;         //!< since start (rx -> publish)
+  LatencyHistogram window_solve_us;  //!< the current second
+  LatencyHistogram window_total_us;
+  LatencyHistogram last_solve_us;    //!< the last complete second (stats, status line)
+  LatencyHistogram last_total_us;
+
+  void record_latency(double solve, double total) noexcept;
+  //! Called once a second: the current window becomes the last one.
+  void roll_window() noexcept;
+};
+
+//! Prometheus text exposition format (version 0.0.4) of `m` and the connected clients.
+[[nodiscard]] std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clients);
+
+//! The `stats` message for one client (its own sent/dropped counts included).
+[[nodiscard]] std::string stats_message(const Metrics& m, const ClientStats& you);
+
+//! One log line: rates, drops, clients and latency of the last second.
+[[nodiscard]] std::string status_line(const Metrics& m, const Counters& a_second_ago);
+
+}  // namespace legik::server

@@ -1,0 +1,179 @@
+#include "server/result_json.hpp"
+
+#include <cmath>
+#include <iterator>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+namespace legik::server {
+namespace {
+
+std::string_view chain_status(SolveStatus s) noexcept {
+  switch (s) {
+    case SolveStatus::Converged: return "converged";
+    case SolveStatus::Degraded: return "degraded";
+    case SolveStatus::InvalidInput: return "missing_input";
+  }
+  return "missing_input";
+}
+
+void append(fmt::memory_buffer& out, std::string_view s) { out.append(s.data(), s.data() + s.size()); }
+
+void append_vec(fmt::memory_buffer& out, const Vec3& v) {
+  if (!v.allFinite()) {
+    append(out, "null");
+    return;
+  }
+  fmt::format_to(fmt::appender(out), "[{},{},{}]", v.x(), v.y(), v.z());
+}
+
+void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t j,
+                  std::string_view name, const Subscription& sub) {
+  const bool solved = chain.status != SolveStatus::InvalidInput;
+  const Vec3& measured = chain.measured[j];
+  const bool seen = measured.allFinite();
+  append(out, "{\"name\":");
+  append_json_string(out, name);
+  if (sub.has(JointField::Pos)) {
+    append(out, ",\"pos\":");
+    if (solved) {
+      append_vec(out, chain.pos[j]);
+    } else {
+      append(out, "null");
+    }
+  }
+  if (sub.has(JointField::Measured)) {
+    append(out, ",\"measured\":");
+    append_vec(out, measured);
+  }
+  if (sub.has(JointField::ErrM)) {
+    append(out, ",\"err_m\":");
+    append_json_number(out, solved && seen ? (chain.pos[j] - measured).norm()
+                                           : std::numeric_limits<double>::quiet_NaN());
+  }
+  out.push_back('}');
+}
+
+void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t c,
+                  const ChainInfo& info, const Subscription& sub) {
+  append(out, "{\"name\":");
+  append_json_string(out, info.name);
+  fmt::format_to(fmt::appender(out), ",\"status\":\"{}\",\"iterations\":{},\"residual_m\":",
+                 chain_status(chain.status), chain.iterations);
+  append_json_number(out, chain.status == SolveStatus::InvalidInput
+                              ? std::numeric_limits<double>::quiet_NaN()
+                              : chain.residual_m);
+  append(out, ",\"joints\":[");
+  bool first = true;
+  const std::size_t n = std::min(chain.joint_count, info.joints.size());
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!sub.wants_joint(c, j)) continue;
+    if (!first) out.push_back(',');
+    first = false;
+    append_joint(out, chain, j, info.joints[j], sub);
+  }
+  append(out, "]}");
+}
+
+}  // namespace
+
+void append_json_string(fmt::memory_buffer& out, std::string_view s) {
+  out.push_back('"');
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out.push_back('\\');
+      out.push_back(ch);
+    } else if (u < 0x20) {
+      fmt::format_to(fmt::appender(out), "\\u{:04x}", static_cast<unsigned>(u));
+    } else {
+      out.push_back(ch);
+    }
+  }
+  out.push_back('"');
+}
+
+void append_json_number(fmt::memory_buffer& out, double v) {
+  if (!std::isfinite(v)) {
+    append(out, "null");
+    return;
+  }
+  fmt::format_to(fmt::appender(out), "{}", v);
+}
+
+std::string_view FrameWriter::write(const FrameRecord& frame, const StreamInfo& info,
+                                    const Subscription& sub) {
+  buf_.clear();
+  fmt::format_to(fmt::appender(buf_),
+                 "{{\"op\":\"frame\",\"seq\":{},\"source_frame\":{},\"status\":\"{}\","
+                 "\"t\":{{\"capture_ns\":{},\"rx_ns\":{},\"solved_ns\":{},\"pub_ns\":{}}},"
+                 "\"lat_us\":{{\"solve\":",
+                 frame.seq, frame.source_frame, to_string(frame.status), frame.t.capture_ns,
+                 frame.t.rx_ns, frame.t.solved_ns, frame.t.pub_ns);
+  append_json_number(buf_, frame.solve_us);
+  append(buf_, ",\"total\":");
+  append_json_number(buf_, frame.total_us);
+  append(buf_, "},\"chains\":[");
+  bool first = true;
+  const std::size_t n = std::min(frame.chains.size(), info.chains.size());
+  for (std::size_t c = 0; c < n; ++c) {
+    if (!sub.wants_chain(c)) continue;
+    if (!first) buf_.push_back(',');
+    first = false;
+    append_chain(buf_, frame.chains[c], c, info.chains[c], sub);
+  }
+  append(buf_, "]}");
+  return {buf_.data(), buf_.size()};
+}
+
+std::string hello_message(const StreamInfo& info, std::string_view server) {
+  nlohmann::json chains = nlohmann::json::array();
+  for (const ChainInfo& c : info.chains) {
+    chains.push_back({{"name", c.name},
+                      {"model", c.model},
+                      {"algorithm", c.algorithm},
+                      {"variant", c.variant},
+                      {"joints", c.joints},
+                      {"inputs", c.inputs}});
+  }
+  const nlohmann::json j = {
+      {"op", "hello"},
+      {"schema", "legik/1"},
+      {"server", server},
+      {"session", info.session},
+      {"source",
+       {{"kind", info.source.kind}, {"name", info.source.name}, {"rate_hz", info.source.rate_hz}}},
+      {"up", info.up},
+      {"units", "m"},
+      {"chains", std::move(chains)}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string subscribed_message(const Subscription& sub, const StreamInfo& info) {
+  nlohmann::json chains = nlohmann::json::array();
+  nlohmann::json joints = nlohmann::json::array();
+  for (std::size_t c = 0; c < info.chains.size(); ++c) {
+    if (!sub.wants_chain(c)) continue;
+    chains.push_back(info.chains[c].name);
+    for (std::size_t k = 0; k < info.chains[c].joints.size(); ++k) {
+      if (sub.wants_joint(c, k)) joints.push_back(info.chains[c].name + "." + info.chains[c].joints[k]);
+    }
+  }
+  nlohmann::json fields = nlohmann::json::array();
+  if (sub.has(JointField::Pos)) fields.push_back("pos");
+  if (sub.has(JointField::Measured)) fields.push_back("measured");
+  if (sub.has(JointField::ErrM)) fields.push_back("err_m");
+  const nlohmann::json j = {{"op", "subscribed"}, {"rate_hz", sub.rate_hz},
+                            {"divisor", sub.divisor}, {"chains", std::move(chains)},
+                            {"joints", std::move(joints)}, {"fields", std::move(fields)},
+                            {"stats", sub.stats}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string error_message(std::string_view code, std::string_view message) {
+  const nlohmann::json j = {{"op", "error"}, {"code", code}, {"message", message}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+}  // namespace legik::server

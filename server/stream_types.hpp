@@ -1,0 +1,89 @@
+#pragma once
+
+// The values the server publishes: what a session describes once (StreamInfo, in `hello`) and
+// what one solved frame carries (FrameRecord, in `frame`). Fixed per-frame storage: filling a
+// FrameRecord whose chains were sized at start-up allocates nothing.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "solver/solve_status.hpp"
+#include "solver/types.hpp"
+
+namespace legik::server {
+
+//! Most chains a stream can carry (subscription masks are sized by it).
+inline constexpr std::size_t kMaxChains = 8;
+
+//! One published chain, fixed for the session: names in `hello`, joint order of every frame.
+struct ChainInfo {
+  std::string name;                 //!< "left", "right"
+  std::string model;                //!< "thesis", "tracked"
+  std::string algorithm;            //!< "fabrik", ...
+  std::string variant;              //!< "unconstrained", ...
+  std::vector<std::string> joints;  //!< published joint names, root -> tip (<= kMaxChainJoints)
+  std::vector<std::string> inputs;  //!< markers the solve takes as inputs
+};
+
+//! Where frames come from.
+struct SourceInfo {
+  std::string kind;     //!< "synthetic", "replay", "natnet"
+  std::string name;     //!< human-readable: file name, server address
+  double rate_hz = 0.0; //!< frames per second of the source (before any speed factor)
+};
+
+//! What `hello` announces; fixed for the lifetime of a session.
+struct StreamInfo {
+  std::string session;  //!< random id, new per legikd run
+  SourceInfo source;
+  std::string up = "+z";  //!< "+y" or "+z"
+  std::vector<ChainInfo> chains;
+};
+
+//! Status of a whole frame, as in the protocol.
+enum class FrameStatus { Ok, Degraded, Partial, Invalid };
+
+[[nodiscard]] constexpr std::string_view to_string(FrameStatus s) noexcept {
+  switch (s) {
+    case FrameStatus::Ok: return "ok";
+    case FrameStatus::Degraded: return "degraded";
+    case FrameStatus::Partial: return "partial";
+    case FrameStatus::Invalid: return "invalid";
+  }
+  return "invalid";
+}
+
+//! One chain's solve for one frame. NaN components in `measured` mean "marker not seen".
+struct ChainFrame {
+  std::size_t joint_count = 0;  //!< == ChainInfo::joints.size()
+  JointArray<Vec3> pos{};       //!< solved joint positions, metres, source axes
+  JointArray<Vec3> measured{};  //!< measured marker of each joint; NaN = not visible / not a marker
+  SolveStatus status = SolveStatus::InvalidInput;
+  int iterations = 0;
+  double residual_m = 0.0;
+  double solve_us = 0.0;
+};
+
+//! Per-stage timestamps, nanoseconds of CLOCK_REALTIME.
+struct StageTimes {
+  std::int64_t capture_ns = 0;  //!< source's own capture time, else rx_ns
+  std::int64_t rx_ns = 0;       //!< frame received (datagram or replay tick)
+  std::int64_t solved_ns = 0;   //!< all chains solved
+  std::int64_t pub_ns = 0;      //!< serialized for publishing
+};
+
+//! One published frame.
+struct FrameRecord {
+  std::uint64_t seq = 0;           //!< frames published in this session, from 0, gap-free
+  std::int64_t source_frame = 0;   //!< the source's own frame number
+  FrameStatus status = FrameStatus::Invalid;
+  StageTimes t{};
+  double solve_us = 0.0;           //!< whole per-frame solve
+  double total_us = 0.0;           //!< pub - rx
+  std::vector<ChainFrame> chains;  //!< one per StreamInfo::chains, sized once
+};
+
+}  // namespace legik::server
