@@ -1,0 +1,56 @@
+#include "server/client_messages.hpp"
+
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "server/result_json.hpp"
+
+namespace legik::server {
+
+ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
+                                  SourceControl* control, Subscription& sub) {
+  ClientReply reply;
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded()) {
+    reply.malformed = true;
+    reply.text = error_message("bad_request", "malformed JSON");
+    return reply;
+  }
+  const auto op = j.is_object() ? j.find("op") : j.end();
+  if (!j.is_object() || op == j.end() || !op->is_string()) {
+    reply.text = error_message("bad_request", "a message must be a JSON object with a string \"op\"");
+    return reply;
+  }
+  const auto name = op->get<std::string>();
+  if (name == "subscribe") {
+    std::string error;
+    if (auto parsed = parse_subscribe(text, info, error)) {
+      sub = *parsed;
+      reply.subscribed = true;
+      reply.text = subscribed_message(sub, info);
+    } else {
+      reply.text = error_message("bad_request", error);
+    }
+    return reply;
+  }
+  try {
+    if (control != nullptr) {
+      if (auto r = control->control(name, j)) {
+        reply.text = std::move(*r);
+        return reply;
+      }
+    }
+  } catch (const std::exception& e) {
+    reply.text = error_message("bad_request", e.what());
+    return reply;
+  }
+  reply.text = error_message(
+      "bad_request",
+      fmt::format("unknown op '{}' (expected subscribe{})", name,
+                  control != nullptr ? ", pause, resume, seek, speed, loop" : ""));
+  return reply;
+}
+
+}  // namespace legik::server

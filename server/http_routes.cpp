@@ -1,0 +1,97 @@
+#include "server/http_routes.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace legik::server {
+namespace {
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+// "http://host:port/..." -> "host:port" (lower case is left to the client: hosts compare exactly).
+std::string_view origin_authority(std::string_view origin) {
+  const auto scheme = origin.find("://");
+  if (scheme == std::string_view::npos) return {};
+  std::string_view rest = origin.substr(scheme + 3);
+  return rest.substr(0, rest.find('/'));
+}
+
+std::string html_escape(std::string_view s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool origin_allowed(std::string_view origin, std::string_view host,
+                    const std::vector<std::string>& allowed) {
+  if (origin.empty()) return true;  // not a browser: the Origin check protects browsers only
+  for (const std::string& a : allowed) {
+    if (a == "*" || a == origin) return true;
+  }
+  if (!allowed.empty()) return false;
+  const std::string_view authority = origin_authority(origin);
+  return !authority.empty() && authority == host;
+}
+
+bool offers_subprotocol(std::string_view header, std::string_view protocol) {
+  while (!header.empty()) {
+    const auto comma = header.find(',');
+    if (trim(header.substr(0, comma)) == protocol) return true;
+    if (comma == std::string_view::npos) break;
+    header.remove_prefix(comma + 1);
+  }
+  return false;
+}
+
+std::string health_json(const ServerContext& ctx) {
+  const auto uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.started);
+  const Counters& c = ctx.metrics.counters;
+  const nlohmann::json j = {
+      {"status", ctx.stopping ? "stopping" : "ok"},
+      {"server", ctx.server_name},
+      {"session", ctx.info.session},
+      {"source",
+       {{"kind", ctx.info.source.kind},
+        {"name", ctx.info.source.name},
+        {"rate_hz", ctx.info.source.rate_hz},
+        {"state", ctx.source_state()}}},
+      {"frames", c.frames_published},
+      {"frames_in", c.frames_in},
+      {"dropped", c.frames_dropped},
+      {"clients", c.clients},
+      {"uptime_s", uptime.count()}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string index_html(const ServerContext& ctx, std::string_view host) {
+  const std::string h = html_escape(host);
+  return fmt::format(
+      "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>legikd</title></head><body>\n"
+      "<h1>{}</h1>\n<p>The lower-body IK stream server. The live dashboard is not built yet "
+      "(it comes with the dashboard issue); this page only lists the endpoints.</p>\n<ul>\n"
+      "<li>Stream: <code>ws://{}/stream</code> (subprotocol <code>legik.v1</code>)</li>\n"
+      "<li><a href=\"/health\">/health</a>: JSON status</li>\n"
+      "<li><a href=\"/metrics\">/metrics</a>: Prometheus metrics</li>\n</ul>\n"
+      "<p>Source: {} ({}, {} Hz), session {}.</p>\n</body></html>\n",
+      html_escape(ctx.server_name), h, html_escape(ctx.info.source.kind),
+      html_escape(ctx.info.source.name), ctx.info.source.rate_hz, html_escape(ctx.info.session));
+}
+
+}  // namespace legik::server

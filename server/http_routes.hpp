@@ -1,0 +1,29 @@
+#pragma once
+
+// The transport-free parts of HTTP handling: Origin and subprotocol checks and the bodies of
+// GET /health, /metrics and /.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "server/server_context.hpp"
+
+namespace legik::server {
+
+inline constexpr std::string_view kSubprotocol = "legik.v1";
+
+//! True when a WebSocket upgrade with this Origin header (empty = none sent) may proceed.
+//! `host` is the request's Host header ("127.0.0.1:8080").
+[[nodiscard]] bool origin_allowed(std::string_view origin, std::string_view host,
+                                  const std::vector<std::string>& allowed);
+
+//! True when the comma-separated Sec-WebSocket-Protocol header lists `protocol`.
+[[nodiscard]] bool offers_subprotocol(std::string_view header, std::string_view protocol);
+
+//! GET /health body: {"status":"ok","source":{...},"frames":N,...}.
+[[nodiscard]] std::string health_json(const ServerContext& ctx);
+//! GET / body: a placeholder page until the dashboard lands.
+[[nodiscard]] std::string index_html(const ServerContext& ctx, std::string_view host);
+
+}  // namespace legik::server

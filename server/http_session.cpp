@@ -1,0 +1,155 @@
+#include "server/http_session.hpp"
+
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
+#include <spdlog/spdlog.h>
+
+#include "server/http_routes.hpp"
+#include "server/ws_session.hpp"
+
+namespace legik::server {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+
+constexpr auto kRequestTimeout = std::chrono::seconds(10);
+constexpr std::size_t kBodyLimit = 64 * 1024;
+
+using Response = http::response<http::string_body>;
+
+// Boost 1.74's beast::string_view is boost::string_view.
+std::string_view sv(beast::string_view s) { return {s.data(), s.size()}; }
+beast::string_view bsv(std::string_view s) { return {s.data(), s.size()}; }
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(tcp::socket socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) {}
+
+  void do_read() {
+    parser_.emplace();
+    parser_->body_limit(kBodyLimit);
+    stream_.expires_after(kRequestTimeout);
+    http::async_read(stream_, buffer_, *parser_,
+                     [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                       self->on_read(ec);
+                     });
+  }
+
+ private:
+  void on_read(beast::error_code ec) {
+    if (ec == http::error::end_of_stream) return shutdown();
+    if (ec) {
+      if (ec != beast::error::timeout && ec != asio::error::operation_aborted) {
+        ++ctx_.metrics.counters.malformed_input;
+        spdlog::debug("http read: {}", ec.message());
+      }
+      return;
+    }
+    HttpRequest req = parser_->release();
+    if (beast::websocket::is_upgrade(req)) return upgrade(std::move(req));
+    respond(req, route(req));
+  }
+
+  void upgrade(HttpRequest req) {
+    const std::string_view origin = sv(req[http::field::origin]);
+    const std::string_view host = sv(req[http::field::host]);
+    const std::string_view protocols = sv(req[http::field::sec_websocket_protocol]);
+    std::optional<Response> refusal;
+    if (req.target() != "/stream") {
+      refusal = text_response(req, http::status::not_found, "WebSocket stream is at /stream\n");
+    } else if (ctx_.stopping) {
+      refusal = text_response(req, http::status::service_unavailable, "server is shutting down\n");
+    } else if (!origin_allowed(origin, host, ctx_.options.allowed_origins)) {
+      refusal = text_response(req, http::status::forbidden,
+                              fmt::format("origin '{}' is not allowed\n", origin));
+    } else if (!protocols.empty() && !offers_subprotocol(protocols, kSubprotocol)) {
+      refusal = text_response(req, http::status::bad_request,
+                              fmt::format("subprotocol {} required\n", kSubprotocol));
+    } else if (ctx_.metrics.counters.clients >= ctx_.options.max_clients) {
+      refusal = text_response(req, http::status::service_unavailable,
+                              fmt::format("client limit ({}) reached\n", ctx_.options.max_clients));
+    }
+    if (refusal) {
+      ++ctx_.metrics.counters.clients_rejected;
+      spdlog::info("refused WebSocket upgrade ({}): {}", refusal->result_int(), refusal->body());
+      refusal->keep_alive(false);
+      return respond(req, std::move(*refusal));
+    }
+    start_ws_session(stream_.release_socket(), std::move(req), !protocols.empty(), ctx_);
+  }
+
+  Response text_response(const HttpRequest& req, http::status status, std::string body,
+                         std::string_view type = "text/plain; charset=utf-8") const {
+    Response res{status, req.version()};
+    res.set(http::field::server, ctx_.server_name);
+    res.set(http::field::content_type, bsv(type));
+    res.set(http::field::cache_control, "no-store");
+    res.keep_alive(req.keep_alive());
+    res.body() = std::move(body);
+    res.prepare_payload();
+    return res;
+  }
+
+  Response route(const HttpRequest& req) {
+    if (req.method() != http::verb::get && req.method() != http::verb::head) {
+      Response res = text_response(req, http::status::method_not_allowed, "only GET\n");
+      res.set(http::field::allow, "GET, HEAD");
+      return res;
+    }
+    const std::string_view target = sv(req.target());
+    const std::string_view path = target.substr(0, target.find('?'));
+    if (path == "/health") {
+      return text_response(req, http::status::ok, health_json(ctx_), "application/json");
+    }
+    if (path == "/metrics") {
+      const auto clients = ctx_.publisher.client_stats();
+      return text_response(req, http::status::ok, prometheus_text(ctx_.metrics, clients),
+                           "text/plain; version=0.0.4; charset=utf-8");
+    }
+    if (path == "/" || path == "/index.html") {
+      return text_response(req, http::status::ok, index_html(ctx_, sv(req[http::field::host])),
+                           "text/html; charset=utf-8");
+    }
+    return text_response(req, http::status::not_found,
+                         fmt::format("no such resource: {} (try /, /health, /metrics, /stream)\n", path));
+  }
+
+  void respond(const HttpRequest& req, Response res) {
+    if (req.method() == http::verb::head) {
+      res.body().clear();
+      res.prepare_payload();  // keeps Content-Length of the GET body out: HEAD sends none
+    }
+    res_ = std::make_shared<Response>(std::move(res));
+    http::async_write(stream_, *res_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return;
+      if (!self->res_->keep_alive()) return self->shutdown();
+      self->res_.reset();
+      self->do_read();
+    });
+  }
+
+  void shutdown() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::shared_ptr<Response> res_;
+  ServerContext& ctx_;
+};
+
+}  // namespace
+
+void start_http_session(tcp::socket socket, ServerContext& ctx) {
+  std::make_shared<HttpSession>(std::move(socket), ctx)->do_read();
+}
+
+}  // namespace legik::server

@@ -1,0 +1,46 @@
+#pragma once
+
+// What the HTTP and WebSocket sessions share: the stream description, metrics, the client
+// registry, the source's controls and the options. Owned by the app; outlives every session.
+// io_context thread only.
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "server/client_messages.hpp"
+#include "server/metrics.hpp"
+#include "server/net.hpp"
+#include "server/stream_types.hpp"
+#include "server/ws_publisher.hpp"
+
+namespace legik::server {
+
+struct WsOptions {
+  std::size_t queue_limit = 8;            //!< frames queued per client before the oldest is dropped
+  std::size_t max_clients = 64;           //!< WebSocket clients at once; more get HTTP 503
+  std::size_t max_message = 64 * 1024;    //!< bytes of one incoming message; more closes with 1009
+  //! Origins allowed to open /stream. Empty: only the same host as the Host header (and clients
+  //! that send no Origin, i.e. non-browser clients); "*" allows any.
+  std::vector<std::string> allowed_origins;
+};
+
+struct ServerContext {
+  asio::io_context& io;
+  const StreamInfo& info;
+  Metrics& metrics;
+  WsPublisher& publisher;
+  SourceControl* control = nullptr;        //!< null for sources without controls
+  WsOptions options{};
+  std::string server_name;                 //!< "legikd 0.1.0"
+  SharedText hello;                        //!< the hello message, serialized once
+  std::function<std::string()> source_state = [] { return std::string("running"); };
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  std::uint64_t next_client_id = 1;
+  bool stopping = false;                   //!< set at shutdown: new upgrades are refused
+};
+
+}  // namespace legik::server

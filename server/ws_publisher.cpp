@@ -1,0 +1,71 @@
+#include "server/ws_publisher.hpp"
+
+#include <algorithm>
+
+namespace legik::server {
+namespace {
+// Beyond this many live messages a new string is made and not kept (pool growth is bounded).
+constexpr std::size_t kMaxPool = 512;
+}  // namespace
+
+SharedText MessagePool::make(std::string_view text) {
+  for (auto& s : pool_) {
+    if (s.use_count() == 1) {
+      s->assign(text.data(), text.size());
+      return s;
+    }
+  }
+  auto s = std::make_shared<std::string>(text);
+  if (pool_.size() < kMaxPool) pool_.push_back(s);
+  return s;
+}
+
+void WsPublisher::add(std::shared_ptr<WsClient> client) {
+  clients_.push_back(std::move(client));
+  groups_.reserve(clients_.size());
+}
+
+void WsPublisher::remove(const WsClient* client) noexcept {
+  std::erase_if(clients_, [client](const auto& c) { return c.get() == client; });
+}
+
+void WsPublisher::publish(const FrameRecord& frame) {
+  groups_.clear();
+  // send() may not remove clients synchronously, but iterate over indices to be safe.
+  for (std::size_t i = 0; i < clients_.size(); ++i) {
+    const std::shared_ptr<WsClient> client = clients_[i];
+    const Subscription& sub = client->subscription();
+    if (!sub.wants_seq(frame.seq)) continue;
+    auto it = std::find_if(groups_.begin(), groups_.end(),
+                           [&sub](const auto& g) { return g.first.same_content(sub); });
+    if (it == groups_.end()) {
+      groups_.emplace_back(sub, pool_.make(writer_.write(frame, info_, sub)));
+      it = groups_.end() - 1;
+    }
+    client->send(it->second, true);
+  }
+  groups_.clear();
+}
+
+void WsPublisher::send_stats() {
+  for (std::size_t i = 0; i < clients_.size(); ++i) {
+    const std::shared_ptr<WsClient> client = clients_[i];
+    if (!client->subscription().stats) continue;
+    client->send(std::make_shared<const std::string>(stats_message(metrics_, client->stats())), false);
+  }
+}
+
+void WsPublisher::close_all() {
+  const auto clients = std::move(clients_);
+  clients_.clear();
+  for (const auto& c : clients) c->close_going_away();
+}
+
+std::vector<ClientStats> WsPublisher::client_stats() const {
+  std::vector<ClientStats> out;
+  out.reserve(clients_.size());
+  for (const auto& c : clients_) out.push_back(c->stats());
+  return out;
+}
+
+}  // namespace legik::server

@@ -1,0 +1,71 @@
+#pragma once
+
+// The registry of WebSocket clients: serializes each frame once per distinct subscription and
+// hands the same immutable text to every client that wants it. io_context thread only.
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "server/metrics.hpp"
+#include "server/result_json.hpp"
+#include "server/stream_types.hpp"
+#include "server/subscription.hpp"
+
+namespace legik::server {
+
+using SharedText = std::shared_ptr<const std::string>;
+
+//! One connected client as the publisher sees it (ws_session.cpp implements it).
+class WsClient {
+ public:
+  virtual ~WsClient() = default;
+  //! Queues a message. Frames go through the bounded drop-oldest queue; other messages
+  //! (hello, subscribed, error, stats) are never dropped.
+  virtual void send(SharedText text, bool is_frame) = 0;
+  //! Closes with 1001 (going away) after the write in flight.
+  virtual void close_going_away() = 0;
+  [[nodiscard]] virtual const Subscription& subscription() const noexcept = 0;
+  [[nodiscard]] virtual ClientStats stats() const noexcept = 0;
+};
+
+//! Reuses message strings whose every holder has let go, so steady-state publishing does not
+//! allocate a new string per frame.
+class MessagePool {
+ public:
+  [[nodiscard]] SharedText make(std::string_view text);
+  [[nodiscard]] std::size_t size() const noexcept { return pool_.size(); }
+
+ private:
+  std::vector<std::shared_ptr<std::string>> pool_;
+};
+
+class WsPublisher {
+ public:
+  WsPublisher(const StreamInfo& info, Metrics& metrics) : info_(info), metrics_(metrics) {}
+
+  void add(std::shared_ptr<WsClient> client);
+  void remove(const WsClient* client) noexcept;
+  //! Sends `frame` to every client whose subscription wants its seq.
+  void publish(const FrameRecord& frame);
+  //! The once-a-second `stats` message to the clients that asked for it.
+  void send_stats();
+  //! Closes every client with 1001 and forgets them.
+  void close_all();
+  [[nodiscard]] std::size_t client_count() const noexcept { return clients_.size(); }
+  [[nodiscard]] std::vector<ClientStats> client_stats() const;
+
+ private:
+  const StreamInfo& info_;
+  Metrics& metrics_;
+  std::vector<std::shared_ptr<WsClient>> clients_;
+  FrameWriter writer_;
+  MessagePool pool_;
+  std::vector<std::pair<Subscription, SharedText>> groups_;  //!< this frame's texts
+};
+
+}  // namespace legik::server

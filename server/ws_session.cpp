@@ -1,0 +1,180 @@
+#include "server/ws_session.hpp"
+
+#include <deque>
+#include <memory>
+
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <spdlog/spdlog.h>
+
+#include "server/http_routes.hpp"
+
+namespace legik::server {
+namespace {
+
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+
+bool is_normal_end(const beast::error_code& ec) {
+  return ec == websocket::error::closed || ec == asio::error::operation_aborted ||
+         ec == asio::error::eof || ec == asio::error::connection_reset ||
+         ec == beast::error::timeout;
+}
+
+class WsSession final : public WsClient, public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket socket, ServerContext& ctx)
+      : ws_(std::move(socket)), ctx_(ctx), sub_(default_subscription(ctx.info)) {
+    stats_.id = ctx_.next_client_id++;
+  }
+
+  void run(HttpRequest request, bool subprotocol) {
+    beast::get_lowest_layer(ws_).expires_never();
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.set_option(websocket::stream_base::decorator(
+        [subprotocol, name = ctx_.server_name](websocket::response_type& res) {
+          res.set(beast::http::field::server, name);
+          if (subprotocol) res.set(beast::http::field::sec_websocket_protocol,
+                  beast::string_view(kSubprotocol.data(), kSubprotocol.size()));
+        }));
+    ws_.read_message_max(ctx_.options.max_message);
+    ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
+      self->on_accept(ec);
+    });
+  }
+
+  void send(SharedText text, bool is_frame) override {
+    if (!open_ || closing_) return;
+    if (is_frame) drop_oldest_frame_if_full();
+    queue_.push_back({std::move(text), is_frame});
+    if (!writing_) do_write();
+  }
+
+  void close_going_away() override {
+    if (closing_ || !open_) return;
+    closing_ = true;
+    unregister();
+    // Keep only the write in flight; the close frame follows it.
+    while (queue_.size() > (writing_ ? 1u : 0u)) queue_.pop_back();
+    if (!writing_) do_close();
+  }
+
+  [[nodiscard]] const Subscription& subscription() const noexcept override { return sub_; }
+  [[nodiscard]] ClientStats stats() const noexcept override { return stats_; }
+
+ private:
+  struct Item {
+    SharedText text;
+    bool frame = false;
+  };
+
+  void drop_oldest_frame_if_full() {
+    std::size_t frames = 0;
+    for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) frames += queue_[i].frame ? 1 : 0;
+    if (frames < ctx_.options.queue_limit) return;
+    for (auto it = queue_.begin() + (writing_ ? 1 : 0); it != queue_.end(); ++it) {
+      if (it->frame) {
+        queue_.erase(it);
+        ++stats_.dropped;
+        ++ctx_.metrics.counters.client_drops;
+        return;
+      }
+    }
+  }
+
+  void on_accept(beast::error_code ec) {
+    if (ec) return finish(ec, "accept");
+    if (ctx_.stopping) {
+      open_ = true;
+      close_going_away();
+      return;
+    }
+    open_ = true;
+    registered_ = true;
+    ctx_.publisher.add(shared_from_this());
+    ++ctx_.metrics.counters.clients;
+    ++ctx_.metrics.counters.clients_total;
+    spdlog::info("client {} connected ({} now)", stats_.id, ctx_.metrics.counters.clients);
+    send(ctx_.hello, false);
+    do_read();
+  }
+
+  void do_read() {
+    ws_.async_read(rx_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      self->on_read(ec);
+    });
+  }
+
+  void on_read(beast::error_code ec) {
+    if (ec) return finish(ec, "read");
+    const auto data = rx_.cdata();
+    const std::string_view text(static_cast<const char*>(data.data()), data.size());
+    ClientReply reply = handle_client_message(text, ctx_.info, ctx_.control, sub_);
+    rx_.consume(rx_.size());
+    if (reply.malformed) ++ctx_.metrics.counters.malformed_input;
+    send(std::make_shared<const std::string>(std::move(reply.text)), false);
+    do_read();
+  }
+
+  void do_write() {
+    writing_ = true;
+    ws_.text(true);
+    ws_.async_write(asio::buffer(*queue_.front().text),
+                    [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                      self->on_write(ec);
+                    });
+  }
+
+  void on_write(beast::error_code ec) {
+    writing_ = false;
+    if (ec) return finish(ec, "write");
+    if (queue_.empty()) return;  // finished while the write was in flight
+    if (queue_.front().frame) ++stats_.sent;
+    queue_.pop_front();
+    if (closing_) return do_close();
+    if (!queue_.empty()) do_write();
+  }
+
+  void do_close() {
+    ws_.async_close(websocket::close_code::going_away,
+                    [self = shared_from_this()](beast::error_code ec) {
+                      if (ec) self->finish(ec, "close");
+                    });
+  }
+
+  void unregister() {
+    if (!registered_) return;
+    registered_ = false;
+    ctx_.publisher.remove(this);
+    --ctx_.metrics.counters.clients;
+    spdlog::info("client {} left: sent {} frames, dropped {}", stats_.id, stats_.sent, stats_.dropped);
+  }
+
+  void finish(beast::error_code ec, const char* what) {
+    if (!is_normal_end(ec)) spdlog::debug("client {} {}: {}", stats_.id, what, ec.message());
+    if (ec == websocket::error::message_too_big) ++ctx_.metrics.counters.malformed_input;
+    open_ = false;
+    queue_.clear();
+    unregister();
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer rx_;
+  ServerContext& ctx_;
+  Subscription sub_;
+  ClientStats stats_;
+  std::deque<Item> queue_;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool open_ = false;
+  bool registered_ = false;
+};
+
+}  // namespace
+
+void start_ws_session(tcp::socket socket, HttpRequest request, bool subprotocol,
+                      ServerContext& ctx) {
+  std::make_shared<WsSession>(std::move(socket), ctx)->run(std::move(request), subprotocol);
+}
+
+}  // namespace legik::server
