@@ -26,3 +26,7 @@ legik_add_test(test_thesis_syntax SOURCES config/test_thesis_syntax.cpp LIBS leg
 legik_add_test(test_result_json SOURCES server/test_result_json.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_subscription SOURCES server/test_subscription.cpp LIBS legik::server)
 legik_add_test(test_metrics SOURCES server/test_metrics.cpp LIBS legik::server)
+legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
+               LIBS legik::protocol nlohmann_json::nlohmann_json)
+legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
+legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
