@@ -13,5 +13,5 @@ target_compile_features(legik_server PUBLIC cxx_std_20)
 legik_target(legik_server)
 
 add_executable(legikd main.cpp)
-target_link_libraries(legikd PRIVATE legik::server)
+target_link_libraries(legikd PRIVATE legik::server CLI11::CLI11)
 legik_target(legikd)

@@ -1,16 +1,155 @@
-// legikd: the real-time IK server. Until the server issue lands it only reports its version.
+// legikd: the real-time IK server. Command line and config file -> App; the only catch-all.
 #include <cstdio>
-#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
 
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "config/config_error.hpp"
+#include "config/thesis_syntax.hpp"
 #include "legik/version.hpp"
+#include "server/app.hpp"
+#include "server/server_config.hpp"
+
+namespace {
+
+using legik::server::ServerConfig;
+
+struct Flags {
+  std::string config_file;
+  bool print_config = false;
+  std::string replay, natnet, local, listen, log_level, markerset, model, variant, algorithm;
+  std::string joints_left, joints_right, constraints_left, constraints_right, record;
+  double speed = 0.0, budget_us = 0.0, status_interval = -1.0;
+  bool loop = false, no_loop = false, unicast = false, synthetic = false;
+  std::vector<std::string> udp, origins;
+  std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
+};
+
+void add_flags(CLI::App& app, Flags& f) {
+  app.add_option("--config", f.config_file, "JSON config file (chain schema + server keys)");
+  app.add_flag("--print-config", f.print_config, "print the effective config as JSON and exit");
+  app.add_option("--replay", f.replay, "replay a C3D or TRC file in real time");
+  app.add_flag("--synthetic", f.synthetic, "serve the bundled synthetic trial (the default)");
+  app.add_option("--speed", f.speed, "replay speed factor (0, 100]");
+  app.add_flag("--loop", f.loop, "replay: start again after the last frame");
+  app.add_flag("--no-loop", f.no_loop, "replay: stop after the last frame");
+  app.add_option("--natnet", f.natnet, "NatNet server address (live source)");
+  app.add_option("--local", f.local, "NatNet local interface address");
+  app.add_flag("--unicast", f.unicast, "NatNet unicast instead of multicast");
+  app.add_option("--listen", f.listen, "HTTP/WebSocket HOST:PORT (default 127.0.0.1:8080; port 0 = any free)");
+  app.add_option("--udp", f.udp, "UDP JSON destination HOST:PORT (repeatable)");
+  app.add_option("--record", f.record, "record markers and joints to a C3D file");
+  app.add_option("--budget-us", f.budget_us, "per-frame budget in microseconds (default 1000)");
+  app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
+  app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");
+  app.add_option("--ws-sndbuf", f.ws_sndbuf, "SO_SNDBUF of each client socket in bytes (default: system)");
+  app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
+  app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
+  app.add_option("--status-interval", f.status_interval, "seconds between status lines (0 = off)");
+  app.add_option("--markerset", f.markerset, "auto|plugin-gait|optitrack-baseline|rizzoli");
+  app.add_option("--model", f.model, "thesis|tracked");
+  app.add_option("--variant", f.variant, "unconstrained|sacrum|constrained|prior");
+  app.add_option("--algorithm", f.algorithm, "fabrik|ccd|analytic|lsq");
+  app.add_option("--joints-left", f.joints_left, "left chain, thesis syntax {j;j;j;j}");
+  app.add_option("--joints-right", f.joints_right, "right chain, thesis syntax {j;j;j;j}");
+  app.add_option("--joints-constraints-left", f.constraints_left, "{j->[up,down,left,right];...}");
+  app.add_option("--joints-constraints-right", f.constraints_right, "{j->[up,down,left,right];...}");
+}
+
+void apply_chain_flags(const Flags& f, legik::ChainConfig& c) {
+  if (!f.markerset.empty()) c.markerset = f.markerset;
+  if (!f.model.empty()) c.model = f.model;
+  if (!f.variant.empty()) c.variant = f.variant;
+  if (!f.algorithm.empty()) c.algorithm = f.algorithm;
+  const auto side = [](std::optional<legik::ChainSpec>& spec, const std::string& joints,
+                       const std::string& constraints, const char* jname, const char* cname) {
+    if (!joints.empty()) {
+      if (!spec) spec.emplace();
+      spec->joints = legik::parse_joint_list(joints, jname);
+    }
+    if (!constraints.empty()) {
+      if (!spec) throw legik::ConfigError(cname, "needs the chain's joints too");
+      spec->constraints = legik::parse_joint_constraints(constraints, cname);
+    }
+  };
+  side(c.left, f.joints_left, f.constraints_left, "--joints-left", "--joints-constraints-left");
+  side(c.right, f.joints_right, f.constraints_right, "--joints-right", "--joints-constraints-right");
+}
+
+ServerConfig make_config(const Flags& f) {
+  ServerConfig c = f.config_file.empty() ? ServerConfig{} : legik::server::load_server_config(f.config_file);
+  if (!f.record.empty()) throw legik::ConfigError("--record", "recording is not available in this build yet");
+  if (f.synthetic) c.source.kind = "synthetic";
+  if (!f.replay.empty()) {
+    c.source.kind = "replay";
+    c.source.file = f.replay;
+  }
+  if (!f.natnet.empty()) {
+    c.source.kind = "natnet";
+    c.source.natnet_server = f.natnet;
+  }
+  if (!f.local.empty()) c.source.natnet_local = f.local;
+  if (f.unicast) c.source.natnet_unicast = true;
+  if (f.speed != 0.0) c.source.speed = f.speed;
+  if (f.loop) c.source.loop = true;
+  if (f.no_loop) c.source.loop = false;
+  if (!f.listen.empty()) c.outputs.listen = f.listen;
+  if (!f.udp.empty()) c.outputs.udp = f.udp;
+  if (!f.origins.empty()) c.outputs.allowed_origins = f.origins;
+  if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
+  if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
+  if (f.ws_sndbuf != 0) c.outputs.ws_sndbuf = f.ws_sndbuf;
+  if (f.budget_us != 0.0) c.budget_us = f.budget_us;
+  if (!f.log_level.empty()) c.logging.level = f.log_level;
+  if (f.status_interval >= 0.0) c.logging.status_interval_s = f.status_interval;
+  apply_chain_flags(f, c.chains);
+  // Flags go through the same checks as the file: re-parse the merged config.
+  return legik::server::parse_server_config(legik::server::to_json(c).dump());
+}
+
+int serve(const ServerConfig& config) {
+  auto logger = spdlog::stderr_color_mt("legikd");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(config.logging.level));
+  legik::server::App app(config);
+  const auto& ep = app.endpoint();
+  const std::string host = ep.address().to_string();
+  const unsigned port = ep.port();
+  std::printf("legikd listening on %s:%u\n  dashboard http://%s:%u/\n  stream    ws://%s:%u/stream\n",
+              host.c_str(), port, host.c_str(), port, host.c_str(), port);
+  std::fflush(stdout);
+  return app.run();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--version") == 0 || std::strcmp(argv[i], "-V") == 0) {
-      std::printf("legikd %s\n", legik::kVersion);
+  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON out)"};
+  cli.set_version_flag("--version,-V", std::string("legikd ") + legik::kVersion);
+  Flags flags;
+  add_flags(cli, flags);
+  try {
+    cli.parse(argc, argv);
+    const ServerConfig config = make_config(flags);
+    if (flags.print_config) {
+      std::printf("%s\n", legik::server::to_json(config).dump(2).c_str());
       return 0;
     }
+    return serve(config);
+  } catch (const CLI::CallForHelp& e) {
+    return cli.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return cli.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "legikd: %s (see legikd --help)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "legikd: %s\n", e.what());
+    return 2;
   }
-  std::printf("legikd %s (the server is not built yet: see the issue list)\n", legik::kVersion);
-  return 0;
 }

@@ -23,23 +23,31 @@ struct WsOptions {
   std::size_t queue_limit = 8;            //!< frames queued per client before the oldest is dropped
   std::size_t max_clients = 64;           //!< WebSocket clients at once; more get HTTP 503
   std::size_t max_message = 64 * 1024;    //!< bytes of one incoming message; more closes with 1009
+  //! SO_SNDBUF of each client socket in bytes; 0 = the system's (auto-tuned). Small values make
+  //! a slow client hit the drop-oldest queue sooner instead of buffering stale frames in the kernel.
+  std::size_t send_buffer = 0;
   //! Origins allowed to open /stream. Empty: only the same host as the Host header (and clients
   //! that send no Origin, i.e. non-browser clients); "*" allows any.
   std::vector<std::string> allowed_origins;
 };
 
 struct ServerContext {
+  ServerContext(asio::io_context& io_context, const StreamInfo& stream, Metrics& m,
+                WsPublisher& clients, SourceControl* source_control)
+      : io(io_context), info(stream), metrics(m), publisher(clients), control(source_control) {}
+
   asio::io_context& io;
   const StreamInfo& info;
   Metrics& metrics;
   WsPublisher& publisher;
-  SourceControl* control = nullptr;        //!< null for sources without controls
+  SourceControl* control;                  //!< null for sources without controls
   WsOptions options{};
   std::string server_name;                 //!< "legikd 0.1.0"
   SharedText hello;                        //!< the hello message, serialized once
   std::function<std::string()> source_state = [] { return std::string("running"); };
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   std::uint64_t next_client_id = 1;
+  std::size_t live_sessions = 0;           //!< WebSocket session objects alive (shutdown waits)
   bool stopping = false;                   //!< set at shutdown: new upgrades are refused
 };
 

@@ -13,6 +13,7 @@
 
 #include "server/metrics.hpp"
 #include "server/result_json.hpp"
+#include "server/source_frame.hpp"
 #include "server/stream_types.hpp"
 #include "server/subscription.hpp"
 
@@ -44,14 +45,14 @@ class MessagePool {
   std::vector<std::shared_ptr<std::string>> pool_;
 };
 
-class WsPublisher {
+class WsPublisher final : public FramePublisher {
  public:
   WsPublisher(const StreamInfo& info, Metrics& metrics) : info_(info), metrics_(metrics) {}
 
   void add(std::shared_ptr<WsClient> client);
   void remove(const WsClient* client) noexcept;
   //! Sends `frame` to every client whose subscription wants its seq.
-  void publish(const FrameRecord& frame);
+  void publish(const FrameRecord& frame) override;
   //! The once-a-second `stats` message to the clients that asked for it.
   void send_stats();
   //! Closes every client with 1001 and forgets them.

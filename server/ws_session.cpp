@@ -15,6 +15,9 @@ namespace {
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
 
+// Non-frame messages (replies, stats) queued beyond the frame limit before they are dropped.
+constexpr std::size_t kMaxControlBacklog = 64;
+
 bool is_normal_end(const beast::error_code& ec) {
   return ec == websocket::error::closed || ec == asio::error::operation_aborted ||
          ec == asio::error::eof || ec == asio::error::connection_reset ||
@@ -26,7 +29,16 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   WsSession(tcp::socket socket, ServerContext& ctx)
       : ws_(std::move(socket)), ctx_(ctx), sub_(default_subscription(ctx.info)) {
     stats_.id = ctx_.next_client_id++;
+    ++ctx_.live_sessions;
+    if (ctx_.options.send_buffer > 0) {
+      boost::system::error_code ignored;
+      beast::get_lowest_layer(ws_).socket().set_option(
+          asio::socket_base::send_buffer_size(static_cast<int>(ctx_.options.send_buffer)), ignored);
+    }
   }
+  ~WsSession() override { --ctx_.live_sessions; }
+  WsSession(const WsSession&) = delete;
+  WsSession& operator=(const WsSession&) = delete;
 
   void run(HttpRequest request, bool subprotocol) {
     beast::get_lowest_layer(ws_).expires_never();
@@ -45,7 +57,12 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
 
   void send(SharedText text, bool is_frame) override {
     if (!open_ || closing_) return;
-    if (is_frame) drop_oldest_frame_if_full();
+    if (is_frame) {
+      drop_oldest_frame_if_full();
+    } else if (queue_.size() >= ctx_.options.queue_limit + kMaxControlBacklog) {
+      ++stats_.dropped;  // a client that reads nothing at all: bound its backlog too
+      return;
+    }
     queue_.push_back({std::move(text), is_frame});
     if (!writing_) do_write();
   }

@@ -37,3 +37,14 @@ legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS
 legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_inspect legik)
+legik_add_test(test_server_config SOURCES server/test_server_config.cpp LIBS legik::server)
+legik_add_test(test_pipeline SOURCES server/test_pipeline.cpp LIBS legik::server)
+legik_add_test(test_replay_source SOURCES server/test_replay_source.cpp LIBS legik::server)
+# End-to-end: legikd on the synthetic source, checked by Debian's python3-websockets.
+add_test(NAME e2e_legikd
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
+                 $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
+set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90)
+legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
+legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
+legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)

@@ -1,0 +1,134 @@
+#include "server/app.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "legik/version.hpp"
+#include "server/leg_solver_setup.hpp"
+#include "server/result_json.hpp"
+#include "server/source_trial.hpp"
+
+namespace legik::server {
+namespace {
+
+tcp::endpoint listen_endpoint(const std::string& text) {
+  std::string host;
+  unsigned short port = 0;
+  split_host_port(text, "--listen", host, port);
+  if (host == "localhost") host = "127.0.0.1";
+  boost::system::error_code ec;
+  const auto address = asio::ip::make_address(host, ec);
+  if (ec) throw std::invalid_argument(fmt::format("--listen {}: '{}' is not an IP address", text, host));
+  return {address, port};
+}
+
+}  // namespace
+
+std::string new_session_id() {
+  std::random_device rd;
+  const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  return fmt::format("{:016x}", v);
+}
+
+App::App(const ServerConfig& config) : config_(config) {
+  if (config_.source.kind == "natnet") {
+    throw std::invalid_argument("source kind 'natnet' is not available in this build yet "
+                                "(use synthetic or --replay FILE)");
+  }
+  Trial trial = make_source_trial(config_.source);
+  std::string marker_set;
+  solver_ = make_leg_solver(config_.chains, trial, marker_set);
+  spdlog::info("marker set: {}", marker_set);
+
+  info_.session = new_session_id();
+  info_.source = {config_.source.kind, trial.source, trial.rate};
+  info_.up = "+z";  // the synthetic trial and C3D lab files are Z up; no conversion yet
+  info_.chains = solver_->chains();
+
+  pipeline_ = std::make_unique<Pipeline>(io_, *solver_, metrics_, PipelineOptions{config_.budget_us});
+  pipeline_->add_publisher(ws_);
+  if (!config_.outputs.udp.empty()) {
+    std::vector<udp::endpoint> destinations;
+    for (const auto& d : config_.outputs.udp) destinations.push_back(parse_udp_destination(d));
+    udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
+    pipeline_->add_publisher(*udp_);
+  }
+  source_ = std::make_unique<ReplaySource>(
+      io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
+      [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
+
+  ctx_ = std::make_unique<ServerContext>(io_, info_, metrics_, ws_, source_.get());
+  ctx_->options.queue_limit = config_.outputs.ws_queue;
+  ctx_->options.max_clients = config_.outputs.max_clients;
+  ctx_->options.send_buffer = config_.outputs.ws_sndbuf;
+  ctx_->options.allowed_origins = config_.outputs.allowed_origins;
+  ctx_->server_name = std::string("legikd ") + kVersion;
+  ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
+  ctx_->source_state = [this] { return source_->state(); };
+  listener_ = std::make_unique<WsListener>(*ctx_);
+  endpoint_ = listener_->open(listen_endpoint(config_.outputs.listen));
+}
+
+int App::run() {
+  signals_.async_wait([this](boost::system::error_code ec, int sig) {
+    if (ec) return;
+    spdlog::info("signal {}: shutting down", sig);
+    stop();
+  });
+  listener_->start();
+  source_->start();
+  tick_.expires_after(std::chrono::seconds(1));
+  tick_.async_wait([this](boost::system::error_code ec) {
+    if (!ec) on_tick();
+  });
+  io_.run();
+  spdlog::info("stopped: {} frames in, {} published, {} dropped", metrics_.counters.frames_in,
+               metrics_.counters.frames_published, metrics_.counters.frames_dropped);
+  return 0;
+}
+
+void App::on_tick() {
+  metrics_.roll_window();
+  ws_.send_stats();
+  const double interval = config_.logging.status_interval_s;
+  if (interval > 0.0 && ++ticks_since_status_ >= static_cast<int>(std::max(1.0, std::round(interval)))) {
+    spdlog::info("{}", status_line(metrics_, last_status_));
+    last_status_ = metrics_.counters;
+    ticks_since_status_ = 0;
+  }
+  tick_.expires_at(tick_.expiry() + std::chrono::seconds(1));
+  tick_.async_wait([this](boost::system::error_code ec) {
+    if (!ec) on_tick();
+  });
+}
+
+void App::stop() {
+  if (stopping_) return;
+  stopping_ = true;
+  ctx_->stopping = true;
+  source_->stop();
+  listener_->stop();
+  tick_.cancel();
+  signals_.cancel();
+  ws_.close_all();
+  wait_for_sessions(25);
+}
+
+// Polls every 20 ms until the close handshakes are done, at most 0.5 s: then stops regardless
+// (a client that never answers the close must not hold the process).
+void App::wait_for_sessions(int polls_left) {
+  if (ctx_->live_sessions == 0 || polls_left <= 0) {
+    io_.stop();
+    return;
+  }
+  shutdown_.expires_after(std::chrono::milliseconds(20));
+  shutdown_.async_wait([this, polls_left](boost::system::error_code ec) {
+    if (!ec) wait_for_sessions(polls_left - 1);
+  });
+}
+
+}  // namespace legik::server

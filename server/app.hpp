@@ -1,0 +1,68 @@
+#pragma once
+
+// legikd assembled: source -> pipeline -> WebSocket/UDP publishers, HTTP, metrics, signals and
+// the once-a-second tick, all on one io_context thread.
+
+#include <csignal>
+#include <memory>
+#include <string>
+
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include "server/frame_solver.hpp"
+#include "server/metrics.hpp"
+#include "server/net.hpp"
+#include "server/pipeline.hpp"
+#include "server/replay_source.hpp"
+#include "server/server_config.hpp"
+#include "server/server_context.hpp"
+#include "server/udp_publisher.hpp"
+#include "server/ws_listener.hpp"
+#include "server/ws_publisher.hpp"
+
+namespace legik::server {
+
+class App {
+ public:
+  //! Builds everything and binds the listen address. Throws (ConfigError, FileError,
+  //! std::invalid_argument, std::system_error) with a message naming what is wrong.
+  explicit App(const ServerConfig& config);
+  //! The bound HTTP/WebSocket endpoint (the real port when 0 was asked).
+  [[nodiscard]] const tcp::endpoint& endpoint() const noexcept { return endpoint_; }
+  [[nodiscard]] const StreamInfo& info() const noexcept { return info_; }
+  //! Runs until SIGINT/SIGTERM (or stop()); returns the process exit code.
+  int run();
+  //! Starts a graceful shutdown: close 1001 to clients, stop the source, leave within ~0.5 s.
+  void stop();
+
+ private:
+  void on_tick();
+  void wait_for_sessions(int polls_left);
+
+  ServerConfig config_;
+  // Declared before io_ so it outlives it: sessions destroyed with io_'s pending handlers
+  // still update it.
+  std::unique_ptr<ServerContext> ctx_;
+  asio::io_context io_;
+  Metrics metrics_;
+  StreamInfo info_;
+  std::unique_ptr<FrameSolver> solver_;
+  WsPublisher ws_{info_, metrics_};
+  std::unique_ptr<UdpPublisher> udp_;
+  std::unique_ptr<Pipeline> pipeline_;
+  std::unique_ptr<ReplaySource> source_;
+  std::unique_ptr<WsListener> listener_;
+  tcp::endpoint endpoint_;
+  asio::signal_set signals_{io_, SIGINT, SIGTERM};
+  asio::steady_timer tick_{io_};
+  asio::steady_timer shutdown_{io_};
+  Counters last_status_{};
+  int ticks_since_status_ = 0;
+  bool stopping_ = false;
+};
+
+//! A random session id (16 hex digits).
+[[nodiscard]] std::string new_session_id();
+
+}  // namespace legik::server

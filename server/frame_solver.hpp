@@ -1,0 +1,25 @@
+#pragma once
+
+// The seam between the pipeline and the leg models: one frame of markers in, every chain solved.
+
+#include <span>
+#include <vector>
+
+#include "protocol/marker.hpp"
+#include "server/stream_types.hpp"
+
+namespace legik::server {
+
+class FrameSolver {
+ public:
+  virtual ~FrameSolver() = default;
+  //! The chains solved, fixed at construction (hello's `chains`).
+  [[nodiscard]] virtual const std::vector<ChainInfo>& chains() const noexcept = 0;
+  //! Solves one frame (markers indexed as the stream's labels) into `out` (one per chain, sized
+  //! by the caller from chains()). Never throws, never allocates.
+  virtual void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept = 0;
+  //! Forgets warm-start state (after a seek or a loop).
+  virtual void reset() noexcept {}
+};
+
+}  // namespace legik::server

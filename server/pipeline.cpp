@@ -1,0 +1,73 @@
+#include "server/pipeline.hpp"
+
+#include <chrono>
+
+#include <boost/asio/post.hpp>
+
+namespace legik::server {
+
+FrameStatus frame_status(const std::vector<ChainFrame>& chains, bool over_budget) noexcept {
+  std::size_t missing = 0;
+  bool degraded = over_budget;
+  for (const ChainFrame& c : chains) {
+    if (c.status == SolveStatus::InvalidInput) ++missing;
+    if (c.status == SolveStatus::Degraded) degraded = true;
+  }
+  if (!chains.empty() && missing == chains.size()) return FrameStatus::Invalid;
+  if (missing > 0) return FrameStatus::Partial;
+  return degraded ? FrameStatus::Degraded : FrameStatus::Ok;
+}
+
+Pipeline::Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics,
+                   PipelineOptions options)
+    : io_(io), solver_(solver), metrics_(metrics), options_(options) {
+  record_.chains.resize(solver_.chains().size());
+  for (std::size_t c = 0; c < record_.chains.size(); ++c) {
+    record_.chains[c].joint_count = solver_.chains()[c].joints.size();
+  }
+}
+
+void Pipeline::on_frame(const SourceFrame& frame) {
+  ++metrics_.counters.frames_in;
+  const bool discontinuity = frame.discontinuity || (has_pending_ && pending_.discontinuity);
+  if (has_pending_) ++metrics_.counters.frames_dropped;  // replaced before it was solved
+  pending_markers_.assign(frame.markers.begin(), frame.markers.end());
+  pending_ = frame;
+  pending_.markers = pending_markers_;
+  pending_.discontinuity = discontinuity;
+  if (has_pending_) return;  // the handler already posted will take the newest
+  has_pending_ = true;
+  asio::post(io_, [this] { run_pending(); });
+}
+
+void Pipeline::run_pending() {
+  if (!has_pending_) return;
+  has_pending_ = false;
+  process(pending_);
+}
+
+void Pipeline::process(const SourceFrame& frame) {
+  if (frame.discontinuity) solver_.reset();
+  const auto t0 = std::chrono::steady_clock::now();
+  solver_.solve(frame.markers, record_.chains);
+  const auto t1 = std::chrono::steady_clock::now();
+  ++metrics_.counters.frames_solved;
+  record_.t.capture_ns = frame.capture_ns;
+  record_.t.rx_ns = frame.rx_ns;
+  record_.t.solved_ns = realtime_ns();
+  record_.solve_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+  const bool over_budget =
+      static_cast<double>(record_.t.solved_ns - record_.t.rx_ns) / 1000.0 > options_.budget_us;
+  if (over_budget) ++metrics_.counters.frames_over_budget;
+  record_.status = frame_status(record_.chains, over_budget);
+  if (record_.status == FrameStatus::Degraded) ++metrics_.counters.frames_degraded;
+  record_.seq = next_seq_++;
+  record_.source_frame = frame.source_frame;
+  record_.t.pub_ns = realtime_ns();
+  record_.total_us = static_cast<double>(record_.t.pub_ns - record_.t.rx_ns) / 1000.0;
+  for (FramePublisher* p : publishers_) p->publish(record_);
+  ++metrics_.counters.frames_published;
+  metrics_.record_latency(record_.solve_us, record_.total_us);
+}
+
+}  // namespace legik::server

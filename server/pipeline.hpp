@@ -1,0 +1,52 @@
+#pragma once
+
+// Source frame -> solve -> FrameRecord -> publishers + metrics, on the io_context thread.
+// Newest wins: a frame that arrives while an earlier one still waits to be solved replaces it
+// (counted as dropped). A frame solved later than budget_us after it was received is published
+// as degraded.
+
+#include <cstdint>
+#include <vector>
+
+#include "server/frame_solver.hpp"
+#include "server/metrics.hpp"
+#include "server/net.hpp"
+#include "server/source_frame.hpp"
+
+namespace legik::server {
+
+struct PipelineOptions {
+  double budget_us = 1000.0;  //!< receive -> solved budget per frame
+};
+
+class Pipeline {
+ public:
+  Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics, PipelineOptions options);
+
+  void add_publisher(FramePublisher& p) { publishers_.push_back(&p); }
+  //! Takes a frame from a source (copies its markers); solving is posted to the io_context.
+  void on_frame(const SourceFrame& frame);
+  //! Solves and publishes `frame` now (what the posted handler runs; tests call it directly).
+  void process(const SourceFrame& frame);
+  [[nodiscard]] const FrameRecord& last() const noexcept { return record_; }
+
+ private:
+  void run_pending();
+
+  asio::io_context& io_;
+  FrameSolver& solver_;
+  Metrics& metrics_;
+  PipelineOptions options_;
+  std::vector<FramePublisher*> publishers_;
+  FrameRecord record_;
+  std::uint64_t next_seq_ = 0;
+  // The frame waiting to be solved (newest wins).
+  std::vector<Marker> pending_markers_;
+  SourceFrame pending_{};
+  bool has_pending_ = false;
+};
+
+//! The status of a frame from its chains and whether it made the budget.
+[[nodiscard]] FrameStatus frame_status(const std::vector<ChainFrame>& chains, bool over_budget) noexcept;
+
+}  // namespace legik::server

@@ -1,0 +1,63 @@
+#pragma once
+
+// Replays a Trial (C3D/TRC file or the synthetic trial) in real time from its rate, paced by a
+// steady_timer on the io_context thread, with speed, loop, pause/resume and seek controls.
+
+#include <chrono>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <boost/asio/steady_timer.hpp>
+
+#include "protocol/trial.hpp"
+#include "server/client_messages.hpp"
+#include "server/metrics.hpp"
+#include "server/net.hpp"
+#include "server/source_frame.hpp"
+
+namespace legik::server {
+
+struct ReplayOptions {
+  double speed = 1.0;  //!< playback speed factor, (0, 100]
+  bool loop = false;   //!< start again after the last frame
+};
+
+class ReplaySource final : public SourceControl {
+ public:
+  //! `trial` must have frames and a rate > 0 (std::invalid_argument otherwise, naming the file).
+  ReplaySource(asio::io_context& io, Trial trial, ReplayOptions options, FrameSink sink,
+               Metrics& metrics);
+
+  void start();
+  void stop() noexcept;
+  [[nodiscard]] const Trial& trial() const noexcept { return trial_; }
+  //! "running", "paused", "ended" or "stopped".
+  [[nodiscard]] std::string state() const;
+  //! pause, resume, seek {"frame": index | "time_s": seconds}, speed {"speed": x}, loop {"loop": b}.
+  std::optional<std::string> control(std::string_view op, const nlohmann::json& msg) override;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  void anchor(std::size_t frame);
+  void schedule();
+  void on_tick();
+  [[nodiscard]] Clock::time_point due_time(std::size_t frame) const;
+  [[nodiscard]] std::string state_message() const;
+
+  asio::steady_timer timer_;
+  Trial trial_;
+  ReplayOptions options_;
+  FrameSink sink_;
+  Metrics& metrics_;
+  std::size_t next_ = 0;             //!< next frame index to deliver
+  std::size_t anchor_frame_ = 0;     //!< pacing: anchor_frame_ is due at anchor_time_
+  Clock::time_point anchor_time_{};
+  bool running_ = false;
+  bool paused_ = false;
+  bool ended_ = false;
+  bool discontinuity_ = true;
+};
+
+}  // namespace legik::server

@@ -1,0 +1,221 @@
+#include "server/server_config.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "config/config_error.hpp"
+
+namespace legik::server {
+namespace {
+
+using nlohmann::json;
+
+const std::vector<std::string> kChainKeys = {"markerset", "model", "variant", "algorithm",
+                                             "chains", "calibration", "solver"};
+const std::vector<std::string> kServerKeys = {"source", "budget_us", "outputs", "logging"};
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+bool contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+const json& object_at(const json& v, const std::string& path, const std::vector<std::string>& keys) {
+  if (!v.is_object()) throw ConfigError(path, "expected an object");
+  for (const auto& [key, value] : v.items()) {
+    if (!contains(keys, key)) {
+      throw ConfigError(path + "/" + key, "unknown key (expected one of: " + join(keys) + ")");
+    }
+  }
+  return v;
+}
+
+double get_number(const json& v, const std::string& path, double lo, double hi) {
+  if (!v.is_number()) throw ConfigError(path, "expected a number");
+  const double d = v.get<double>();
+  if (!(d >= lo && d <= hi)) throw ConfigError(path, fmt::format("must be within [{}, {}], got {}", lo, hi, d));
+  return d;
+}
+
+std::size_t get_count(const json& v, const std::string& path, std::size_t lo, std::size_t hi) {
+  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<std::int64_t>() >= 0)) {
+    throw ConfigError(path, "expected a non-negative integer");
+  }
+  const auto n = v.get<std::size_t>();
+  if (n < lo || n > hi) throw ConfigError(path, fmt::format("must be within [{}, {}], got {}", lo, hi, n));
+  return n;
+}
+
+std::string get_string(const json& v, const std::string& path, const std::vector<std::string>& allowed = {}) {
+  if (!v.is_string()) throw ConfigError(path, "expected a string");
+  auto s = v.get<std::string>();
+  if (!allowed.empty() && !contains(allowed, s)) {
+    throw ConfigError(path, "unknown value \"" + s + "\" (expected one of: " + join(allowed) + ")");
+  }
+  return s;
+}
+
+bool get_bool(const json& v, const std::string& path) {
+  if (!v.is_boolean()) throw ConfigError(path, "expected true or false");
+  return v.get<bool>();
+}
+
+std::vector<std::string> get_strings(const json& v, const std::string& path) {
+  if (!v.is_array()) throw ConfigError(path, "expected an array of strings");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < v.size(); ++i) out.push_back(get_string(v[i], path + "/" + std::to_string(i)));
+  return out;
+}
+
+void read_synthetic(const json& j, SyntheticSourceConfig& s) {
+  const std::string p = "/source/synthetic";
+  object_at(j, p, {"rate_hz", "seconds", "motion", "marker_set", "noise_mm", "seed"});
+  if (j.contains("rate_hz")) s.rate_hz = get_number(j["rate_hz"], p + "/rate_hz", 1.0, 10000.0);
+  if (j.contains("seconds")) s.seconds = get_number(j["seconds"], p + "/seconds", 1.0, 600.0);
+  if (j.contains("motion")) s.motion = get_string(j["motion"], p + "/motion", {"walk", "jog"});
+  if (j.contains("marker_set")) {
+    s.marker_set = get_string(j["marker_set"], p + "/marker_set", {"plugin-gait", "optitrack-baseline", "rizzoli"});
+  }
+  if (j.contains("noise_mm")) s.noise_mm = get_number(j["noise_mm"], p + "/noise_mm", 0.0, 100.0);
+  if (j.contains("seed")) s.seed = get_count(j["seed"], p + "/seed", 0, SIZE_MAX);
+}
+
+void read_source(const json& j, SourceConfig& s) {
+  object_at(j, "/source", {"kind", "file", "speed", "loop", "synthetic", "natnet"});
+  if (j.contains("kind")) s.kind = get_string(j["kind"], "/source/kind", {"synthetic", "replay", "natnet"});
+  if (j.contains("file")) s.file = get_string(j["file"], "/source/file");
+  if (j.contains("speed")) s.speed = get_number(j["speed"], "/source/speed", 0.01, 100.0);
+  if (j.contains("loop")) s.loop = get_bool(j["loop"], "/source/loop");
+  if (j.contains("synthetic")) read_synthetic(j["synthetic"], s.synthetic);
+  if (j.contains("natnet")) {
+    const json& n = object_at(j["natnet"], "/source/natnet", {"server", "local", "unicast"});
+    if (n.contains("server")) s.natnet_server = get_string(n["server"], "/source/natnet/server");
+    if (n.contains("local")) s.natnet_local = get_string(n["local"], "/source/natnet/local");
+    if (n.contains("unicast")) s.natnet_unicast = get_bool(n["unicast"], "/source/natnet/unicast");
+  }
+}
+
+void read_outputs(const json& j, OutputsConfig& o) {
+  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins"});
+  if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
+  if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
+  if (j.contains("udp")) o.udp = get_strings(j["udp"], "/outputs/udp");
+  if (j.contains("ws_queue")) o.ws_queue = get_count(j["ws_queue"], "/outputs/ws_queue", 1, 1024);
+  if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
+  if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
+}
+
+void read_logging(const json& j, LoggingConfig& l) {
+  object_at(j, "/logging", {"level", "status_interval_s"});
+  if (j.contains("level")) {
+    l.level = get_string(j["level"], "/logging/level", {"trace", "debug", "info", "warn", "error", "off"});
+  }
+  if (j.contains("status_interval_s")) {
+    l.status_interval_s = get_number(j["status_interval_s"], "/logging/status_interval_s", 0.0, 3600.0);
+  }
+}
+
+}  // namespace
+
+void split_host_port(const std::string& text, const std::string& path, std::string& host,
+                     unsigned short& port) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0) throw ConfigError(path, "\"" + text + "\" must be HOST:PORT");
+  host = text.substr(0, colon);
+  unsigned value = 0;
+  const char* first = text.data() + colon + 1;
+  const char* last = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  if (ec != std::errc{} || ptr != last || first == last || value > 65535) {
+    throw ConfigError(path, "\"" + text + "\": port must be 0..65535");
+  }
+  port = static_cast<unsigned short>(value);
+}
+
+ServerConfig parse_server_config(std::string_view text) {
+  json j;
+  try {
+    j = json::parse(text.begin(), text.end(), nullptr, true, true);
+  } catch (const json::parse_error& e) {
+    throw ConfigError("", std::string("invalid JSON: ") + e.what());
+  }
+  if (!j.is_object()) throw ConfigError("", "expected a JSON object");
+  std::vector<std::string> all = kChainKeys;
+  all.insert(all.end(), kServerKeys.begin(), kServerKeys.end());
+  object_at(j, "", all);
+  ServerConfig c;
+  json chain = json::object();
+  for (const auto& key : kChainKeys) {
+    if (j.contains(key)) chain[key] = j[key];
+  }
+  c.chains = chain_config_from_json(chain);
+  if (j.contains("source")) read_source(j["source"], c.source);
+  if (j.contains("budget_us")) c.budget_us = get_number(j["budget_us"], "/budget_us", 1.0, 1e7);
+  if (j.contains("outputs")) read_outputs(j["outputs"], c.outputs);
+  if (j.contains("logging")) read_logging(j["logging"], c.logging);
+  validate(c);
+  return c;
+}
+
+ServerConfig load_server_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("", "cannot read config file " + path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  try {
+    return parse_server_config(text.str());
+  } catch (const ConfigError& e) {
+    // "FILE: /json/path: what" (the pointer stays in the message).
+    throw ConfigError("", fmt::format("{}: {}", path, e.what()));
+  }
+}
+
+void validate(const ServerConfig& c) {
+  validate(c.chains);
+  std::string host;
+  unsigned short port = 0;
+  split_host_port(c.outputs.listen, "/outputs/listen", host, port);
+  for (std::size_t i = 0; i < c.outputs.udp.size(); ++i) {
+    split_host_port(c.outputs.udp[i], "/outputs/udp/" + std::to_string(i), host, port);
+    if (port == 0) throw ConfigError("/outputs/udp/" + std::to_string(i), "port must be 1..65535");
+  }
+  if (c.source.kind == "replay" && c.source.file.empty()) {
+    throw ConfigError("/source/file", "the replay source needs a C3D or TRC file");
+  }
+}
+
+json to_json(const ServerConfig& c) {
+  json j = to_json(c.chains);
+  const SyntheticSourceConfig& s = c.source.synthetic;
+  j["source"] = {{"kind", c.source.kind},
+                 {"file", c.source.file},
+                 {"speed", c.source.speed},
+                 {"loop", c.source.loop},
+                 {"synthetic",
+                  {{"rate_hz", s.rate_hz}, {"seconds", s.seconds}, {"motion", s.motion},
+                   {"marker_set", s.marker_set}, {"noise_mm", s.noise_mm}, {"seed", s.seed}}},
+                 {"natnet",
+                  {{"server", c.source.natnet_server}, {"local", c.source.natnet_local},
+                   {"unicast", c.source.natnet_unicast}}}};
+  j["budget_us"] = c.budget_us;
+  j["outputs"] = {{"listen", c.outputs.listen},
+                  {"udp", c.outputs.udp},
+                  {"ws_queue", c.outputs.ws_queue},
+                  {"max_clients", c.outputs.max_clients},
+                  {"ws_sndbuf", c.outputs.ws_sndbuf},
+                  {"allowed_origins", c.outputs.allowed_origins}};
+  j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
+  return j;
+}
+
+}  // namespace legik::server

@@ -1,0 +1,74 @@
+#pragma once
+
+// legikd's configuration: one JSON file whose keys are those of the chain schema
+// (`legik solve --config`: markerset, model, variant, algorithm, chains, calibration, solver) plus
+// the server's own: source, budget_us, outputs, logging. Unknown keys and bad values throw
+// ConfigError with their JSON pointer path.
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "config/chain_config.hpp"
+
+namespace legik::server {
+
+struct SyntheticSourceConfig {
+  double rate_hz = 120.0;
+  double seconds = 10.0;
+  std::string motion = "walk";             //!< walk | jog
+  std::string marker_set = "plugin-gait";  //!< plugin-gait | optitrack-baseline | rizzoli
+  double noise_mm = 0.0;
+  std::uint64_t seed = 1;
+};
+
+struct SourceConfig {
+  std::string kind = "synthetic";  //!< synthetic | replay | natnet
+  std::string file;                //!< replay: C3D or TRC file
+  double speed = 1.0;              //!< replay and synthetic: playback speed, (0, 100]
+  bool loop = true;                //!< replay and synthetic: start again after the last frame
+  SyntheticSourceConfig synthetic;
+  std::string natnet_server = "127.0.0.1";
+  std::string natnet_local = "127.0.0.1";
+  bool natnet_unicast = false;
+};
+
+struct OutputsConfig {
+  std::string listen = "127.0.0.1:8080";    //!< HOST:PORT of HTTP + WebSocket; port 0 = any free
+  std::vector<std::string> udp;             //!< HOST:PORT destinations of UDP JSON
+  std::size_t ws_queue = 8;                 //!< frames queued per client (drop-oldest)
+  std::size_t max_clients = 64;
+  std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
+  std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
+};
+
+struct LoggingConfig {
+  std::string level = "info";      //!< trace | debug | info | warn | error | off
+  double status_interval_s = 5.0;  //!< periodic one-line status; 0 = off
+};
+
+struct ServerConfig {
+  ChainConfig chains;
+  SourceConfig source;
+  double budget_us = 1000.0;
+  OutputsConfig outputs;
+  LoggingConfig logging;
+};
+
+//! Parses a legikd config (comments allowed). Throws ConfigError with the JSON path.
+[[nodiscard]] ServerConfig parse_server_config(std::string_view text);
+//! Reads and parses a config file; an unreadable file throws ConfigError naming it.
+[[nodiscard]] ServerConfig load_server_config(const std::string& path);
+//! The effective config as JSON (what --print-config prints); parses back to the same config.
+[[nodiscard]] nlohmann::json to_json(const ServerConfig& config);
+//! Range and cross-field checks; throws ConfigError with the path of the bad value.
+void validate(const ServerConfig& config);
+
+//! "HOST:PORT" with a numeric port 0..65535; throws ConfigError at `path` otherwise.
+void split_host_port(const std::string& text, const std::string& path, std::string& host,
+                     unsigned short& port);
+
+}  // namespace legik::server

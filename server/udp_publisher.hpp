@@ -1,0 +1,41 @@
+#pragma once
+
+// UDP JSON output: one compact `frame` datagram per frame per destination; a frame over
+// kMaxDatagram bytes goes out as one datagram per chain with the same seq.
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "server/metrics.hpp"
+#include "server/net.hpp"
+#include "server/result_json.hpp"
+#include "server/source_frame.hpp"
+
+namespace legik::server {
+
+inline constexpr std::size_t kMaxDatagram = 1400;
+
+//! "HOST:PORT" (IPv4 literal or "localhost") -> endpoint; throws std::invalid_argument naming it.
+[[nodiscard]] udp::endpoint parse_udp_destination(const std::string& text);
+
+class UdpPublisher final : public FramePublisher {
+ public:
+  //! Opens a non-blocking IPv4 socket (multicast TTL 1). Sends never block the io thread; a
+  //! failed send is counted, not retried.
+  UdpPublisher(asio::io_context& io, const StreamInfo& info, Metrics& metrics,
+               std::vector<udp::endpoint> destinations);
+  void publish(const FrameRecord& frame) override;
+
+ private:
+  void send(std::string_view text);
+
+  const StreamInfo& info_;
+  Metrics& metrics_;
+  udp::socket socket_;
+  std::vector<udp::endpoint> destinations_;
+  FrameWriter writer_;
+  Subscription all_;
+};
+
+}  // namespace legik::server

@@ -1,0 +1,76 @@
+#include "server/client_messages.hpp"
+
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/server/stream_fixture.hpp"
+
+namespace legik::server {
+namespace {
+
+class FakeControl final : public SourceControl {
+ public:
+  std::optional<std::string> control(std::string_view op, const nlohmann::json& msg) override {
+    if (op == "pause") return std::string(R"({"op":"replay","state":"paused"})");
+    if (op == "speed") {
+      if (!msg.contains("speed")) throw std::invalid_argument("'speed' must be a number");
+      return std::string(R"({"op":"replay"})");
+    }
+    return std::nullopt;
+  }
+};
+
+nlohmann::json reply_of(std::string_view text, SourceControl* control, Subscription& sub,
+                        ClientReply* out = nullptr) {
+  const StreamInfo info = test::two_chain_stream();
+  ClientReply r = handle_client_message(text, info, control, sub);
+  if (out) *out = r;
+  return nlohmann::json::parse(r.text);
+}
+
+TEST(ClientMessages, SubscribeReplacesTheSubscription) {
+  Subscription sub;
+  ClientReply r;
+  const auto j = reply_of(R"({"op":"subscribe","chains":["left"]})", nullptr, sub, &r);
+  EXPECT_EQ(j["op"], "subscribed");
+  EXPECT_TRUE(r.subscribed);
+  EXPECT_FALSE(sub.wants_chain(1));
+}
+
+TEST(ClientMessages, ABadSubscribeKeepsTheOldOne) {
+  Subscription sub;
+  const auto j = reply_of(R"({"op":"subscribe","chains":["nope"]})", nullptr, sub);
+  EXPECT_EQ(j["op"], "error");
+  EXPECT_EQ(j["code"], "bad_request");
+  EXPECT_TRUE(sub.wants_chain(1));
+}
+
+TEST(ClientMessages, MalformedAndUnknownOps) {
+  Subscription sub;
+  ClientReply r;
+  auto j = reply_of("{nope", nullptr, sub, &r);
+  EXPECT_TRUE(r.malformed);
+  EXPECT_EQ(j["message"], "malformed JSON");
+  j = reply_of(R"({"no_op":1})", nullptr, sub, &r);
+  EXPECT_FALSE(r.malformed);
+  EXPECT_EQ(j["message"], "a message must be a JSON object with a string \"op\"");
+  j = reply_of(R"({"op":"dance"})", nullptr, sub);
+  EXPECT_EQ(j["message"], "unknown op 'dance' (expected subscribe)");
+  FakeControl control;
+  j = reply_of(R"({"op":"dance"})", &control, sub);
+  EXPECT_EQ(j["message"], "unknown op 'dance' (expected subscribe, pause, resume, seek, speed, loop)");
+}
+
+TEST(ClientMessages, ControlOpsGoToTheSource) {
+  Subscription sub;
+  FakeControl control;
+  EXPECT_EQ(reply_of(R"({"op":"pause"})", &control, sub)["state"], "paused");
+  const auto j = reply_of(R"({"op":"speed"})", &control, sub);
+  EXPECT_EQ(j["op"], "error");
+  EXPECT_EQ(j["message"], "'speed' must be a number");
+}
+
+}  // namespace
+}  // namespace legik::server

@@ -1,0 +1,55 @@
+#include "server/http_routes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/server/stream_fixture.hpp"
+
+namespace legik::server {
+namespace {
+
+TEST(HttpRoutes, OriginDefaultsToTheSameHost) {
+  const std::vector<std::string> none;
+  EXPECT_TRUE(origin_allowed("", "127.0.0.1:8080", none));  // not a browser
+  EXPECT_TRUE(origin_allowed("http://127.0.0.1:8080", "127.0.0.1:8080", none));
+  EXPECT_FALSE(origin_allowed("http://evil.example", "127.0.0.1:8080", none));
+  EXPECT_FALSE(origin_allowed("http://127.0.0.1:9999", "127.0.0.1:8080", none));
+  EXPECT_FALSE(origin_allowed("null", "127.0.0.1:8080", none));
+}
+
+TEST(HttpRoutes, OriginAllowList) {
+  const std::vector<std::string> list = {"http://localhost:3000"};
+  EXPECT_TRUE(origin_allowed("http://localhost:3000", "127.0.0.1:8080", list));
+  EXPECT_FALSE(origin_allowed("http://127.0.0.1:8080", "127.0.0.1:8080", list));  // list replaces the default
+  EXPECT_TRUE(origin_allowed("http://anything", "h:1", {"*"}));
+}
+
+TEST(HttpRoutes, SubprotocolListIsCommaSeparated) {
+  EXPECT_TRUE(offers_subprotocol("legik.v1", kSubprotocol));
+  EXPECT_TRUE(offers_subprotocol("chat, legik.v1", kSubprotocol));
+  EXPECT_TRUE(offers_subprotocol(" legik.v1 ,x", kSubprotocol));
+  EXPECT_FALSE(offers_subprotocol("legik.v2", kSubprotocol));
+  EXPECT_FALSE(offers_subprotocol("", kSubprotocol));
+}
+
+TEST(HttpRoutes, HealthAndIndex) {
+  asio::io_context io;
+  const StreamInfo info = test::two_chain_stream();
+  Metrics metrics;
+  metrics.counters.frames_published = 42;
+  WsPublisher publisher(info, metrics);
+  ServerContext ctx(io, info, metrics, publisher, nullptr);
+  ctx.server_name = "legikd 0.1.0";
+  const auto health = nlohmann::json::parse(health_json(ctx));
+  EXPECT_EQ(health["status"], "ok");
+  EXPECT_EQ(health["frames"], 42);
+  EXPECT_EQ(health["source"]["kind"], "synthetic");
+  EXPECT_EQ(health["source"]["state"], "running");
+  const std::string page = index_html(ctx, "127.0.0.1:8080");
+  EXPECT_NE(page.find("ws://127.0.0.1:8080/stream"), std::string::npos);
+  EXPECT_NE(page.find("dashboard"), std::string::npos);
+  EXPECT_EQ(index_html(ctx, "<script>").find("<script>"), std::string::npos);  // escaped
+}
+
+}  // namespace
+}  // namespace legik::server

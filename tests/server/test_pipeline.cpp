@@ -1,0 +1,126 @@
+#include "server/pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/recording_publisher.hpp"
+
+namespace legik::server {
+namespace {
+
+std::vector<Marker> markers(std::size_t n, double v) {
+  std::vector<Marker> m(n);
+  for (std::size_t i = 0; i < n; ++i) m[i] = {v, static_cast<double>(i), 0.0};
+  return m;
+}
+
+SourceFrame frame_of(const std::vector<Marker>& m, std::int64_t number) {
+  SourceFrame f;
+  f.markers = m;
+  f.source_frame = number;
+  f.rx_ns = realtime_ns();
+  f.capture_ns = f.rx_ns - 5;
+  return f;
+}
+
+struct PipelineTest : ::testing::Test {
+  asio::io_context io;
+  Metrics metrics;
+  test::CopyingSolver solver{2, 3};
+  test::RecordingPublisher out;
+  Pipeline pipeline{io, solver, metrics, PipelineOptions{1e6}};
+  PipelineTest() { pipeline.add_publisher(out); }
+};
+
+TEST_F(PipelineTest, SolvesAndPublishesWithStageTimesAndSeq) {
+  const auto m = markers(6, 1.0);
+  for (int i = 0; i < 3; ++i) {
+    pipeline.on_frame(frame_of(m, 10 + i));
+    io.run();
+    io.restart();
+  }
+  ASSERT_EQ(out.frames.size(), 3u);
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    const FrameRecord& r = out.frames[i];
+    EXPECT_EQ(r.seq, i);
+    EXPECT_EQ(r.source_frame, static_cast<std::int64_t>(10 + i));
+    EXPECT_EQ(r.status, FrameStatus::Ok);
+    EXPECT_EQ(r.t.capture_ns, r.t.rx_ns - 5);
+    EXPECT_LE(r.t.rx_ns, r.t.solved_ns);
+    EXPECT_LE(r.t.solved_ns, r.t.pub_ns);
+    EXPECT_DOUBLE_EQ(r.total_us, static_cast<double>(r.t.pub_ns - r.t.rx_ns) / 1000.0);
+    ASSERT_EQ(r.chains.size(), 2u);
+    EXPECT_EQ(r.chains[1].pos[2], Vec3(1.0, 5.0, 0.0));
+  }
+  EXPECT_EQ(metrics.counters.frames_in, 3u);
+  EXPECT_EQ(metrics.counters.frames_solved, 3u);
+  EXPECT_EQ(metrics.counters.frames_published, 3u);
+  EXPECT_EQ(metrics.counters.frames_dropped, 0u);
+  EXPECT_EQ(metrics.solve_us.count(), 3u);
+}
+
+TEST_F(PipelineTest, NewestWinsWhenFramesArriveFasterThanTheyAreSolved) {
+  const auto a = markers(6, 1.0);
+  const auto b = markers(6, 2.0);
+  const auto c = markers(6, 3.0);
+  pipeline.on_frame(frame_of(a, 1));
+  pipeline.on_frame(frame_of(b, 2));
+  pipeline.on_frame(frame_of(c, 3));  // all three before the io_context gets to solve
+  io.run();
+  ASSERT_EQ(out.frames.size(), 1u);
+  EXPECT_EQ(out.frames[0].source_frame, 3);
+  EXPECT_EQ(out.frames[0].chains[0].pos[0].x(), 3.0);
+  EXPECT_EQ(out.frames[0].seq, 0u);  // seq counts published frames: no gap for clients
+  EXPECT_EQ(metrics.counters.frames_in, 3u);
+  EXPECT_EQ(metrics.counters.frames_dropped, 2u);
+  EXPECT_EQ(metrics.counters.frames_solved, 1u);
+}
+
+TEST_F(PipelineTest, DiscontinuityResetsTheSolverEvenIfItsFrameWasReplaced) {
+  const auto a = markers(6, 1.0);
+  SourceFrame first = frame_of(a, 1);
+  first.discontinuity = true;
+  pipeline.on_frame(first);
+  pipeline.on_frame(frame_of(a, 2));
+  io.run();
+  EXPECT_EQ(solver.resets, 1);
+}
+
+TEST_F(PipelineTest, OverBudgetIsPublishedAsDegraded) {
+  Pipeline tight{io, solver, metrics, PipelineOptions{1.0}};
+  test::RecordingPublisher rec;
+  tight.add_publisher(rec);
+  const auto m = markers(6, 1.0);
+  SourceFrame f = frame_of(m, 1);
+  f.rx_ns -= 5'000'000;  // received 5 ms ago: already over a 1 us budget
+  tight.process(f);
+  ASSERT_EQ(rec.frames.size(), 1u);
+  EXPECT_EQ(rec.frames[0].status, FrameStatus::Degraded);
+  EXPECT_EQ(metrics.counters.frames_over_budget, 1u);
+  EXPECT_EQ(metrics.counters.frames_degraded, 1u);
+}
+
+TEST(FrameStatus, FromChainStatuses) {
+  std::vector<ChainFrame> chains(2);
+  chains[0].status = chains[1].status = SolveStatus::Converged;
+  EXPECT_EQ(frame_status(chains, false), FrameStatus::Ok);
+  EXPECT_EQ(frame_status(chains, true), FrameStatus::Degraded);
+  chains[1].status = SolveStatus::Degraded;
+  EXPECT_EQ(frame_status(chains, false), FrameStatus::Degraded);
+  chains[1].status = SolveStatus::InvalidInput;
+  EXPECT_EQ(frame_status(chains, false), FrameStatus::Partial);
+  chains[0].status = SolveStatus::InvalidInput;
+  EXPECT_EQ(frame_status(chains, false), FrameStatus::Invalid);
+}
+
+TEST_F(PipelineTest, MissingMarkerMakesThatChainMissingAndTheFramePartial) {
+  auto m = markers(6, 1.0);
+  m[4] = Marker::missing();
+  pipeline.process(frame_of(m, 1));
+  ASSERT_EQ(out.frames.size(), 1u);
+  EXPECT_EQ(out.frames[0].status, FrameStatus::Partial);
+  EXPECT_EQ(out.frames[0].chains[1].status, SolveStatus::InvalidInput);
+  EXPECT_EQ(out.frames[0].chains[0].status, SolveStatus::Converged);
+}
+
+}  // namespace
+}  // namespace legik::server

@@ -1,0 +1,79 @@
+#include "server/server_config.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "config/config_error.hpp"
+
+namespace legik::server {
+namespace {
+
+std::string error_of(std::string_view text) {
+  try {
+    (void)parse_server_config(text);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(ServerConfig, DefaultsServeTheSyntheticTrialOnLoopback) {
+  const ServerConfig c = parse_server_config("{}");
+  EXPECT_EQ(c.source.kind, "synthetic");
+  EXPECT_EQ(c.outputs.listen, "127.0.0.1:8080");
+  EXPECT_DOUBLE_EQ(c.budget_us, 1000.0);
+  EXPECT_EQ(c.outputs.ws_queue, 8u);
+}
+
+TEST(ServerConfig, ChainKeysAndServerKeysShareOneFile) {
+  const ServerConfig c = parse_server_config(R"({
+    // comments are allowed
+    "model": "thesis", "algorithm": "ccd",
+    "source": {"kind": "replay", "file": "walk.c3d", "speed": 2, "loop": false},
+    "budget_us": 500,
+    "outputs": {"listen": "127.0.0.1:0", "udp": ["127.0.0.1:9000"], "ws_queue": 4},
+    "logging": {"level": "debug", "status_interval_s": 1}
+  })");
+  EXPECT_EQ(c.chains.algorithm, "ccd");
+  EXPECT_EQ(c.source.file, "walk.c3d");
+  EXPECT_DOUBLE_EQ(c.source.speed, 2.0);
+  EXPECT_FALSE(c.source.loop);
+  EXPECT_DOUBLE_EQ(c.budget_us, 500.0);
+  ASSERT_EQ(c.outputs.udp.size(), 1u);
+  EXPECT_EQ(c.outputs.ws_queue, 4u);
+  EXPECT_EQ(c.logging.level, "debug");
+}
+
+TEST(ServerConfig, PrintedConfigParsesBackToTheSame) {
+  const ServerConfig c = parse_server_config(R"({"source": {"synthetic": {"rate_hz": 360}}, "budget_us": 250})");
+  const std::string printed = to_json(c).dump();
+  const ServerConfig back = parse_server_config(printed);
+  EXPECT_EQ(to_json(back).dump(), printed);
+  EXPECT_DOUBLE_EQ(back.source.synthetic.rate_hz, 360.0);
+}
+
+TEST(ServerConfig, BadInputNamesItsJsonPath) {
+  EXPECT_EQ(error_of(R"({"sourse": {}})"),
+            "/sourse: unknown key (expected one of: markerset, model, variant, algorithm, chains, "
+            "calibration, solver, source, budget_us, outputs, logging)");
+  EXPECT_EQ(error_of(R"({"source": {"kind": "webcam"}})"),
+            "/source/kind: unknown value \"webcam\" (expected one of: synthetic, replay, natnet)");
+  EXPECT_EQ(error_of(R"({"source": {"kind": "replay"}})"),
+            "/source/file: the replay source needs a C3D or TRC file");
+  EXPECT_EQ(error_of(R"({"budget_us": -3})"), "/budget_us: must be within [1, 10000000], got -3");
+  EXPECT_EQ(error_of(R"({"outputs": {"listen": "127.0.0.1"}})"),
+            "/outputs/listen: \"127.0.0.1\" must be HOST:PORT");
+  EXPECT_EQ(error_of(R"({"outputs": {"udp": ["127.0.0.1:99999"]}})"),
+            "/outputs/udp/0: \"127.0.0.1:99999\": port must be 0..65535");
+  EXPECT_EQ(error_of(R"({"outputs": {"ws_queue": 0}})"), "/outputs/ws_queue: must be within [1, 1024], got 0");
+  EXPECT_EQ(error_of(R"({"logging": {"level": "loud"}})"),
+            "/logging/level: unknown value \"loud\" (expected one of: trace, debug, info, warn, error, off)");
+  EXPECT_EQ(error_of(R"({"source": {"synthetic": {"rate": 100}}})"),
+            "/source/synthetic/rate: unknown key (expected one of: rate_hz, seconds, motion, marker_set, "
+            "noise_mm, seed)");
+  EXPECT_NE(error_of(R"({"model": "puppet"})").find("/model"), std::string::npos);
+  EXPECT_NE(error_of("{").find("invalid JSON"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace legik::server
