@@ -272,8 +272,16 @@ async def run(legikd, scratch):
         check(all(b": " not in d and b", " not in d for d in datagrams), "UDP JSON is compact")
         useqs = sorted({p["seq"] for p in parsed})
         check(len(useqs) >= 2 and useqs[-1] - useqs[0] + 1 == len(useqs), "UDP seq gap-free on loopback")
-        if parsed:
-            check_frame_schema(parsed[-1], [c["name"] for c in hello[0]["chains"]] if hello else ["left", "right"])
+        # A frame over 1400 bytes arrives as one datagram per chain with the same seq.
+        by_seq = {}
+        for p in parsed:
+            by_seq.setdefault(p["seq"], []).append(p)
+        names = [c["name"] for c in hello[0]["chains"]] if hello else ["left", "right"]
+        for seq in list(by_seq)[-10:-1]:
+            parts = by_seq[seq]
+            merged = dict(parts[0], chains=[c for p in parts for c in p["chains"]])
+            check_frame_schema(merged, names)
+            check(len(parts) in (1, len(names)), f"UDP frame {seq} whole or split per chain")
         del results
 
         await asyncio.wait_for(shutdown_client(port, proc), 10)
