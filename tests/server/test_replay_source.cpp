@@ -79,6 +79,7 @@ TEST(ReplaySource, ControlsPauseSeekSpeedAndLoop) {
   EXPECT_DOUBLE_EQ(reply["speed"].get<double>(), 2.0);
   reply = nlohmann::json::parse(*src.control("resume", none));
   EXPECT_EQ(reply["state"], "running");
+  io.restart();  // the paused run above ran out of work
   io.run_for(std::chrono::milliseconds(200));
   ASSERT_FALSE(seen.frames.empty());
   EXPECT_EQ(seen.frames.front(), 96);  // index 95
