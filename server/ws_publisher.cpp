@@ -6,6 +6,7 @@ namespace legik::server {
 namespace {
 // Beyond this many live messages a new string is made and not kept (pool growth is bounded).
 constexpr std::size_t kMaxPool = 512;
+constexpr std::size_t kMinCapacity = 4096;
 }  // namespace
 
 SharedText MessagePool::make(std::string_view text) {
@@ -15,7 +16,11 @@ SharedText MessagePool::make(std::string_view text) {
       return s;
     }
   }
-  auto s = std::make_shared<std::string>(text);
+  // Room for the texts of other subscriptions and frames that grow a little (more joints seen),
+  // so that reused strings do not reallocate once the pool has warmed up.
+  auto s = std::make_shared<std::string>();
+  s->reserve(std::max(kMinCapacity, 2 * text.size()));
+  s->assign(text.data(), text.size());
   if (pool_.size() < kMaxPool) pool_.push_back(s);
   return s;
 }

@@ -197,6 +197,36 @@ async def bad_requests(port):
             check(e.code == 1009, f"oversize message closes with 1009 (got {e.code})")
 
 
+async def refused_upgrades(port):
+    try:
+        async with websockets.connect(f"ws://127.0.0.1:{port}/stream", origin="http://evil.example"):
+            check(False, "a foreign browser Origin must be refused")
+    except websockets.InvalidStatusCode as e:
+        check(e.status_code == 403, f"foreign Origin gets 403 (got {e.status_code})")
+    try:
+        async with websockets.connect(f"ws://127.0.0.1:{port}/stream", subprotocols=["other.v9"]):
+            check(False, "a client offering only another subprotocol must be refused")
+    except websockets.InvalidStatusCode as e:
+        check(e.status_code == 400, f"wrong subprotocol gets 400 (got {e.status_code})")
+    async with websockets.connect(f"ws://127.0.0.1:{port}/stream",
+                                  origin=f"http://127.0.0.1:{port}") as ws:
+        check(json.loads(await asyncio.wait_for(ws.recv(), 5))["op"] == "hello", "same-host Origin allowed")
+
+
+def command_line_checks(legikd, scratch):
+    out = subprocess.run([legikd, "--version"], capture_output=True, text=True, timeout=10)
+    check(out.returncode == 0 and out.stdout.startswith("legikd "), "--version")
+    out = subprocess.run([legikd, "--print-config", "--budget-us", "250"], capture_output=True, text=True, timeout=30)
+    check(out.returncode == 0 and json.loads(out.stdout)["budget_us"] == 250.0, "--print-config shows flags")
+    bad = os.path.join(scratch, "bad.json")
+    with open(bad, "w") as f:
+        f.write('{"outputs": {"listen": "127.0.0.1:0", "ws_queue": "many"}}')
+    out = subprocess.run([legikd, "--config", bad], capture_output=True, text=True, timeout=30)
+    check(out.returncode == 2 and "/outputs/ws_queue" in out.stderr, f"bad config: exit 2 naming the path ({out.stderr.strip()})")
+    out = subprocess.run([legikd, "--no-such-flag"], capture_output=True, text=True, timeout=10)
+    check(out.returncode == 2, "unknown flag: exit 2")
+
+
 async def shutdown_client(port, proc):
     async with websockets.connect(f"ws://127.0.0.1:{port}/stream", subprotocols=["legik.v1"]) as ws:
         await read_hello(ws)
@@ -253,6 +283,7 @@ async def run(legikd, scratch):
         results = await asyncio.wait_for(asyncio.gather(fast_client(port, hello), slow_client(port)), 20)
         await asyncio.wait_for(decimated_client(port), 20)
         await asyncio.wait_for(bad_requests(port), 20)
+        await asyncio.wait_for(refused_upgrades(port), 20)
 
         _, ctype, m1 = http_get(port, "/metrics")
         check(ctype.startswith("text/plain"), "/metrics is text/plain")
@@ -260,6 +291,7 @@ async def run(legikd, scratch):
         check(metric(m1, "legik_frames_in_total") >= metric(m1, "legik_frames_published_total"), "in >= published")
         check(metric(m1, "legik_client_drops_total") > 0, "/metrics counts the slow client's drops")
         check(metric(m1, "legik_malformed_input_total") >= 1, "/metrics counts malformed input")
+        check(metric(m1, "legik_clients_rejected_total") is not None, "/metrics has rejected clients")
         check("legik_total_seconds_bucket{le=\"+Inf\"}" in m1, "/metrics has the latency histogram")
 
         listener.stop.set()
@@ -293,6 +325,7 @@ async def run(legikd, scratch):
 
 def main():
     asyncio.run(run(sys.argv[1], sys.argv[2]))
+    command_line_checks(sys.argv[1], sys.argv[2])
     if FAILURES:
         print(f"{len(FAILURES)} check(s) failed", flush=True)
         sys.exit(1)
