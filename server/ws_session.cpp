@@ -1,7 +1,7 @@
 #include "server/ws_session.hpp"
 
-#include <deque>
 #include <memory>
+#include <vector>
 
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
@@ -24,10 +24,53 @@ bool is_normal_end(const beast::error_code& ec) {
          ec == beast::error::timeout;
 }
 
+struct Item {
+  SharedText text;
+  bool frame = false;
+};
+
+// A fixed-capacity FIFO (allocated once per session), so queueing a frame never allocates.
+class SendQueue {
+ public:
+  explicit SendQueue(std::size_t capacity) : items_(capacity) {}
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  [[nodiscard]] bool empty() const noexcept { return size_ == 0; }
+  [[nodiscard]] bool full() const noexcept { return size_ == items_.size(); }
+  [[nodiscard]] Item& operator[](std::size_t i) noexcept { return items_[(head_ + i) % items_.size()]; }
+  [[nodiscard]] Item& front() noexcept { return (*this)[0]; }
+  void push_back(Item item) noexcept {
+    (*this)[size_] = std::move(item);
+    ++size_;
+  }
+  void pop_front() noexcept {
+    front() = {};
+    head_ = (head_ + 1) % items_.size();
+    --size_;
+  }
+  void pop_back() noexcept {
+    --size_;
+    (*this)[size_] = {};
+  }
+  void erase(std::size_t i) noexcept {
+    for (; i + 1 < size_; ++i) (*this)[i] = std::move((*this)[i + 1]);
+    pop_back();
+  }
+  void clear() noexcept {
+    while (!empty()) pop_back();
+  }
+
+ private:
+  std::vector<Item> items_;
+  std::size_t head_ = 0;
+  std::size_t size_ = 0;
+};
+
 class WsSession final : public WsClient, public std::enable_shared_from_this<WsSession> {
  public:
   WsSession(tcp::socket socket, ServerContext& ctx)
-      : ws_(std::move(socket)), ctx_(ctx), sub_(default_subscription(ctx.info)) {
+      : ws_(std::move(socket)), ctx_(ctx), sub_(default_subscription(ctx.info)),
+        // In flight + frames up to the limit + replies/stats up to limit + backlog.
+        queue_(2 * ctx.options.queue_limit + kMaxControlBacklog + 1) {
     stats_.id = ctx_.next_client_id++;
     ++ctx_.live_sessions;
     if (ctx_.options.send_buffer > 0) {
@@ -57,10 +100,10 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
 
   void send(SharedText text, bool is_frame) override {
     if (!open_ || closing_) return;
-    if (is_frame) {
-      drop_oldest_frame_if_full();
-    } else if (queue_.size() >= ctx_.options.queue_limit + kMaxControlBacklog) {
+    if (is_frame) drop_oldest_frame_if_full();
+    if (queue_.full() || (!is_frame && queue_.size() >= ctx_.options.queue_limit + kMaxControlBacklog)) {
       ++stats_.dropped;  // a client that reads nothing at all: bound its backlog too
+      if (is_frame) ++ctx_.metrics.counters.client_drops;
       return;
     }
     queue_.push_back({std::move(text), is_frame});
@@ -80,18 +123,13 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   [[nodiscard]] ClientStats stats() const noexcept override { return stats_; }
 
  private:
-  struct Item {
-    SharedText text;
-    bool frame = false;
-  };
-
   void drop_oldest_frame_if_full() {
     std::size_t frames = 0;
     for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) frames += queue_[i].frame ? 1 : 0;
     if (frames < ctx_.options.queue_limit) return;
-    for (auto it = queue_.begin() + (writing_ ? 1 : 0); it != queue_.end(); ++it) {
-      if (it->frame) {
-        queue_.erase(it);
+    for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
+      if (queue_[i].frame) {
+        queue_.erase(i);
         ++stats_.dropped;
         ++ctx_.metrics.counters.client_drops;
         return;
@@ -180,7 +218,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   ServerContext& ctx_;
   Subscription sub_;
   ClientStats stats_;
-  std::deque<Item> queue_;
+  SendQueue queue_;
   bool writing_ = false;
   bool closing_ = false;
   bool open_ = false;
