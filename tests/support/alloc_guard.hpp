@@ -1,8 +1,5 @@
 #pragma once
 
-// A counting global operator new for tests: link support/alloc_guard.cpp into a test executable
-// and wrap the code that must not allocate in an AllocGuard.
-
 #include <cstddef>
 
 namespace legik::test {
@@ -17,18 +14,6 @@ class AllocGuard {
   AllocGuard& operator=(const AllocGuard&) = delete;
   //! Allocations counted since construction.
   [[nodiscard]] std::size_t count() const noexcept;
-//! Counts heap allocations made on this thread while it is alive.
-class AllocGuard {
- public:
-  AllocGuard() noexcept;
-  ~AllocGuard();
-  AllocGuard(const AllocGuard&) = delete;
-  AllocGuard& operator=(const AllocGuard&) = delete;
-  //! Allocations since construction.
-  [[nodiscard]] std::size_t count() const noexcept;
-
- private:
-  std::size_t start_;
 };
 
 }  // namespace legik::test
