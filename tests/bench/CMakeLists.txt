@@ -17,7 +17,3 @@ target_compile_definitions(bench_natnet_parser PRIVATE
   LEGIK_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 legik_add_bench(bench_solvers SOURCES bench_solvers.cpp gait.cpp
                 ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)
-legik_add_bench(bench_c3d SOURCES bench_c3d.cpp LIBS legik::protocol)
-target_compile_definitions(bench_c3d PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-legik_add_bench(bench_trc_synth SOURCES bench_trc_synth.cpp LIBS legik::solver)
-target_compile_definitions(bench_trc_synth PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
