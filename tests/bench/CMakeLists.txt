@@ -10,3 +10,14 @@ endfunction()
 
 legik_add_bench(bench_solvers SOURCES bench_solvers.cpp gait.cpp
                 ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)
+
+# Peer benchmark (benchmark-only dependency: Debian liborocos-kdl-dev).
+find_package(orocos_kdl QUIET)
+if(orocos_kdl_FOUND)
+  legik_add_bench(bench_kdl SOURCES bench_kdl.cpp gait.cpp
+                  ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)
+  target_include_directories(bench_kdl SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(bench_kdl PRIVATE ${orocos_kdl_LIBRARIES})
+else()
+  message(STATUS "orocos_kdl not found: bench_kdl (the KDL peer benchmark) is not built")
+endif()
