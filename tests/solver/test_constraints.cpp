@@ -13,16 +13,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-JointLimit limit(double up, double down, double left, double right) {
-  JointLimit l;
-  l.active = true;
-  l.up_deg = up;
-  l.down_deg = down;
-  l.left_deg = left;
-  l.right_deg = right;
-  return l;
-}
-
 TEST(Constraints, SwingBasisIsOrthonormalEvenAlongTheLateralAxis) {
   const Mat3 frame(Eigen::AngleAxisd(0.3, Vec3::UnitZ()));
   for (const Vec3& r : {Vec3(-frame.col(2)), Vec3(frame.col(0)), Vec3(-frame.col(0)),
@@ -55,7 +45,7 @@ TEST(Constraints, SwingRoundTripsBeyondNinetyDegrees) {
 }
 
 TEST(Constraints, ConeKeepsInsideAndClampsEachQuadrantToTheNearestEllipsePoint) {
-  const JointLimit l = limit(20, 40, 60, 100);
+  const JointLimit l = test::cone(20, 40, 60, 100);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-3.0, 3.0);
   for (int k = 0; k < 600; ++k) {
@@ -85,10 +75,10 @@ TEST(Constraints, ConeKeepsInsideAndClampsEachQuadrantToTheNearestEllipsePoint) 
 }
 
 TEST(Constraints, ZeroAngleLimitsLeaveOnlyTheirAxis) {
-  const JointLimit l = limit(30, 30, 0, 0);  // the thesis's knee-like "left 0 / right 0"
+  const JointLimit l = test::cone(30, 30, 0, 0);  // the thesis's knee-like "left 0 / right 0"
   EXPECT_LT((clamp_swing_to_cone(Vec2(0.2, 0.1), l) - Vec2(0.0, 0.1)).norm(), 1e-12);
   EXPECT_LT((clamp_swing_to_cone(Vec2(-0.2, 0.9), l) - Vec2(0.0, 30 * kDeg)).norm(), 1e-12);
-  const JointLimit none = limit(0, 0, 0, 0);
+  const JointLimit none = test::cone(0, 0, 0, 0);
   EXPECT_EQ(clamp_swing_to_cone(Vec2(0.3, -0.4), none), Vec2(0.0, 0.0));
 }
 

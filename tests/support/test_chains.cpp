@@ -11,16 +11,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-JointLimit cone(double up, double down, double left, double right) {
-  JointLimit l;
-  l.active = true;
-  l.up_deg = up;
-  l.down_deg = down;
-  l.left_deg = left;
-  l.right_deg = right;
-  return l;
-}
-
 JointLimit hinge(double min_deg, double max_deg) {
   JointLimit l;
   l.active = true;
@@ -48,6 +38,16 @@ Vec2 swing_inside_cone(const JointLimit& l, std::mt19937_64& rng) {
 }
 
 }  // namespace
+
+JointLimit cone(double up, double down, double left, double right) {
+  JointLimit l;
+  l.active = true;
+  l.up_deg = up;
+  l.down_deg = down;
+  l.left_deg = left;
+  l.right_deg = right;
+  return l;
+}
 
 Chain thesis_chain(bool constrained) {
   Chain c;

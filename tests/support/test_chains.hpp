@@ -8,6 +8,9 @@
 
 namespace legik::test {
 
+//! An active four-angle cone limit (degrees).
+[[nodiscard]] JointLimit cone(double up, double down, double left, double right);
+
 //! The thesis-like chain waist -> knee -> heel -> toe (thesis lengths 0.54 / 0.477 / 0.241 m).
 //! Constrained: hip cone (up 100, down 30, left 40, right 30), hinge knee 0..150, ankle cone
 //! (up 130, down 20, left 35, right 25); the foot points forward at swing up ~90 degrees.
