@@ -155,9 +155,11 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets) noexcep
     const double trial_cost = residuals(chain, targets, trial_, r_plus_);
     if (trial_cost < cost) {
       // Done when the step no longer moves a joint measurably (1e-7 rad ~ 0.05 um at 0.5 m) or
-      // the cost falls by less than 1 % of what a tip error at the tolerance would cost.
+      // the cost falls by less than 1 % of what a tip error at the tolerance would cost and by
+      // less than 0.1 % of itself.
+      const double decrease = cost - trial_cost;
       const bool tiny = step_.lpNorm<Eigen::Infinity>() < kMinStep ||
-                        cost - trial_cost < min_decrease;
+                        (decrease < min_decrease && decrease < 1e-3 * cost);
       q_ = trial_;
       r_ = r_plus_;
       cost = trial_cost;

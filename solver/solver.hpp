@@ -21,8 +21,9 @@ struct SolverOptions {
   //! `stall_iterations` stalled iterations in a row end the solve (the best pose is kept).
   double stall_improvement = 1e-7;
   int stall_iterations = 3;
-  //! lsq: weight of the tip target against observed points of weight 1 (squared-metre units).
-  double lsq_tip_weight = 1e4;
+  //! lsq: weight of the tip target against observed points of weight 1 (squared-metre units);
+  //! higher values pin the tip harder but slow Levenberg-Marquardt down (ill-conditioning).
+  double lsq_tip_weight = 1e2;
   //! lsq: weight per squared radian of a soft joint-limit violation.
   double lsq_limit_weight = 1e2;
   //! lsq: weight per squared radian of a change from the previous solution (temporal prior).

@@ -37,3 +37,4 @@ legik_add_test(test_no_alloc SOURCES solver/test_no_alloc.cpp support/alloc_guar
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
+legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
