@@ -26,15 +26,16 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Per algorithm: the fraction of random reachable targets (cold start, 500-iteration cap) it must
 // solve to 0.1 mm, free and constrained (the lowest of the thesis and hip-knee-ankle chains;
 // measured: fabrik 0.994 / 0.978, ccd 0.99 / 0.75, analytic 1.0 / 0.52 (its 4-joint tail is
-// rigid), lsq 0.90 / 0.86 (100 steps), so these are regression floors).
+// rigid), lsq 0.90 / 0.86 (100 steps), at the default count; the floors leave room for the
+// sampling spread of smaller LEGIK_PROPERTY_COUNT values (fabrik 0.98 on the first 200)).
 struct Fabrik {
   static constexpr std::string_view kName = "fabrik";
-  static constexpr double kFree = 0.99, kConstrained = 0.95;
+  static constexpr double kFree = 0.97, kConstrained = 0.95;
   static constexpr int kMaxIterations = 500;
 };
 struct Ccd {
   static constexpr std::string_view kName = "ccd";
-  static constexpr double kFree = 0.99, kConstrained = 0.72;
+  static constexpr double kFree = 0.97, kConstrained = 0.72;
   static constexpr int kMaxIterations = 500;
 };
 struct Analytic {
