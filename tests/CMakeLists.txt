@@ -108,3 +108,5 @@ legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS leg
 legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
 legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
+legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
+legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
