@@ -45,8 +45,10 @@ PoleSource parse_pole_source(std::string_view name) {
   if (name == "foot") return PoleSource::Foot;
   if (name == "pelvis") return PoleSource::Pelvis;
   if (name == "both") return PoleSource::Both;
+  if (name == "regression") return PoleSource::Regression;
+  if (name == "all") return PoleSource::All;
   throw std::invalid_argument("unknown pole source '" + std::string(name) +
-                              "' (known: foot, pelvis, both)");
+                              "' (known: foot, pelvis, both, regression, all)");
 }
 
 std::string_view to_string(LegModelKind k) noexcept {
@@ -60,6 +62,8 @@ std::string_view to_string(PoleSource p) noexcept {
     case PoleSource::Foot: return "foot";
     case PoleSource::Pelvis: return "pelvis";
     case PoleSource::Both: return "both";
+    case PoleSource::Regression: return "regression";
+    case PoleSource::All: return "all";
   }
   return "unknown";
 }

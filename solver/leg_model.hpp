@@ -31,7 +31,10 @@ enum class ThesisVariant {
   Prior,          ///< seeded every frame from the subject's pose prior
 };
 //! Where the tracked model takes the knee's bend direction from.
-enum class PoleSource { Foot, Pelvis, Both };
+//! Foot / Pelvis: a flexion-dependent angle law against that body; Both: their sum; Regression:
+//! an affine map of the foot's orientation and the hip-ankle direction in the pelvis frame; All:
+//! Regression and Both averaged (the default, measured best in docs/accuracy.md).
+enum class PoleSource { Foot, Pelvis, Both, Regression, All };
 //! What the tracked model's shank ends at.
 enum class AnkleSource {
   Marker,  ///< the ankle (lateral malleolus) marker: rigid with the shank, like the knee marker
@@ -40,7 +43,7 @@ enum class AnkleSource {
 
 [[nodiscard]] LegModelKind parse_leg_model(std::string_view name);     //!< "thesis" | "tracked"
 [[nodiscard]] ThesisVariant parse_thesis_variant(std::string_view name);
-[[nodiscard]] PoleSource parse_pole_source(std::string_view name);     //!< "foot"|"pelvis"|"both"
+[[nodiscard]] PoleSource parse_pole_source(std::string_view name);     //!< "foot"|"pelvis"|"both"|"regression"|"all"
 [[nodiscard]] std::string_view to_string(LegModelKind k) noexcept;
 [[nodiscard]] std::string_view to_string(ThesisVariant v) noexcept;
 [[nodiscard]] std::string_view to_string(PoleSource p) noexcept;
@@ -69,7 +72,7 @@ struct CalibrationWindow {
 };
 
 struct TrackedOptions {
-  PoleSource pole = PoleSource::Both;
+  PoleSource pole = PoleSource::All;
   AnkleSource ankle = AnkleSource::Fit;
   //! Metres from the knee marker to the knee joint centre along the knee axis (medial). Used
   //! only for the reported knee centre; the compared knee marker does not depend on it.

@@ -8,9 +8,9 @@
 #include <stdexcept>
 
 #include "solver/leg_model_impl.hpp"
-#include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
+#include "solver/knee_bend.hpp"
 #include "solver/rigid_fit.hpp"
 
 namespace legik {
@@ -19,63 +19,19 @@ namespace {
 constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
 constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
 
-//! sqrt(l1 + l2 - d): grows like the knee's distance from the hip-ankle line (steep near full
-//! extension, where the bend angle changes fastest), so the angle law below stays smooth.
-double flexion_measure(const Chain& chain, double dist) noexcept {
-  return std::sqrt(std::max(chain.lengths[0] + chain.lengths[1] - dist, 0.0));
-}
+//! Per-sample ridge penalty of the bend regression's weights (its features are unit-vector
+//! components and the flexion measure): small, it only keeps the 11-weight fit well-posed on a
+//! short window. Chosen on the shared gait trials (docs/accuracy.md).
+constexpr double kBendRidge = 3e-4;
+//! Quantile of the window's knee-marker distances from the hip-ankle line taken as its distance
+//! at full extension (a low quantile rather than the minimum: robust to one bad frame).
+constexpr double kExtendedQuantile = 0.02;
 
-//! The knee marker's bend direction about the hip-ankle line u: angle phi(d) = c0 + c1 d + c2 d^2
-//! (d = flexion_measure()) from the reference axis `ref_local` of a rigid body projected off u.
-struct BendModel {
-  Vec3 ref_local = Vec3::UnitX();
-  Eigen::Vector3d coef = Eigen::Vector3d::Zero();
-
-  static bool basis(const Mat3& rotation, const Vec3& ref_local, const Vec3& u, Vec3& ea,
-                    Vec3& eb) noexcept {
-    ea = rotation * ref_local;
-    ea -= ea.dot(u) * u;
-    const double n = ea.norm();
-    if (!(n > 1e-6)) return false;
-    ea /= n;
-    eb = u.cross(ea);
-    return true;
-  }
-  [[nodiscard]] Vec3 predict(const Mat3& rotation, const Vec3& u, double dist) const noexcept {
-    Vec3 ea, eb;
-    if (!basis(rotation, ref_local, u, ea, eb)) return Vec3::Zero();
-    const double phi = coef(0) + dist * (coef(1) + dist * coef(2));
-    return std::cos(phi) * ea + std::sin(phi) * eb;
-  }
-};
-
-//! Fits a BendModel: the reference is the mean direction in the body frame; the angle law by
-//! least squares (ridge-damped, so a narrow range of distances falls back to a constant).
-BendModel fit_bend(const std::vector<RigidPose>& poses, const std::vector<Vec3>& u,
-                   const std::vector<Vec3>& dirs, const std::vector<double>& dists) {
-  BendModel m;
-  Vec3 mean = Vec3::Zero();
-  for (std::size_t i = 0; i < dirs.size(); ++i) mean += poses[i].rotation.transpose() * dirs[i];
-  if (mean.norm() > 1e-9) m.ref_local = mean.normalized();
-  double d0 = 0.0;
-  for (double d : dists) d0 += d;
-  d0 /= static_cast<double>(dists.size());
-  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < dirs.size(); ++i) {
-    Vec3 ea, eb;
-    if (!BendModel::basis(poses[i].rotation, m.ref_local, u[i], ea, eb)) continue;
-    const double phi = std::atan2(dirs[i].dot(eb), dirs[i].dot(ea));
-    const double x = dists[i] - d0;
-    const Eigen::Vector3d a(1.0, x, x * x);
-    ata += a * a.transpose();
-    atb += a * phi;
-  }
-  ata.diagonal() += Eigen::Vector3d(1e-9, 1e-6, 1e-8) * static_cast<double>(dirs.size());
-  const Eigen::Vector3d c = ata.ldlt().solve(atb);
-  // Back from the centred variable x = d - d0 to d.
-  m.coef << c(0) - c(1) * d0 + c(2) * d0 * d0, c(1) - 2.0 * c(2) * d0, c(2);
-  return m;
+//! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
+Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
+  const Vec3 p = v - v.dot(u) * u;
+  const double n = p.norm();
+  return n > 1e-9 ? Vec3(p / n) : Vec3::Zero();
 }
 
 class TrackedModel final : public LegModelImpl {
@@ -149,6 +105,7 @@ class TrackedModel final : public LegModelImpl {
       t.frame = pelvis.rotation * leg.chain_frame_local;
       t.has_pole = true;
       t.pole = pole_direction(leg, pelvis, foot);
+      limit_reach(leg);
       seed_from_pole(leg);
       t.observed[0] = t.root;
       t.observed[2] = t.tip;
@@ -174,9 +131,13 @@ class TrackedModel final : public LegModelImpl {
     RigidTemplate foot;
     Vec3 hip_local = Vec3::Zero();     //!< pelvis template frame
     Vec3 ankle_local = Vec3::Zero();   //!< foot template frame
-    BendModel bend_foot;
-    BendModel bend_pelvis;
+    BendLaw bend_foot;
+    BendLaw bend_pelvis;
+    BendRegression bend_regression;
     Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
+    //! Largest hip-ankle distance solved at: the knee marker (on the lateral epicondyle) stays
+    //! off the hip-ankle line by its extended-pose distance instead of the leg going straight.
+    double reach = 0.0;
   };
 
   static void gather(std::span<const Marker> frame, const std::vector<std::size_t>& idx,
@@ -222,6 +183,14 @@ class TrackedModel final : public LegModelImpl {
   Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
   Vec3 knee_centre(const Leg& leg, LegSide side) const noexcept;
   static void seed_from_pole(Leg& leg) noexcept;
+  //! Pulls the ankle target toward the hip onto leg.reach when it is farther (stance frames whose
+  //! hip-ankle distance exceeds the extended leg are hip/ankle-centre error, not a straight knee).
+  static void limit_reach(Leg& leg) noexcept {
+    ChainTargets& t = leg.targets;
+    const Vec3 axis = t.tip - t.root;
+    const double d = axis.norm();
+    if (leg.reach > 0.0 && d > leg.reach) t.tip = t.root + (leg.reach / d) * axis;
+  }
   //! The chain's tip: the ankle marker itself (AnkleSource::Marker, when seen) or the fitted
   //! ankle centre carried by the foot body.
   Vec3 ankle_point(const Leg& leg, const RigidPose& foot, const Vec3& ankle_marker) const noexcept {
@@ -289,24 +258,23 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   // Re-orthonormalise the median axes into a rotation (chain frame in the pelvis template).
   const Eigen::JacobiSVD<Mat3> svd(axes, Eigen::ComputeFullU | Eigen::ComputeFullV);
   leg.chain_frame_local = svd.matrixU() * svd.matrixV().transpose();
-  // Bend direction: the knee marker's direction from the hip-ankle line, as an angle about that
-  // line against a body-fixed reference, as a function of the hip-ankle distance. The marker
-  // sits on the knee axis, off the bend plane, so its direction turns as the knee flexes.
-  std::vector<Vec3> dirs;
-  std::vector<Vec3> axes_u;
-  std::vector<double> dists;
+  // Bend direction: the knee marker's direction from the hip-ankle line. The marker sits on the
+  // knee axis, off the bend plane, so its direction turns as the knee flexes.
+  std::vector<BendSample> samples;
+  std::vector<double> radial;
   for (std::size_t i = 0; i < knees.size(); ++i) {
     const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
     const Vec3 a = ankle_point(leg, foot_poses[i], ankles[i]);
     const Vec3 u = (a - h).normalized();
-    Vec3 d = knees[i] - h;
-    d -= d.dot(u) * u;
-    dirs.push_back(d.normalized());
-    axes_u.push_back(u);
-    dists.push_back(flexion_measure(leg.chain, (a - h).norm()));
+    const Vec3 off = (knees[i] - h) - (knees[i] - h).dot(u) * u;
+    radial.push_back(off.norm());
+    samples.push_back({pelvis_poses[i].rotation, foot_poses[i].rotation, u, off.normalized(),
+                       flexion_measure(leg.chain, (a - h).norm())});
   }
-  leg.bend_foot = fit_bend(foot_poses, axes_u, dirs, dists);
-  leg.bend_pelvis = fit_bend(pelvis_poses, axes_u, dirs, dists);
+  leg.bend_foot = fit_bend_law(samples, true);
+  leg.bend_pelvis = fit_bend_law(samples, false);
+  leg.bend_regression = fit_bend_regression(samples, kBendRidge);
+  leg.reach = extended_reach(leg.chain, quantile(radial, kExtendedQuantile));
 }
 
 Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
@@ -321,6 +289,11 @@ Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
     case PoleSource::Foot: return f;
     case PoleSource::Pelvis: return p;
     case PoleSource::Both: return f + p;
+    case PoleSource::Regression:
+      return leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex);
+    case PoleSource::All:
+      return perpendicular_unit(leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex), u) +
+             perpendicular_unit(f + p, u);
   }
   return f;
 }

@@ -1,0 +1,111 @@
+#include "solver/knee_bend.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Cholesky>
+
+namespace legik {
+namespace {
+
+//! ea: `ref` made perpendicular to u and normalised; eb = u x ea. False when `ref` is along u.
+bool bend_basis(const Vec3& ref, const Vec3& u, Vec3& ea, Vec3& eb) noexcept {
+  ea = ref - ref.dot(u) * u;
+  const double n = ea.norm();
+  if (!(n > 1e-6)) return false;
+  ea /= n;
+  eb = u.cross(ea);
+  return true;
+}
+
+using BendFeatures = Eigen::Matrix<double, kBendFeatures, 1>;
+
+BendFeatures bend_features(const Mat3& pelvis, const Mat3& foot, const Vec3& u,
+                           double flex) noexcept {
+  const Mat3 foot_in_pelvis = pelvis.transpose() * foot;
+  BendFeatures x;
+  x << 1.0, pelvis.transpose() * u, foot_in_pelvis.col(0), foot_in_pelvis.col(1), flex;
+  return x;
+}
+
+}  // namespace
+
+double flexion_measure(const Chain& chain, double dist) noexcept {
+  return std::sqrt(std::max(chain.lengths[0] + chain.lengths[1] - dist, 0.0));
+}
+
+Vec3 BendLaw::predict(const Mat3& rotation, const Vec3& u, double flex) const noexcept {
+  Vec3 ea, eb;
+  if (!bend_basis(rotation * ref_local, u, ea, eb)) return Vec3::Zero();
+  const double phi = coef(0) + flex * (coef(1) + flex * coef(2));
+  return std::cos(phi) * ea + std::sin(phi) * eb;
+}
+
+BendLaw fit_bend_law(std::span<const BendSample> samples, bool use_foot) {
+  BendLaw law;
+  if (samples.empty()) return law;
+  Vec3 mean = Vec3::Zero();
+  double d0 = 0.0;
+  for (const BendSample& s : samples) {
+    mean += (use_foot ? s.foot : s.pelvis).transpose() * s.direction;
+    d0 += s.flex;
+  }
+  if (mean.norm() > 1e-9) law.ref_local = mean.normalized();
+  d0 /= static_cast<double>(samples.size());
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  for (const BendSample& s : samples) {
+    Vec3 ea, eb;
+    if (!bend_basis((use_foot ? s.foot : s.pelvis) * law.ref_local, s.axis, ea, eb)) continue;
+    const double phi = std::atan2(s.direction.dot(eb), s.direction.dot(ea));
+    const double x = s.flex - d0;
+    const Eigen::Vector3d a(1.0, x, x * x);
+    ata += a * a.transpose();
+    atb += a * phi;
+  }
+  // Ridge damping: a narrow range of distances falls back to a constant angle.
+  ata.diagonal() += Eigen::Vector3d(1e-9, 1e-6, 1e-8) * static_cast<double>(samples.size());
+  const Eigen::Vector3d c = ata.ldlt().solve(atb);
+  // Back from the centred variable x = d - d0 to d.
+  law.coef << c(0) - c(1) * d0 + c(2) * d0 * d0, c(1) - 2.0 * c(2) * d0, c(2);
+  return law;
+}
+
+Vec3 BendRegression::predict(const Mat3& pelvis, const Mat3& foot, const Vec3& u,
+                             double flex) const noexcept {
+  return pelvis * (weights * bend_features(pelvis, foot, u, flex));
+}
+
+BendRegression fit_bend_regression(std::span<const BendSample> samples, double ridge) {
+  Eigen::Matrix<double, kBendFeatures, kBendFeatures> ata;
+  ata.setZero();
+  Eigen::Matrix<double, kBendFeatures, 3> atb;
+  atb.setZero();
+  for (const BendSample& s : samples) {
+    const BendFeatures x = bend_features(s.pelvis, s.foot, s.axis, s.flex);
+    ata += x * x.transpose();
+    atb += x * (s.pelvis.transpose() * s.direction).transpose();
+  }
+  ata.diagonal().tail<kBendFeatures - 1>().array() += ridge * static_cast<double>(samples.size());
+  ata(0, 0) += 1e-12;
+  BendRegression m;
+  m.weights = ata.ldlt().solve(atb).transpose();
+  return m;
+}
+
+double extended_reach(const Chain& chain, double radial) noexcept {
+  const double l1 = chain.lengths[0];
+  const double l2 = chain.lengths[1];
+  const double r2 = radial * radial;
+  return std::sqrt(std::max(l1 * l1 - r2, 0.0)) + std::sqrt(std::max(l2 * l2 - r2, 0.0));
+}
+
+double quantile(std::vector<double> values, double fraction) {
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values.begin(), values.end());
+  const double pos = std::clamp(fraction, 0.0, 1.0) * static_cast<double>(values.size() - 1);
+  return values[static_cast<std::size_t>(std::lround(pos))];
+}
+
+}  // namespace legik
