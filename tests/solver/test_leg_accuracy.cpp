@@ -107,10 +107,13 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
     const std::string what = GetParam() + " tracked " + std::string(alg);
     EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << what;
     expect_no_garbage(run, what);
-    // The issue's target is mean <= 2 cm and max <= 5 cm; it is NOT met on every trial yet (see
-    // docs/accuracy.md). These bounds guard the measured level against regressions.
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.03) << what;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.10) << what;
+    std::printf("  %s knee_marker mean %.4f max %.4f m\n", what.c_str(),
+                run.metrics.mean_error("knee_marker"), run.metrics.max_error("knee_marker"));
+    // Issue target: mean <= 2 cm (met on every trial, 0.9-1.98 cm) and max <= 5 cm, which is NOT
+    // met on every trial (5.25 / 5.33 cm on walking2 / HC002D06, see docs/accuracy.md): the max
+    // bound guards the measured level (2.3-5.3 cm) against regressions.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.02) << what;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.06) << what;
   }
 }
 
