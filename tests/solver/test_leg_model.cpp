@@ -186,6 +186,22 @@ TEST(LegModel, UncalibratedTrackerReportsInvalidInput) {
   EXPECT_FALSE(tracker.calibrated());
 }
 
+TEST(LegModel, TrackedModelEveryPoleSource) {
+  const Trial& trial = synthetic_walk();
+  for (std::string_view name : {"foot", "pelvis", "both", "regression", "all"}) {
+    LegModelConfig c = tracked();
+    c.tracked.pole = parse_pole_source(name);
+    EXPECT_EQ(to_string(c.tracked.pole), name);
+    const TrialRun run = run_trial(trial, c, {.keep_frames = false});
+    std::printf("synthetic walk tracked, pole %s: knee marker mean %.2f max %.2f cm\n",
+                std::string(name).c_str(), 100 * run.metrics.mean_error("knee_marker"),
+                100 * run.metrics.max_error("knee_marker"));
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.015) << name;
+    EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << name;
+  }
+  EXPECT_THROW((void)parse_pole_source("knee"), std::invalid_argument);
+}
+
 TEST(LegModel, BadConfigurationIsNamed) {
   const auto& labels = synthetic_walk().labels;
   try {
