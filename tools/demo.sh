@@ -3,6 +3,8 @@
 # `legik solve` with the pose prior, writing the solved C3D, the CSVs, summary.json and a report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Let ccache reuse objects across checkouts of this tree (CI builds a fresh clone elsewhere).
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 tools/setup.sh
 cmake --preset dev >/dev/null
 cmake --build --preset dev
