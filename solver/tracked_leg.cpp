@@ -19,6 +19,16 @@ namespace {
 constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
 constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
 
+//! The tracked chain's only observations are its root (hip centre) and tip (ankle centre), both
+//! rigid-body estimates, and the bend comes from the seed: lsq must meet the tip as the other
+//! solvers do, so its tip weight is raised to 1e4. (The library default of 1e2 is tuned for
+//! thesis chains with several observed markers; with it LM trades tip error for the temporal
+//! prior here: knee-marker mean 3.6 cm instead of 1.5 cm on PiG_Motion3_FF.)
+SolverOptions tracked_solver_options(SolverOptions options) {
+  options.lsq_tip_weight = std::max(options.lsq_tip_weight, 1e4);
+  return options;
+}
+
 //! Per-sample ridge penalty of the bend regression's weights (its features are unit-vector
 //! components and the flexion measure): small, it only keeps the 11-weight fit well-posed on a
 //! short window. Chosen on the shared gait trials (docs/accuracy.md).
@@ -44,7 +54,7 @@ class TrackedModel final : public LegModelImpl {
     stream_ = resolve_marker_set(set_, labels, MarkerNeeds::Tracked);
     for (LegSide side : kLegSides) {
       Leg& leg = legs_[leg_index(side)];
-      leg.solver = make_solver(config_.algorithm, config_.solver);
+      leg.solver = make_solver(config_.algorithm, tracked_solver_options(config_.solver));
       leg.chain.name = std::string(to_string(side));
       leg.chain.joint_count = 3;
       leg.chain.kinds[1] = JointKind::Ball;
