@@ -1,5 +1,7 @@
 #include "solver/trial_runner.hpp"
 
+#include <algorithm>
+
 namespace legik {
 
 TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
@@ -14,7 +16,12 @@ TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
   const std::size_t first = separate ? 0 : run.calibration.window_end;
   std::vector<FrameResult> frames(trial.frame_count);
   // The window's own frames are solved too (so the output has every frame), but never scored.
-  for (std::size_t f = 0; f < trial.frame_count; ++f) tracker.solve(trial.frame(f), frames[f]);
+  const std::size_t report_every = std::max<std::size_t>(1, trial.frame_count / 100);
+  for (std::size_t f = 0; f < trial.frame_count; ++f) {
+    tracker.solve(trial.frame(f), frames[f]);
+    if (options.progress && (f + 1) % report_every == 0) options.progress(f + 1, trial.frame_count);
+  }
+  if (options.progress) options.progress(trial.frame_count, trial.frame_count);
   run.metrics = compute_trial_metrics(run.layouts, frames, first);
   if (options.keep_frames) run.frames = std::move(frames);
   return run;

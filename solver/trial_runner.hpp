@@ -1,5 +1,7 @@
 #pragma once
 
+#include <functional>
+
 #include <string>
 #include <vector>
 
@@ -15,6 +17,9 @@ struct TrialRunOptions {
   //! of the solved trial is then evaluated. Not owned; may be null.
   const Trial* calibration_trial = nullptr;
   bool keep_frames = true;  //!< false: metrics only (frames stays empty)
+  //! Called with (frames solved, frame count) about every 1 % of the trial and once at the end;
+  //! e.g. a progress bar. Never called from inside a per-frame solve. May be empty.
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 //! One model × variant × algorithm over a whole trial.

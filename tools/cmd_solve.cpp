@@ -174,7 +174,10 @@ int run_solve(SolveArgs a) {
   }
   progress.step(fmt::format("solving {} frames", in.trial.frame_count));
   const auto t_run = Clock::now();
-  const SolvedTrial run = solve_trial(in.trial, setup, config, /*keep_frames=*/true);
+  const SolvedTrial run = solve_trial(in.trial, setup, config, /*keep_frames=*/true,
+                                     [&progress](std::size_t done, std::size_t total) {
+                                       progress.advance(done, total);
+                                     });
   time.run = seconds_since(t_run);
   progress.step("writing results");
   const auto t_write = Clock::now();

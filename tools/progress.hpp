@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdio>
 #include <string>
 
@@ -16,6 +17,8 @@ class Progress {
 
   //! Marks the start of the next step, e.g. "solving 10000 frames".
   void step(const std::string& what);
+  //! Redraws the bar inside the current step: `done` of `total` units of it (e.g. frames).
+  void advance(std::size_t done, std::size_t total);
   //! Erases the bar (before printing results).
   void finish();
   [[nodiscard]] bool enabled() const noexcept { return enabled_; }
@@ -24,6 +27,7 @@ class Progress {
   bool enabled_ = false;
   int steps_ = 1;
   int done_ = 0;
+  std::string what_;
 };
 
 //! True when both stdin and stderr are terminals (the interactive flow may prompt).

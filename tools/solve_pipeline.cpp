@@ -1,14 +1,17 @@
 #include "tools/solve_pipeline.hpp"
 
 #include <stdexcept>
+#include <utility>
 
 #include "tools/commands.hpp"
 
 namespace legik::cli {
 
-SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainConfig& config, bool keep_frames) {
+SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainConfig& config, bool keep_frames,
+                        std::function<void(std::size_t, std::size_t)> progress) {
   TrialRunOptions options = setup.options;
   options.keep_frames = keep_frames;
+  options.progress = std::move(progress);
   TrialRun run;
   try {
     run = run_trial(trial, setup.model, options);

@@ -40,5 +40,27 @@ TEST(CliInteractive, AsksForEachLegsJointsOnATerminal) {
   EXPECT_EQ(out.point_count, 4u + 6u);
 }
 
+TEST(CliInteractive, DrawsAFrameProgressBarOnATerminalOnly) {
+  if (!std::filesystem::exists("/usr/bin/script")) GTEST_SKIP() << "/usr/bin/script (util-linux) not found";
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto dir = test::scratch_dir("cli_progress");
+  const std::string in = (data / "c3d/btk/PiG/PiG_Motion3_FF.c3d").string();
+  const std::string solve = "'" + test::cli_path().string() + "' solve '" + in + "' '" +
+                            (dir / "out.c3d").string() + "' --results '" + (dir / "res").string() + "'";
+  // On a pseudo-terminal: the solving step counts frames up to all 293 of them.
+  const std::string tty = "script -qec \"" + solve + "\" /dev/null </dev/null >'" +
+                          (dir / "tty.txt").string() + "' 2>&1";
+  ASSERT_EQ(std::system(tty.c_str()), 0) << test::read_file(dir / "tty.txt");
+  const std::string shown = test::read_file(dir / "tty.txt");
+  EXPECT_NE(shown.find("solving 293 frames: 293/293 (100 %)"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("\033[K"), std::string::npos) << "the bar redraws its line";
+  // Redirected: no bar, no control characters.
+  const std::string piped = solve + " 2>'" + (dir / "piped.txt").string() + "' >/dev/null";
+  ASSERT_EQ(std::system(piped.c_str()), 0);
+  const std::string err = test::read_file(dir / "piped.txt");
+  EXPECT_EQ(err.find("\033["), std::string::npos) << err;
+  EXPECT_EQ(err.find("293/293"), std::string::npos) << err;
+}
+
 }  // namespace
 }  // namespace legik
