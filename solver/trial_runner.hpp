@@ -19,7 +19,7 @@ struct TrialRunOptions {
   bool keep_frames = true;  //!< false: metrics only (frames stays empty)
   //! Called with (frames solved, frame count) about every 1 % of the trial and once at the end;
   //! e.g. a progress bar. Never called from inside a per-frame solve. May be empty.
-  std::function<void(std::size_t, std::size_t)> progress;
+  std::function<void(std::size_t, std::size_t)> progress{};
 };
 
 //! One model × variant × algorithm over a whole trial.
