@@ -3,7 +3,15 @@
 # ws_session.cpp (it is slow to compile).
 file(GLOB legik_server_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM legik_server_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-add_library(legik_server STATIC ${legik_server_sources})
+# The dashboard (server/web/) is compiled in as byte arrays: legikd serves it from memory.
+file(GLOB legik_web_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*)
+set(legik_web_cpp ${CMAKE_CURRENT_BINARY_DIR}/web_files.cpp)
+add_custom_command(OUTPUT ${legik_web_cpp}
+                   COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/web
+                           -DOUTPUT=${legik_web_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+                   DEPENDS ${legik_web_files} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+                   COMMENT "Embedding the dashboard (server/web)" VERBATIM)
+add_library(legik_server STATIC ${legik_server_sources} ${legik_web_cpp})
 add_library(legik::server ALIAS legik_server)
 target_include_directories(legik_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(legik_server PUBLIC legik::protocol legik::solver legik::config legik_version

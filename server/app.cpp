@@ -10,6 +10,7 @@
 #include "legik/version.hpp"
 #include "server/leg_solver_setup.hpp"
 #include "server/result_json.hpp"
+#include "server/solver_switch.hpp"
 #include "server/source_trial.hpp"
 
 namespace legik::server {
@@ -41,7 +42,20 @@ App::App(const ServerConfig& config) : config_(config) {
   }
   Trial trial = make_source_trial(config_.source);
   std::string marker_set;
-  solver_ = make_leg_solver(config_.chains, trial, marker_set);
+  // set_algorithm rebuilds the model with the other algorithm/variant, calibrated from the
+  // same trial (the source owns it by then).
+  auto switchable = std::make_unique<SwitchableSolver>(
+      [this](const std::string& algorithm, const std::string& variant) {
+        ChainConfig chains = config_.chains;
+        chains.algorithm = algorithm;
+        chains.variant = variant;
+        std::string unused;
+        return make_leg_solver(chains, source_->trial(), unused);
+      },
+      make_leg_solver(config_.chains, trial, marker_set));
+  switchable->on_switched([this] { on_algorithm_switched(); });
+  AlgorithmControl* algorithms = switchable.get();
+  solver_ = std::move(switchable);
   spdlog::info("marker set: {}", marker_set);
 
   info_.session = new_session_id();
@@ -69,6 +83,7 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->server_name = std::string("legikd ") + kVersion;
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   ctx_->source_state = [this] { return source_->state(); };
+  ctx_->algorithms = algorithms;
   listener_ = std::make_unique<WsListener>(*ctx_);
   endpoint_ = listener_->open(listen_endpoint(config_.outputs.listen));
 }
@@ -104,6 +119,14 @@ void App::on_tick() {
   tick_.async_wait([this](boost::system::error_code ec) {
     if (!ec) on_tick();
   });
+}
+
+// Frames from now on carry the new names (the writers read info_); new clients get a new hello.
+void App::on_algorithm_switched() {
+  info_.chains = solver_->chains();
+  ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
+  spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
+               info_.chains.front().variant);
 }
 
 void App::stop() {

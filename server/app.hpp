@@ -38,6 +38,7 @@ class App {
 
  private:
   void on_tick();
+  void on_algorithm_switched();
   void wait_for_sessions(int polls_left);
 
   ServerConfig config_;

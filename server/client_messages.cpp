@@ -10,7 +10,8 @@
 namespace legik::server {
 
 ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
-                                  SourceControl* control, Subscription& sub) {
+                                  SourceControl* control, Subscription& sub,
+                                  AlgorithmControl* algorithms) {
   ClientReply reply;
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded()) {
@@ -36,6 +37,10 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
     return reply;
   }
   try {
+    if (algorithms != nullptr && (name == "algorithms" || name == "set_algorithm")) {
+      reply.text = name == "algorithms" ? algorithms->algorithms() : algorithms->set_algorithm(j);
+      return reply;
+    }
     if (control != nullptr) {
       if (auto r = control->control(name, j)) {
         reply.text = std::move(*r);
@@ -48,8 +53,9 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
   }
   reply.text = error_message(
       "bad_request",
-      fmt::format("unknown op '{}' (expected subscribe{})", name,
-                  control != nullptr ? ", pause, resume, seek, speed, loop" : ""));
+      fmt::format("unknown op '{}' (expected subscribe{}{})", name,
+                  control != nullptr ? ", pause, resume, seek, speed, loop, replay" : "",
+                  algorithms != nullptr ? ", algorithms, set_algorithm" : ""));
   return reply;
 }
 

@@ -22,6 +22,17 @@ class SourceControl {
   virtual std::optional<std::string> control(std::string_view op, const nlohmann::json& msg) = 0;
 };
 
+//! Live switching of the chains' algorithm/variant (solver_switch.hpp implements it).
+class AlgorithmControl {
+ public:
+  virtual ~AlgorithmControl() = default;
+  //! The reply to {"op":"algorithms"}.
+  [[nodiscard]] virtual std::string algorithms() const = 0;
+  //! Handles {"op":"set_algorithm",...}; returns the reply. Throws std::invalid_argument naming
+  //! a bad value.
+  virtual std::string set_algorithm(const nlohmann::json& msg) = 0;
+};
+
 //! What a client message did.
 struct ClientReply {
   std::string text;         //!< the reply to send (subscribed, error, or a control reply)
@@ -30,8 +41,9 @@ struct ClientReply {
 };
 
 //! Handles one text message of a client. `sub` is that client's subscription; `control` may be
-//! null (a source without controls).
+//! null (a source without controls), and so may `algorithms` (no live algorithm switching).
 [[nodiscard]] ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
-                                                SourceControl* control, Subscription& sub);
+                                                SourceControl* control, Subscription& sub,
+                                                AlgorithmControl* algorithms = nullptr);
 
 }  // namespace legik::server

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 namespace legik::server {
@@ -21,20 +20,6 @@ std::string_view origin_authority(std::string_view origin) {
   if (scheme == std::string_view::npos) return {};
   std::string_view rest = origin.substr(scheme + 3);
   return rest.substr(0, rest.find('/'));
-}
-
-std::string html_escape(std::string_view s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -78,20 +63,6 @@ std::string health_json(const ServerContext& ctx) {
       {"clients", c.clients},
       {"uptime_s", uptime.count()}};
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-std::string index_html(const ServerContext& ctx, std::string_view host) {
-  const std::string h = html_escape(host);
-  return fmt::format(
-      "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>legikd</title></head><body>\n"
-      "<h1>{}</h1>\n<p>The lower-body IK stream server. The live dashboard is not built yet "
-      "(it comes with the dashboard issue); this page only lists the endpoints.</p>\n<ul>\n"
-      "<li>Stream: <code>ws://{}/stream</code> (subprotocol <code>legik.v1</code>)</li>\n"
-      "<li><a href=\"/health\">/health</a>: JSON status</li>\n"
-      "<li><a href=\"/metrics\">/metrics</a>: Prometheus metrics</li>\n</ul>\n"
-      "<p>Source: {} ({}, {} Hz), session {}.</p>\n</body></html>\n",
-      html_escape(ctx.server_name), h, html_escape(ctx.info.source.kind),
-      html_escape(ctx.info.source.name), ctx.info.source.rate_hz, html_escape(ctx.info.session));
 }
 
 }  // namespace legik::server

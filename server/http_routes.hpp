@@ -1,7 +1,7 @@
 #pragma once
 
-// The transport-free parts of HTTP handling: Origin and subprotocol checks and the bodies of
-// GET /health, /metrics and /.
+// The transport-free parts of HTTP handling: Origin and subprotocol checks and the body of
+// GET /health (the dashboard at / is web_assets.hpp).
 
 #include <string>
 #include <string_view>
@@ -23,7 +23,5 @@ inline constexpr std::string_view kSubprotocol = "legik.v1";
 
 //! GET /health body: {"status":"ok","source":{...},"frames":N,...}.
 [[nodiscard]] std::string health_json(const ServerContext& ctx);
-//! GET / body: a placeholder page until the dashboard lands.
-[[nodiscard]] std::string index_html(const ServerContext& ctx, std::string_view host);
 
 }  // namespace legik::server

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/http_routes.hpp"
+#include "server/web_assets.hpp"
 #include "server/ws_session.hpp"
 
 namespace legik::server {
@@ -96,6 +97,20 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     return res;
   }
 
+  // The dashboard's files: revalidated on every load (ETag), never sniffed, scripts and
+  // connections limited to this server.
+  Response asset_response(const HttpRequest& req, const WebAsset& asset) const {
+    const bool fresh = sv(req[http::field::if_none_match]) == asset.etag;
+    Response res = text_response(req, fresh ? http::status::not_modified : http::status::ok,
+                                 fresh ? std::string() : std::string(asset.body), asset.content_type);
+    res.set(http::field::cache_control, "no-cache");
+    res.set(http::field::etag, bsv(asset.etag));
+    res.set("Content-Security-Policy", bsv(dashboard_csp(sv(req[http::field::host]))));
+    res.set("X-Content-Type-Options", "nosniff");
+    res.set("Referrer-Policy", "no-referrer");
+    return res;
+  }
+
   Response route(const HttpRequest& req) {
     if (req.method() != http::verb::get && req.method() != http::verb::head) {
       Response res = text_response(req, http::status::method_not_allowed, "only GET\n");
@@ -112,10 +127,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return text_response(req, http::status::ok, prometheus_text(ctx_.metrics, clients),
                            "text/plain; version=0.0.4; charset=utf-8");
     }
-    if (path == "/" || path == "/index.html") {
-      return text_response(req, http::status::ok, index_html(ctx_, sv(req[http::field::host])),
-                           "text/html; charset=utf-8");
-    }
+    if (WebAsset asset; find_web_asset(path, asset)) return asset_response(req, asset);
     return text_response(req, http::status::not_found,
                          fmt::format("no such resource: {} (try /, /health, /metrics, /stream)\n", path));
   }

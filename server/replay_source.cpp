@@ -146,6 +146,8 @@ std::optional<std::string> ReplaySource::control(std::string_view op, const nloh
     timer_.cancel();
     anchor(next_);
     schedule();
+  } else if (op == "replay") {
+    // a status query: the reply below, nothing changes
   } else if (op == "loop") {
     const auto it = msg.find("loop");
     if (it == msg.end() || !it->is_boolean()) throw std::invalid_argument("'loop' must be true or false");
@@ -161,6 +163,7 @@ std::string ReplaySource::state_message() const {
                             {"state", state()},
                             {"frame", next_},
                             {"frames", trial_.frame_count},
+                            {"first_frame", trial_.first_frame},
                             {"rate_hz", trial_.rate},
                             {"speed", options_.speed},
                             {"loop", options_.loop}};

@@ -35,7 +35,8 @@ class ReplaySource final : public SourceControl {
   [[nodiscard]] const Trial& trial() const noexcept { return trial_; }
   //! "running", "paused", "ended" or "stopped".
   [[nodiscard]] std::string state() const;
-  //! pause, resume, seek {"frame": index | "time_s": seconds}, speed {"speed": x}, loop {"loop": b}.
+  //! pause, resume, seek {"frame": index | "time_s": seconds}, speed {"speed": x}, loop {"loop": b},
+  //! replay (a status query). Each answers {"op":"replay","state":...,"frame":next index,...}.
   std::optional<std::string> control(std::string_view op, const nlohmann::json& msg) override;
 
  private:

@@ -59,6 +59,11 @@ void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
                   const ChainInfo& info, const Subscription& sub) {
   append(out, "{\"name\":");
   append_json_string(out, info.name);
+  // Which algorithm solved this frame: it can change live (set_algorithm).
+  append(out, ",\"algorithm\":");
+  append_json_string(out, info.algorithm);
+  append(out, ",\"variant\":");
+  append_json_string(out, info.variant);
   fmt::format_to(fmt::appender(out), ",\"status\":\"{}\",\"iterations\":{},\"residual_m\":",
                  chain_status(chain.status), chain.iterations);
   append_json_number(out, chain.status == SolveStatus::InvalidInput

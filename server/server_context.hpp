@@ -41,6 +41,7 @@ struct ServerContext {
   Metrics& metrics;
   WsPublisher& publisher;
   SourceControl* control;                  //!< null for sources without controls
+  AlgorithmControl* algorithms = nullptr;  //!< null: no live algorithm switching
   WsOptions options{};
   std::string server_name;                 //!< "legikd 0.1.0"
   SharedText hello;                        //!< the hello message, serialized once

@@ -164,7 +164,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     if (ec) return finish(ec, "read");
     const auto data = rx_.cdata();
     const std::string_view text(static_cast<const char*>(data.data()), data.size());
-    ClientReply reply = handle_client_message(text, ctx_.info, ctx_.control, sub_);
+    ClientReply reply = handle_client_message(text, ctx_.info, ctx_.control, sub_, ctx_.algorithms);
     rx_.consume(rx_.size());
     if (reply.malformed) ++ctx_.metrics.counters.malformed_input;
     send(std::make_shared<const std::string>(std::move(reply.text)), false);

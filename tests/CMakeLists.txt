@@ -111,3 +111,10 @@ legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
 legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
+legik_add_test(test_solver_switch SOURCES server/test_solver_switch.cpp LIBS legik::server)
+legik_add_test(test_web_assets SOURCES server/test_web_assets.cpp LIBS legik::server)
+# The dashboard in headless chromium (playwright-core from tests/web/node_modules); exit 77 = skipped.
+add_test(NAME dashboard_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run.sh $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)

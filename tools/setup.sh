@@ -7,7 +7,7 @@ packages=(build-essential cmake ninja-build pkg-config ccache
           libboost-dev libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
           libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev)
 if [[ "${1:-}" == "--test" ]]; then
-  packages+=(python3 python3-websockets chromium clang libclang-rt-14-dev)
+  packages+=(python3 python3-websockets chromium clang libclang-rt-14-dev nodejs)
 fi
 
 missing=()
@@ -17,7 +17,20 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# The dashboard browser test's playwright-core (tests/web, pinned by its package-lock.json; it
+# drives Debian's chromium and downloads no browser).
+install_web_test_deps() {
+  local web
+  web="$(cd "$(dirname "$0")/.." && pwd)/tests/web"
+  if [[ -f "$web/node_modules/playwright-core/package.json" ]] || ! command -v npm >/dev/null; then
+    return 0
+  fi
+  echo "legik setup: npm ci in tests/web"
+  (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
+}
+
 if ((${#missing[@]} == 0)); then
+  if [[ "${1:-}" == "--test" ]]; then install_web_test_deps; fi
   exit 0
 fi
 
@@ -29,3 +42,4 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+if [[ "${1:-}" == "--test" ]]; then install_web_test_deps; fi

@@ -22,10 +22,21 @@ class FakeControl final : public SourceControl {
   }
 };
 
+class FakeAlgorithms final : public AlgorithmControl {
+ public:
+  [[nodiscard]] std::string algorithms() const override { return R"({"op":"algorithms"})"; }
+  std::string set_algorithm(const nlohmann::json& msg) override {
+    if (msg.value("algorithm", "") != "ccd") throw std::invalid_argument("unknown algorithm");
+    ++switches;
+    return R"({"op":"algorithms","switched":true})";
+  }
+  int switches = 0;
+};
+
 nlohmann::json reply_of(std::string_view text, SourceControl* control, Subscription& sub,
-                        ClientReply* out = nullptr) {
+                        ClientReply* out = nullptr, AlgorithmControl* algorithms = nullptr) {
   const StreamInfo info = test::two_chain_stream();
-  ClientReply r = handle_client_message(text, info, control, sub);
+  ClientReply r = handle_client_message(text, info, control, sub, algorithms);
   if (out) *out = r;
   return nlohmann::json::parse(r.text);
 }
@@ -60,7 +71,7 @@ TEST(ClientMessages, MalformedAndUnknownOps) {
   EXPECT_EQ(j["message"], "unknown op 'dance' (expected subscribe)");
   FakeControl control;
   j = reply_of(R"({"op":"dance"})", &control, sub);
-  EXPECT_EQ(j["message"], "unknown op 'dance' (expected subscribe, pause, resume, seek, speed, loop)");
+  EXPECT_EQ(j["message"], "unknown op 'dance' (expected subscribe, pause, resume, seek, speed, loop, replay)");
 }
 
 TEST(ClientMessages, ControlOpsGoToTheSource) {
@@ -70,6 +81,25 @@ TEST(ClientMessages, ControlOpsGoToTheSource) {
   const auto j = reply_of(R"({"op":"speed"})", &control, sub);
   EXPECT_EQ(j["op"], "error");
   EXPECT_EQ(j["message"], "'speed' must be a number");
+}
+
+TEST(ClientMessages, AlgorithmOpsGoToTheSolver) {
+  Subscription sub;
+  FakeAlgorithms algorithms;
+  EXPECT_EQ(reply_of(R"({"op":"algorithms"})", nullptr, sub, nullptr, &algorithms)["op"], "algorithms");
+  EXPECT_EQ(reply_of(R"({"op":"set_algorithm","algorithm":"ccd"})", nullptr, sub, nullptr, &algorithms)["switched"], true);
+  EXPECT_EQ(algorithms.switches, 1);
+  auto j = reply_of(R"({"op":"set_algorithm","algorithm":"x"})", nullptr, sub, nullptr, &algorithms);
+  EXPECT_EQ(j["code"], "bad_request");
+  EXPECT_EQ(j["message"], "unknown algorithm");
+  j = reply_of(R"({"op":"dance"})", nullptr, sub, nullptr, &algorithms);
+  EXPECT_EQ(j["message"], "unknown op 'dance' (expected subscribe, algorithms, set_algorithm)");
+}
+
+TEST(ClientMessages, AlgorithmOpsWithoutSwitchingAreUnknown) {
+  Subscription sub;
+  const auto j = reply_of(R"({"op":"set_algorithm","algorithm":"ccd"})", nullptr, sub);
+  EXPECT_EQ(j["message"], "unknown op 'set_algorithm' (expected subscribe)");
 }
 
 }  // namespace

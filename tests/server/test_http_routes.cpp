@@ -32,7 +32,7 @@ TEST(HttpRoutes, SubprotocolListIsCommaSeparated) {
   EXPECT_FALSE(offers_subprotocol("", kSubprotocol));
 }
 
-TEST(HttpRoutes, HealthAndIndex) {
+TEST(HttpRoutes, Health) {
   asio::io_context io;
   const StreamInfo info = test::two_chain_stream();
   Metrics metrics;
@@ -45,10 +45,6 @@ TEST(HttpRoutes, HealthAndIndex) {
   EXPECT_EQ(health["frames"], 42);
   EXPECT_EQ(health["source"]["kind"], "synthetic");
   EXPECT_EQ(health["source"]["state"], "running");
-  const std::string page = index_html(ctx, "127.0.0.1:8080");
-  EXPECT_NE(page.find("ws://127.0.0.1:8080/stream"), std::string::npos);
-  EXPECT_NE(page.find("dashboard"), std::string::npos);
-  EXPECT_EQ(index_html(ctx, "<script>").find("<script>"), std::string::npos);  // escaped
 }
 
 }  // namespace

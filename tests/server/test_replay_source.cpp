@@ -86,6 +86,11 @@ TEST(ReplaySource, ControlsPauseSeekSpeedAndLoop) {
   EXPECT_EQ(seen.x.front(), 95.0);
   EXPECT_EQ(src.state(), "ended");
   EXPECT_EQ(nlohmann::json::parse(*src.control("loop", {{"loop", true}}))["loop"], true);
+  reply = nlohmann::json::parse(*src.control("replay", none));  // a status query changes nothing
+  EXPECT_EQ(reply["state"], "ended");
+  EXPECT_EQ(reply["frames"], 100);
+  EXPECT_EQ(reply["first_frame"], 1);
+  EXPECT_EQ(src.state(), "ended");
   EXPECT_FALSE(src.control("rewind", none));  // not a control op: the caller reports it
 }
 

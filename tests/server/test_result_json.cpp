@@ -16,6 +16,16 @@ json frame_json(const FrameRecord& f, const StreamInfo& info, const Subscription
   return json::parse(w.write(f, info, sub));
 }
 
+TEST(ResultJson, FrameNamesTheAlgorithmOfTheStreamInfoNow) {
+  StreamInfo info = test::two_chain_stream();
+  info.chains[1].algorithm = "ccd";  // what a live set_algorithm does to the app's stream info
+  info.chains[1].variant = "constrained";
+  const json j = frame_json(test::sample_frame(1), info, default_subscription(info));
+  EXPECT_EQ(j["chains"][0]["algorithm"], "fabrik");
+  EXPECT_EQ(j["chains"][1]["algorithm"], "ccd");
+  EXPECT_EQ(j["chains"][1]["variant"], "constrained");
+}
+
 TEST(ResultJson, FrameHasTheProtocolSchema) {
   const StreamInfo info = test::two_chain_stream();
   const json j = frame_json(test::sample_frame(7), info, default_subscription(info));
@@ -32,6 +42,8 @@ TEST(ResultJson, FrameHasTheProtocolSchema) {
   ASSERT_EQ(j["chains"].size(), 2u);
   const json& left = j["chains"][0];
   EXPECT_EQ(left["name"], "left");
+  EXPECT_EQ(left["algorithm"], "fabrik");
+  EXPECT_EQ(left["variant"], "unconstrained");
   EXPECT_EQ(left["status"], "converged");
   EXPECT_EQ(left["iterations"], 3);
   EXPECT_DOUBLE_EQ(left["residual_m"].get<double>(), 1e-5);

@@ -1,0 +1,242 @@
+// legikd live dashboard: one WebSocket to /stream (docs/stream-protocol.md), drawn with canvas.
+// Frames are kept as they arrive and drawn once per animation frame.
+
+import { StreamConnection } from "./connection.js";
+import { ErrorPlot } from "./error_plot.js";
+import { PlaneView } from "./planes.js";
+
+const kErrorWindowSeconds = 10;
+const kDisplayRateHz = 60;       // asked of the server; the source may be faster
+const kReplayPollMs = 2000;      // re-reads the replay state (another client may steer it)
+const kTextRefreshMs = 250;
+
+const $ = (id) => document.getElementById(id);
+const setText = (id, text) => { $(id).textContent = text; };
+const fmt1 = (v) => (typeof v === "number" ? v.toFixed(1) : "–");
+
+function quantile(sorted, q) {
+  if (sorted.length === 0) return NaN;
+  return sorted[Math.min(sorted.length - 1, Math.floor(q * sorted.length))];
+}
+
+class Dashboard {
+  constructor() {
+    const url = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/stream`;
+    setText("stream-url", url);
+    setText("error-window", String(kErrorWindowSeconds));
+    this.planes = new PlaneView({ sagittal: $("plane-sagittal"), coronal: $("plane-coronal"),
+      transverse: $("plane-transverse") });
+    this.errors = new ErrorPlot($("error-plot"), document.querySelector("#errors tbody"), kErrorWindowSeconds);
+    this.conn = new StreamConnection(url, {
+      onState: (state, detail) => this.onState(state, detail),
+      onMessage: (msg) => this.onMessage(msg),
+    });
+    this.resetSession();
+    this.bindControls();
+    this.lastText = 0;
+    requestAnimationFrame((t) => this.render(t));
+    setInterval(() => this.pollReplay(), kReplayPollMs);
+    this.conn.start();
+  }
+
+  resetSession() {
+    this.latest = null;
+    this.framesReceived = 0;
+    this.prevSeq = null;
+    this.prevSourceFrame = null;
+    this.divisor = 1;
+    this.frameGaps = 0;
+    this.seqGaps = 0;
+    this.arrivals = [];       // ms (performance.now) of recent frames
+    this.pageLatencyMs = [];  // [arrival ms, publish -> page ms]
+    this.replay = null;
+    this.seeking = false;
+    this.errors.reset();
+  }
+
+  onState(state, detail) {
+    const badge = $("conn-state");
+    badge.dataset.state = state;
+    if (state === "reconnecting") {
+      badge.textContent = `reconnecting in ${detail.seconds.toFixed(1)} s (attempt ${detail.attempt})`;
+    } else {
+      badge.textContent = state;
+    }
+  }
+
+  onMessage(msg) {
+    switch (msg.op) {
+      case "hello": return this.onHello(msg);
+      case "frame": return this.onFrame(msg);
+      case "stats": return this.onStats(msg);
+      case "subscribed": this.divisor = msg.divisor || 1; return undefined;
+      case "replay": return this.onReplay(msg);
+      case "algorithms": return this.onAlgorithms(msg);
+      case "error": setText("last-message", `server: ${msg.message}`); return undefined;
+      default: return undefined;  // unknown messages are ignored (protocol rule)
+    }
+  }
+
+  onHello(hello) {
+    this.resetSession();
+    this.hello = hello;
+    setText("server-name", hello.server || "");
+    setText("session", `session ${hello.session}`);
+    setText("last-message", "");
+    const src = hello.source || {};
+    setText("source-kind", src.kind || "–");
+    setText("source-name", src.name || "–");
+    setText("source-rate", src.rate_hz ? `${src.rate_hz} Hz` : "–");
+    const natnet = src.kind === "natnet";
+    $("natnet-label").hidden = !natnet;
+    $("natnet-version").hidden = !natnet;
+    setText("natnet-version", src.natnet_version || src.version || "–");
+    this.planes.setUp(hello.up);
+    this.showChainAlgorithms(hello.chains || []);
+    $("replay-panel").hidden = true;
+    $("algorithm-panel").hidden = true;
+    this.conn.send({ op: "subscribe", rate_hz: kDisplayRateHz, stats: true });
+    this.conn.send({ op: "algorithms" });
+    if (!natnet) this.conn.send({ op: "replay" });
+  }
+
+  onFrame(frame) {
+    const now = performance.now();
+    this.latest = frame;
+    this.framesReceived += 1;
+    this.arrivals.push(now);
+    if (this.prevSeq !== null) {
+      const step = frame.seq - this.prevSeq;
+      if (step > this.divisor) this.seqGaps += Math.round(step / this.divisor) - 1;
+    }
+    if (this.prevSourceFrame !== null) {
+      const step = frame.source_frame - this.prevSourceFrame;
+      // Backwards is a loop or a seek, not a gap.
+      if (step > this.divisor) this.frameGaps += 1;
+    }
+    this.prevSeq = frame.seq;
+    this.prevSourceFrame = frame.source_frame;
+    if (frame.t && frame.t.pub_ns) {
+      const pageNs = (performance.timeOrigin + now) * 1e6;
+      this.pageLatencyMs.push([now, (pageNs - frame.t.pub_ns) / 1e6]);
+    }
+    this.errors.add(frame, now);
+    if (this.replay && !this.seeking) {
+      $("seek").value = String(frame.source_frame - this.replay.first_frame);
+    }
+  }
+
+  onStats(s) {
+    const lat = s.lat_us || {};
+    for (const key of ["solve", "total"]) {
+      const q = lat[key] || {};
+      setText(`${key}-p50`, fmt1(q.p50));
+      setText(`${key}-p99`, fmt1(q.p99));
+      setText(`${key}-max`, fmt1(q.max));
+    }
+    const f = s.frames || {};
+    setText("dropped-server", String(f.dropped ?? "–"));
+    setText("dropped-client", String((s.client && s.client.dropped) ?? "–"));
+    setText("degraded", `${f.degraded ?? "–"} / ${f.over_budget ?? "–"}`);
+    setText("clients", String(s.clients ?? "–"));
+  }
+
+  onReplay(r) {
+    this.replay = r;
+    $("replay-panel").hidden = false;
+    setText("source-state", r.state);
+    setText("replay-state", r.state);
+    setText("replay-frames", String(r.frames));
+    $("play-pause").textContent = r.state === "running" ? "Pause" : "Play";
+    $("seek").max = String(Math.max(0, r.frames - 1));
+    if (!this.seeking && r.state !== "running") $("seek").value = String(r.frame);
+    $("loop").checked = !!r.loop;
+    const speed = $("speed");
+    if (![...speed.options].some((o) => Number(o.value) === r.speed)) {
+      speed.append(new Option(`${r.speed}×`, String(r.speed)));
+    }
+    speed.value = [...speed.options].find((o) => Number(o.value) === r.speed).value;
+  }
+
+  onAlgorithms(a) {
+    const fill = (select, names, current) => {
+      if (select.options.length !== names.length) select.replaceChildren(...names.map((n) => new Option(n, n)));
+      select.value = current;
+    };
+    const first = (a.chains || [])[0];
+    if (!first) return;
+    fill($("algorithm"), a.algorithms || [], first.algorithm);
+    fill($("variant"), a.variants || [], first.variant);
+    $("variant").disabled = first.model !== "thesis";
+    $("algorithm-panel").hidden = false;
+    this.showChainAlgorithms(a.chains);
+  }
+
+  showChainAlgorithms(chains) {
+    const text = chains.filter((c) => c.algorithm).map((c) => `${c.name} ${c.algorithm}/${c.variant}`).join(" · ");
+    if (text) setText("chain-algorithms", text);
+  }
+
+  // Replay sources answer {"op":"replay"}; other sources (NatNet) report their state in /health.
+  pollReplay() {
+    if (this.replay) {
+      this.conn.send({ op: "replay" });
+    } else if ($("conn-state").dataset.state === "connected") {
+      fetch("/health", { cache: "no-store" }).then((r) => r.json()).then((h) => {
+        const src = h.source || {};
+        setText("source-state", src.state || "–");
+        if (src.natnet_version) setText("natnet-version", src.natnet_version);
+      }).catch(() => {});  // the server went away: the WebSocket reconnects
+    }
+  }
+
+  bindControls() {
+    $("play-pause").addEventListener("click", () => {
+      const running = this.replay && this.replay.state === "running";
+      this.conn.send({ op: running ? "pause" : "resume" });
+    });
+    $("speed").addEventListener("change", (e) => this.conn.send({ op: "speed", speed: Number(e.target.value) }));
+    $("loop").addEventListener("change", (e) => this.conn.send({ op: "loop", loop: e.target.checked }));
+    const seek = $("seek");
+    seek.addEventListener("pointerdown", () => { this.seeking = true; });
+    seek.addEventListener("input", () => { this.seeking = true; setText("replay-frame", seek.value); });
+    seek.addEventListener("change", () => {
+      this.seeking = false;
+      this.conn.send({ op: "seek", frame: Number(seek.value) });
+    });
+    $("apply-algorithm").addEventListener("click", () => {
+      setText("last-message", "");
+      this.conn.send({ op: "set_algorithm", algorithm: $("algorithm").value, variant: $("variant").value });
+    });
+  }
+
+  render(t) {
+    requestAnimationFrame((next) => this.render(next));
+    this.planes.draw(this.latest ? this.latest.chains : null);
+    this.errors.draw(t);
+    if (t - this.lastText >= kTextRefreshMs) {
+      this.lastText = t;
+      this.refreshText(t);
+    }
+  }
+
+  refreshText(now) {
+    while (this.arrivals.length && this.arrivals[0] < now - 1000) this.arrivals.shift();
+    while (this.pageLatencyMs.length && this.pageLatencyMs[0][0] < now - 2000) this.pageLatencyMs.shift();
+    setText("recv-rate", this.latest ? `${this.arrivals.length} frames/s` : "–");
+    setText("frames-received", String(this.framesReceived));
+    setText("frame-gaps", String(this.frameGaps));
+    setText("seq-gaps", String(this.seqGaps));
+    if (this.latest) {
+      setText("source-frame", String(this.latest.source_frame));
+      this.showChainAlgorithms((this.latest.chains || []).map((c) => ({ ...c })));
+      if (this.replay) setText("replay-frame", String(this.latest.source_frame - this.replay.first_frame));
+    }
+    const lat = this.pageLatencyMs.map((p) => p[1]).sort((a, b) => a - b);
+    setText("page-p50", lat.length ? quantile(lat, 0.5).toFixed(2) : "–");
+    setText("page-p99", lat.length ? quantile(lat, 0.99).toFixed(2) : "–");
+    setText("page-max", lat.length ? lat[lat.length - 1].toFixed(2) : "–");
+  }
+}
+
+window.addEventListener("DOMContentLoaded", () => new Dashboard());

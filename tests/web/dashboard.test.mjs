@@ -1,0 +1,212 @@
+// The legikd dashboard in a real browser: headless Debian chromium driven by playwright-core,
+// against legikd on loopback replaying the synthetic trial.
+// Usage: node dashboard.test.mjs LEGIKD SCRATCH_DIR   (run.sh checks the prerequisites)
+// Fails on any console error or page error (except the refused WebSocket connections while
+// legikd restarts, which that step causes on purpose).
+
+import { spawn } from "node:child_process";
+import { mkdtempSync, rmSync } from "node:fs";
+import { join } from "node:path";
+import { setTimeout as sleep } from "node:timers/promises";
+
+import { chromium } from "playwright-core";
+
+const kDeadlineMs = 55000;
+const [legikdPath, scratch] = process.argv.slice(2);
+const chromiumPath = process.env.LEGIK_CHROMIUM || "/usr/bin/chromium";
+
+let step = "start";
+const children = new Set();  // legikd processes, killed whatever happens
+process.on("exit", () => children.forEach((p) => p.kill("SIGKILL")));
+const steps = [];
+const problems = [];  // console and page errors; any fails the test at the next check
+function check(ok, what) {
+  if (problems.length) throw new Error(`${problems.length} browser errors:\n  ${problems.join("\n  ")}`);
+  if (!ok) throw new Error(`${step}: ${what}`);
+}
+
+// Starts legikd; resolves with {proc, port} once it printed its address.
+function startLegikd(listen) {
+  return new Promise((resolve, reject) => {
+    const proc = spawn(legikdPath, ["--synthetic", "--listen", listen, "--log-level", "warn"],
+      { stdio: ["ignore", "pipe", "pipe"] });
+    children.add(proc);
+    proc.on("exit", () => children.delete(proc));
+    let out = "";
+    let err = "";
+    proc.stdout.on("data", (d) => {
+      out += d;
+      const m = out.match(/listening on 127\.0\.0\.1:(\d+)/);
+      if (m) resolve({ proc, port: Number(m[1]) });
+    });
+    proc.stderr.on("data", (d) => { err += d; });
+    proc.on("exit", (code) => reject(new Error(`legikd exited (${code}) before listening: ${err}`)));
+  });
+}
+
+function stopLegikd(proc) {
+  return new Promise((resolve) => {
+    if (proc.exitCode !== null) return resolve();
+    proc.on("exit", resolve);
+    proc.kill("SIGTERM");
+  });
+}
+
+const text = (page, sel) => page.locator(sel).innerText();
+const number = async (page, sel) => Number(await text(page, sel));
+
+async function waitText(page, sel, predicate, what, timeout = 10000) {
+  const start = Date.now();
+  let last = "";
+  while (Date.now() - start < timeout) {
+    last = await text(page, sel);
+    if (predicate(last)) return last;
+    await sleep(50);
+  }
+  throw new Error(`${step}: ${what} (${sel} is '${last}')`);
+}
+
+async function waitReplay(frames, predicate, what, timeout = 5000) {
+  const start = Date.now();
+  while (!(frames.replay && predicate(frames.replay))) {
+    if (Date.now() - start > timeout) throw new Error(`${step}: ${what} (last replay: ${JSON.stringify(frames.replay)})`);
+    await sleep(50);
+  }
+}
+
+const sourceRate = (a, b) => (b.source_frame - a.source_frame) / ((b.t.pub_ns - a.t.pub_ns) / 1e9);
+
+async function run(context, page, firstServer, frames) {
+  let server = firstServer;
+  const url = `http://127.0.0.1:${server.port}/`;
+
+  step = "connects";
+  const response = await page.goto(url);
+  check(response.status() === 200, `GET / answered ${response.status()}`);
+  check(/default-src 'none'/.test(response.headers()["content-security-policy"] || ""), "GET / has the CSP");
+  await waitText(page, "#conn-state", (t) => t === "connected", "the page connects");
+  await waitText(page, "#frames-received", (t) => Number(t) > 20, "frames arrive");
+  check((await text(page, "#source-kind")) === "synthetic", "source kind shown");
+  steps.push(step);
+
+  step = "plots change";
+  const planes = page.locator("#planes");
+  const a = await planes.screenshot();
+  await sleep(400);
+  const b = await planes.screenshot();
+  check(!a.equals(b), "the plane plots are identical in two screenshots 0.4 s apart");
+  const errA = await page.locator("#error-plot").screenshot();
+  await sleep(300);
+  check(!errA.equals(await page.locator("#error-plot").screenshot()), "the error plot does not move");
+  steps.push(step);
+
+  step = "error values";
+  const rows = await page.locator("#errors tbody tr").allInnerTexts();
+  const knee = rows.find((r) => r.startsWith("LKNE"));
+  check(knee !== undefined, `no LKNE error row (rows: ${JSON.stringify(rows)})`);
+  const mm = knee.match(/(\d+\.\d) mm/);
+  check(mm && Number(mm[1]) > 0 && Number(mm[1]) < 500, `LKNE error '${knee}' is not a plausible value`);
+  check(/\d+\.\d/.test(await text(page, "#total-p99")), "latency p99 shown (from stats)");
+  check(/^\d+$/.test(await text(page, "#dropped-server")), "dropped-frame counter shown");
+  if (process.env.LEGIK_DASHBOARD_SCREENSHOT) {
+    await page.screenshot({ path: process.env.LEGIK_DASHBOARD_SCREENSHOT, fullPage: true });
+  }
+  steps.push(step);
+
+  step = "replay controls";
+  check(await page.locator("#replay-panel").isVisible(), "replay panel visible for a replay source");
+  await page.click("#play-pause");
+  await waitText(page, "#replay-state", (t) => t === "paused", "pause is reported");
+  await sleep(300);  // a frame already solved before the pause may still arrive
+  const pausedAt = frames.count;
+  await sleep(800);
+  check(frames.count === pausedAt, `${frames.count - pausedAt} frames arrived while paused`);
+  await page.click("#play-pause");
+  await waitText(page, "#replay-state", (t) => t === "running", "play is reported");
+  await sleep(500);
+  check(frames.count > pausedAt + 10, "frames resume after play");
+  await page.locator("#seek").fill("0");
+  await sleep(300);
+  const afterSeek = frames.last.source_frame;
+  check(afterSeek < 1 + 120, `seek to frame 0: the stream is at source frame ${afterSeek}`);
+  await page.selectOption("#speed", "2");
+  await waitReplay(frames, (r) => r.speed === 2, "the server reports speed 2");
+  const f0 = frames.last;
+  await sleep(1000);
+  // Source frames per second of the server's own clock (publish times): the page's and this
+  // process's scheduling delays do not enter.
+  const rate = sourceRate(f0, frames.last);
+  check(rate > 180 && rate < 300, `at 2× the 120 Hz source plays ${rate.toFixed(0)} frames/s`);
+  await page.selectOption("#speed", "1");
+  steps.push(step);
+
+  step = "algorithm switch";
+  check(await page.locator("#algorithm-panel").isVisible(), "algorithm panel visible");
+  check(frames.last.chains[0].algorithm === "fabrik", `starts with ${frames.last.chains[0].algorithm}`);
+  await page.selectOption("#algorithm", "ccd");
+  await page.click("#apply-algorithm");
+  const switchStart = Date.now();
+  while (frames.last.chains.some((c) => c.algorithm !== "ccd") && Date.now() - switchStart < 10000) await sleep(50);
+  check(frames.last.chains.every((c) => c.algorithm === "ccd"), "frames name the new algorithm");
+  await waitText(page, "#chain-algorithms", (t) => t.includes("left ccd/unconstrained"), "the page shows it");
+  check((await text(page, "#last-message")) === "", "no error reply");
+  steps.push(step);
+
+  step = "reconnects";
+  const session = await text(page, "#session");
+  frames.restarting = true;
+  await stopLegikd(server.proc);
+  await waitText(page, "#conn-state", (t) => t.startsWith("reconnecting"), "the page notices the restart");
+  server = await startLegikd(`127.0.0.1:${server.port}`);
+  await waitText(page, "#conn-state", (t) => t === "connected", "the page reconnects", 15000);
+  frames.restarting = false;
+  check((await text(page, "#session")) !== session, "a new session after the restart");
+  await waitText(page, "#frames-received", (t) => Number(t) > 5, "frames after the restart");
+  steps.push(step);
+  return server;
+}
+
+async function main() {
+  const started = Date.now();
+  const profile = mkdtempSync(join(scratch, "profile-"));
+  let server = await startLegikd("127.0.0.1:0");
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: chromiumPath,
+    headless: true,
+    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+      "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+    viewport: { width: 1280, height: 1000 },
+  });
+  const frames = { count: 0, last: null, replay: null, restarting: false };
+  try {
+    const page = context.pages()[0] || await context.newPage();
+    page.on("console", (m) => {
+      if (m.type() !== "error") return;
+      if (frames.restarting && /WebSocket connection to .* failed/.test(m.text())) return;
+      problems.push(`console error: ${m.text()}`);
+    });
+    page.on("pageerror", (e) => problems.push(`page error: ${e.message}`));
+    // What the page really receives (not what it shows): the frames' own fields.
+    page.on("websocket", (ws) => ws.on("framereceived", ({ payload }) => {
+      const msg = JSON.parse(payload);
+      if (msg.op === "replay") frames.replay = msg;
+      if (msg.op !== "frame") return;
+      frames.count += 1;
+      frames.last = msg;
+    }));
+    server = await run(context, page, server, frames);
+  } finally {
+    await context.close();
+    await stopLegikd(server.proc);
+    rmSync(profile, { recursive: true, force: true });
+  }
+  check(true, "");
+  console.log(`dashboard test passed in ${((Date.now() - started) / 1000).toFixed(1)} s: ${steps.join(", ")}`);
+}
+
+const deadline = setTimeout(() => {
+  console.error(`FAIL: over ${kDeadlineMs / 1000} s (at step '${step}')`);
+  process.exit(1);
+}, kDeadlineMs);
+main().then(() => { clearTimeout(deadline); process.exit(0); },
+  (e) => { console.error(`FAIL: ${e.message}`); process.exit(1); });
