@@ -67,4 +67,12 @@ inline void store_float(std::byte* p, float v) noexcept {
   p[3] = static_cast<std::byte>(bits >> 24);
 }
 
+//! One point sample as four Intel floats (16 bytes): x, y, z, residual.
+inline void store_sample(std::byte* p, const C3dSample& s) noexcept {
+  store_float(p, s.x);
+  store_float(p + 4, s.y);
+  store_float(p + 8, s.z);
+  store_float(p + 12, s.residual);
+}
+
 }  // namespace legik::c3d

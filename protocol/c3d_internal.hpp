@@ -34,6 +34,13 @@ void read_parameters(std::span<const std::byte> bytes, const ParameterSection& s
 void set_continued_strings(C3dFile& file, std::string_view base,
                            std::span<const std::string> values);
 
+//! The header block and the parameter section of `file` (layout parameters made consistent with
+//! its counts, as encode_c3d writes them): the bytes before the data, which starts right after.
+//! Only the groups, events and counts are used (not points/analog). The parameter section is
+//! padded to at least `min_parameter_blocks` blocks (room to rewrite it in place later).
+[[nodiscard]] std::vector<std::byte> encode_head(const C3dFile& file,
+                                                 std::size_t min_parameter_blocks = 0);
+
 //! Reads the events of the header event block and the EVENT group into file.events.
 void read_events(std::span<const std::byte> header, C3dFile& file);
 

@@ -65,7 +65,7 @@ void put_item(std::vector<std::byte>& out, const std::string& source, int id, bo
   c3d::store_u16(out.data() + next_at, static_cast<std::uint16_t>(next));
 }
 
-std::vector<std::byte> encode_parameters(const C3dFile& f) {
+std::vector<std::byte> encode_parameters(const C3dFile& f, std::size_t min_blocks) {
   std::vector<std::byte> out = {std::byte{1}, std::byte{c3d::kMagic}, std::byte{0},
                                 std::byte{c3d::kProcessorIntel}};
   for (const auto& g : f.groups) {
@@ -79,7 +79,7 @@ std::vector<std::byte> encode_parameters(const C3dFile& f) {
   // The terminating item: name length 0. Pad to whole blocks.
   out.push_back(std::byte{0});
   out.push_back(std::byte{0});
-  const std::size_t blocks = (out.size() + kBlockSize - 1) / kBlockSize;
+  const std::size_t blocks = std::max((out.size() + kBlockSize - 1) / kBlockSize, min_blocks);
   if (blocks > 255) throw FileError(f.source, "parameter section exceeds 255 blocks");
   out.resize(blocks * kBlockSize, std::byte{0});
   out[2] = static_cast<std::byte>(blocks);
@@ -171,28 +171,33 @@ void check_encodable(const C3dFile& f) {
 
 }  // namespace
 
+namespace c3d {
+
+std::vector<std::byte> encode_head(const C3dFile& file, std::size_t min_parameter_blocks) {
+  // The parameter size does not depend on the DATA_START value, so two passes settle it.
+  const std::size_t guess =
+      2 + encode_parameters(consistent_copy(file, 0), min_parameter_blocks).size() / kBlockSize;
+  const std::vector<std::byte> params =
+      encode_parameters(consistent_copy(file, guess), min_parameter_blocks);
+  const std::size_t data_block = 2 + params.size() / kBlockSize;
+  std::vector<std::byte> out(kBlockSize + params.size(), std::byte{0});
+  put_header(out.data(), file, data_block);
+  std::memcpy(out.data() + kBlockSize, params.data(), params.size());
+  return out;
+}
+
+}  // namespace c3d
+
 std::vector<std::byte> encode_c3d(const C3dFile& file) {
   check_encodable(file);
-  // The parameter size does not depend on the DATA_START value, so two passes settle it.
-  std::size_t data_block = 2 + encode_parameters(consistent_copy(file, 0)).size() / kBlockSize;
-  const std::vector<std::byte> params = encode_parameters(consistent_copy(file, data_block));
   const C3dFile& f = file;
-  data_block = 2 + params.size() / kBlockSize;
-
+  std::vector<std::byte> out = c3d::encode_head(file);
+  const std::size_t head = out.size();
   const std::size_t frame_bytes = (f.point_count * 4 + f.analog_words_per_frame) * 4;
-  std::vector<std::byte> out(kBlockSize + params.size() + f.frame_count * frame_bytes, std::byte{0});
-  put_header(out.data(), f, data_block);
-  std::memcpy(out.data() + kBlockSize, params.data(), params.size());
-  std::byte* p = out.data() + (data_block - 1) * kBlockSize;
+  out.resize(head + f.frame_count * frame_bytes, std::byte{0});
+  std::byte* p = out.data() + head;
   for (std::size_t k = 0; k < f.frame_count; ++k) {
-    for (std::size_t i = 0; i < f.point_count; ++i) {
-      const C3dSample& s = f.sample(k, i);
-      c3d::store_float(p, s.x);
-      c3d::store_float(p + 4, s.y);
-      c3d::store_float(p + 8, s.z);
-      c3d::store_float(p + 12, s.residual);
-      p += 16;
-    }
+    for (std::size_t i = 0; i < f.point_count; ++i, p += 16) c3d::store_sample(p, f.sample(k, i));
     for (std::size_t i = 0; i < f.analog_words_per_frame; ++i, p += 4) {
       c3d::store_float(p, f.analog[k * f.analog_words_per_frame + i]);
     }
