@@ -28,3 +28,13 @@ if(orocos_kdl_FOUND)
 else()
   message(STATUS "orocos_kdl not found: bench_kdl (the KDL peer benchmark) is not built")
 endif()
+
+# legikd's added latency with 1..64 WebSocket clients (a bench tool that starts legikd itself;
+# Boost.Beast is confined to latency_client.cpp).
+add_executable(bench_latency bench_latency.cpp latency_client.cpp legikd_process.cpp)
+target_include_directories(bench_latency PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_latency PRIVATE Boost::headers CLI11::CLI11 fmt::fmt Threads::Threads)
+target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>"
+                                                 BOOST_ASIO_NO_DEPRECATED)
+add_dependencies(bench_latency legikd)
+legik_target(bench_latency)

@@ -1,0 +1,146 @@
+// Added latency of legikd on loopback: for each source rate, starts legikd serving the synthetic
+// walk at that rate, then for each client count connects that many WebSocket clients, warms up
+// and measures. Prints one Markdown row per (rate, clients) cell:
+//   server  pub_ns - rx_ns   (solve + publish stage, from the frame's own timestamps)
+//   client  receive - pub_ns (serialization, queue, socket write, loopback, client wake-up)
+//   total   receive - rx_ns
+// p50/p99/max over every frame of every client, frames lost to seq gaps (per client; the worst
+// client shown), source frames the server skipped, legikd's CPU share and its memory from /proc.
+// Bounded: about (warmup + seconds + 1) per cell; stops by itself.
+//
+// Run: build/release/tests/bench/bench_latency [--rates 120,360,1000] [--clients 1,16,64]
+//                                              [--seconds 5] [--warmup 1] [--legikd PATH]
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "tests/bench/latency_client.hpp"
+#include "tests/bench/legikd_process.hpp"
+
+namespace {
+
+using legik::bench::ClientRecord;
+
+struct Options {
+  std::string legikd = LEGIK_LEGIKD_PATH;
+  std::vector<double> rates{120.0, 360.0, 1000.0};
+  std::vector<std::size_t> clients{1, 16, 64};
+  double seconds = 5.0;
+  double warmup = 1.0;
+};
+
+struct Quantiles {
+  double p50 = 0.0, p99 = 0.0, max = 0.0;  // microseconds
+};
+
+Quantiles quantiles(std::vector<std::int64_t>& ns) {
+  if (ns.empty()) return {};
+  std::sort(ns.begin(), ns.end());
+  const auto at = [&ns](double q) {
+    const auto i = static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1) + 0.5);
+    return static_cast<double>(ns[std::min(i, ns.size() - 1)]) / 1000.0;
+  };
+  return {at(0.50), at(0.99), static_cast<double>(ns.back()) / 1000.0};
+}
+
+std::vector<std::int64_t> merged(const std::vector<ClientRecord>& records,
+                                 std::vector<std::int64_t> ClientRecord::*field) {
+  std::vector<std::int64_t> out;
+  for (const auto& r : records) out.insert(out.end(), (r.*field).begin(), (r.*field).end());
+  return out;
+}
+
+std::string cell(const Quantiles& q) { return fmt::format("{:.0f} / {:.0f} / {:.0f}", q.p50, q.p99, q.max); }
+
+void print_header() {
+  std::printf("| rate Hz | clients | frames/client | server rx→pub µs p50/p99/max | client pub→recv µs "
+              "p50/p99/max | total rx→recv µs p50/p99/max | lost (sum / worst client) | "
+              "server skipped | CPU legikd / clients | legikd RSS / HWM MB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  std::fflush(stdout);
+}
+
+void print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
+               const legik::bench::ProcessSample& before, const legik::bench::ProcessSample& after,
+               double client_cpu) {
+  std::uint64_t frames = 0, lost = 0, worst = 0, skipped = 0;
+  std::size_t failed = 0;
+  for (const auto& r : records) {
+    frames += r.frames;
+    lost += r.seq_gaps;
+    worst = std::max(worst, r.seq_gaps);
+    skipped = std::max(skipped, r.source_gaps);
+    if (!r.error.empty()) {
+      ++failed;
+      std::fprintf(stderr, "bench_latency: client: %s\n", r.error.c_str());
+    }
+  }
+  auto server = merged(records, &ClientRecord::server_ns);
+  auto client = merged(records, &ClientRecord::client_ns);
+  auto total = merged(records, &ClientRecord::total_ns);
+  const double cpu = legik::bench::cpu_share(before, after);
+  std::printf("| %.0f | %zu%s | %.0f | %s | %s | %s | %llu / %llu | %llu | %.0f %% / %.0f %% | %.1f / %.1f |\n", rate, n,
+              failed ? fmt::format(" ({} failed)", failed).c_str() : "",
+              static_cast<double>(frames) / static_cast<double>(std::max<std::size_t>(1, n)),
+              cell(quantiles(server)).c_str(), cell(quantiles(client)).c_str(),
+              cell(quantiles(total)).c_str(), static_cast<unsigned long long>(lost),
+              static_cast<unsigned long long>(worst), static_cast<unsigned long long>(skipped),
+              100.0 * cpu, 100.0 * client_cpu, after.rss_kb / 1024.0, after.hwm_kb / 1024.0);
+  std::fflush(stdout);
+}
+
+void run_rate(const Options& o, double rate) {
+  legik::bench::LegikdProcess server(o.legikd, rate);
+  for (const std::size_t n : o.clients) {
+    legik::bench::ClientRun run;
+    run.host = server.host();
+    run.port = server.port();
+    run.clients = n;
+    run.warmup = std::chrono::milliseconds(static_cast<long>(o.warmup * 1000.0));
+    run.measure = std::chrono::milliseconds(static_cast<long>(o.seconds * 1000.0));
+    legik::bench::ProcessSample before, self_before;
+    std::vector<ClientRecord> records = legik::bench::run_clients(run, [&] {
+      before = server.sample();
+      self_before = legik::bench::self_sample();
+    });
+    const auto after = server.sample();
+    const auto self_after = legik::bench::self_sample();
+    print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"bench_latency: legikd's added latency with 1..64 WebSocket clients on loopback"};
+  Options o;
+  cli.add_option("--legikd", o.legikd, "the legikd executable")->capture_default_str();
+  cli.add_option("--rates", o.rates, "source rates in Hz")->delimiter(',')->capture_default_str();
+  cli.add_option("--clients", o.clients, "client counts")->delimiter(',')->capture_default_str();
+  cli.add_option("--seconds", o.seconds, "measured seconds per cell")->check(CLI::Range(0.5, 60.0))->capture_default_str();
+  cli.add_option("--warmup", o.warmup, "unmeasured seconds per cell after connecting")->check(CLI::Range(0.0, 10.0))->capture_default_str();
+  try {
+    cli.parse(argc, argv);
+    for (const double r : o.rates) {
+      if (!(r >= 1.0 && r <= 10000.0)) throw CLI::ValidationError("--rates", fmt::format("{} is not in [1, 10000]", r));
+    }
+    for (const std::size_t n : o.clients) {
+      if (n < 1 || n > 1024) throw CLI::ValidationError("--clients", fmt::format("{} is not in [1, 1024]", n));
+    }
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  }
+  try {
+    print_header();
+    for (const double r : o.rates) run_rate(o, r);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_latency: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

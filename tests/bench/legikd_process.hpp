@@ -1,0 +1,51 @@
+#pragma once
+
+// bench_latency's server: legikd started as a child process on 127.0.0.1 (any free port),
+// serving the synthetic walk at a given rate, and what /proc says about it.
+
+#include <cstdint>
+#include <string>
+#include <sys/types.h>
+
+namespace legik::bench {
+
+//! CPU time and memory of a process at one instant.
+struct ProcessSample {
+  double wall_s = 0.0;    //!< steady clock
+  double cpu_s = 0.0;     //!< user + system time
+  double rss_kb = 0.0;    //!< VmRSS
+  double hwm_kb = 0.0;    //!< VmHWM (peak resident)
+};
+
+//! CPU time used between two samples as a share of one core.
+[[nodiscard]] double cpu_share(const ProcessSample& before, const ProcessSample& after) noexcept;
+
+//! This process's CPU time (getrusage) and wall clock; memory fields are 0.
+[[nodiscard]] ProcessSample self_sample() noexcept;
+
+class LegikdProcess {
+ public:
+  //! Starts `exe` with a config that serves the synthetic walk at `rate_hz` (looped, 10 s) and
+  //! waits (at most 60 s) for its "listening on" line. Throws std::runtime_error on failure.
+  LegikdProcess(const std::string& exe, double rate_hz);
+  //! SIGTERM, then SIGKILL after 3 s.
+  ~LegikdProcess();
+  LegikdProcess(const LegikdProcess&) = delete;
+  LegikdProcess& operator=(const LegikdProcess&) = delete;
+
+  [[nodiscard]] const std::string& host() const noexcept { return host_; }
+  [[nodiscard]] unsigned short port() const noexcept { return port_; }
+  //! Reads /proc/PID/stat and /proc/PID/status.
+  [[nodiscard]] ProcessSample sample() const;
+
+ private:
+  void shutdown() noexcept;
+
+  pid_t pid_ = -1;
+  int stdout_fd_ = -1;
+  std::string config_path_;
+  std::string host_;
+  unsigned short port_ = 0;
+};
+
+}  // namespace legik::bench
