@@ -195,6 +195,16 @@ void validate_chain(const ChainSpec& chain, const std::string& path) {
       }
     }
   }
+  for (std::size_t i = 0; i < chain.constraints.size(); ++i) {
+    for (std::size_t k = 0; k < i; ++k) {
+      if (chain.constraints[i].joint == chain.constraints[k].joint) {
+        const JointRef& j = chain.constraints[i].joint;
+        throw ConfigError(path + "/constraints" + pointer_token(j.text()),
+                          "joint " + j.text() + " is constrained twice" +
+                              (j.index ? " (two keys name point index " + j.text() + ")" : ""));
+      }
+    }
+  }
   for (const auto& c : chain.constraints) {
     for (double a : {c.up_deg, c.down_deg, c.left_deg, c.right_deg}) {
       if (!std::isfinite(a) || a < 0.0 || a > 180.0) {

@@ -10,19 +10,20 @@
 
 namespace legik {
 
-ChainConfig parse_chain_config(std::string_view text) {
-  nlohmann::json j;
+nlohmann::json parse_config_json(std::string_view text) {
   try {
-    j = nlohmann::json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/true,
-                              /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
+    return nlohmann::json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/true,
+                                 /*ignore_comments=*/true);
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error (syntax) or out_of_range (a number that overflows a double, e.g. 1e400).
     // Drop nlohmann's "[json.exception.parse_error.101] " prefix; keep its line/column detail.
     std::string what = e.what();
     if (const auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
     throw ConfigError("", "invalid JSON: " + what);
   }
-  return chain_config_from_json(j);
 }
+
+ChainConfig parse_chain_config(std::string_view text) { return chain_config_from_json(parse_config_json(text)); }
 
 ChainConfig load_chain_config(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

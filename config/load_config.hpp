@@ -3,9 +3,16 @@
 #include <filesystem>
 #include <string_view>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "config/chain_config.hpp"
 
 namespace legik {
+
+//! Parses the JSON text of a config file (// and /* */ comments allowed). Any JSON error (syntax,
+//! a number too large for a double) throws ConfigError with path "" naming it, with line and
+//! column for a syntax error.
+[[nodiscard]] nlohmann::json parse_config_json(std::string_view text);
 
 //! Parses chain-config JSON text (// and /* */ comments allowed). A syntax error throws
 //! ConfigError with path "" and the line and column; content errors carry the JSON pointer path.

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/config_error.hpp"
+#include "config/load_config.hpp"
 
 namespace legik::server {
 namespace {
@@ -143,12 +144,7 @@ void split_host_port(const std::string& text, const std::string& path, std::stri
 }
 
 ServerConfig parse_server_config(std::string_view text) {
-  json j;
-  try {
-    j = json::parse(text.begin(), text.end(), nullptr, true, true);
-  } catch (const json::parse_error& e) {
-    throw ConfigError("", std::string("invalid JSON: ") + e.what());
-  }
+  const json j = parse_config_json(text);
   if (!j.is_object()) throw ConfigError("", "expected a JSON object");
   std::vector<std::string> all = kChainKeys;
   all.insert(all.end(), kServerKeys.begin(), kServerKeys.end());

@@ -98,6 +98,7 @@ legik_add_test(test_result_json SOURCES server/test_result_json.cpp support/allo
 legik_add_test(test_subscription SOURCES server/test_subscription.cpp LIBS legik::server)
 legik_add_test(test_server_metrics SOURCES server/test_metrics.cpp LIBS legik::server)
 legik_add_test(test_server_config SOURCES server/test_server_config.cpp LIBS legik::server)
+target_compile_definitions(test_server_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 legik_add_test(test_pipeline SOURCES server/test_pipeline.cpp LIBS legik::server)
 legik_add_test(test_replay_source SOURCES server/test_replay_source.cpp LIBS legik::server)
 # End-to-end: legikd on the synthetic source, checked by Debian's python3-websockets.

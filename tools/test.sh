@@ -7,6 +7,6 @@ export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 tools/setup.sh --test
 cmake --preset dev >/dev/null
 cmake --build --preset dev
-# A bounded libFuzzer smoke run of every parser (LEGIK_FUZZ_SECONDS per target, default 20).
+# A bounded libFuzzer run of every target, one after the other (LEGIK_FUZZ_SECONDS each, default 60).
 tools/fuzz.sh
 ctest --preset dev -j "$(nproc)" "$@"

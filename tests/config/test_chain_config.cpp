@@ -118,6 +118,22 @@ TEST(ChainConfig, SyntaxErrorNamesLineAndColumn) {
   EXPECT_EQ(msg.rfind("invalid JSON: parse error at line 2, column ", 0), 0u) << msg;
 }
 
+// Found by fuzz_config: nlohmann throws out_of_range (not parse_error) for a number that
+// overflows a double, which escaped as a non-ConfigError without the "invalid JSON" context.
+TEST(ChainConfig, NumberTooLargeForADoubleIsAConfigError) {
+  EXPECT_EQ(error_of(R"({"solver": {"tolerance": 1e400}})"),
+            "invalid JSON: number overflow parsing '1e400'");
+}
+
+// Found by fuzz_config: "1" and "01" both name point index 1; the second constraint silently
+// replaced the first and --print-config showed only one.
+TEST(ChainConfig, AJointConstrainedTwiceIsAnError) {
+  EXPECT_EQ(error_of(R"({"chains": {"left": {"joints": ["A", "B"], "constraints": {
+                "1": {"up": 1, "down": 1, "left": 1, "right": 1},
+                "01": {"up": 2, "down": 2, "left": 2, "right": 2}}}}})"),
+            "/chains/left/constraints/1: joint 1 is constrained twice (two keys name point index 1)");
+}
+
 TEST(ChainConfig, MissingFileNamesTheFile) {
   try {
     (void)load_chain_config("/nonexistent/legik.json");

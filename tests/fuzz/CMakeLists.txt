@@ -24,3 +24,21 @@ legik_add_fuzzer(fuzz_natnet_parser SOURCES fuzz_natnet_parser.cpp
 file(GLOB legik_fuzz_c3d_sources ${PROJECT_SOURCE_DIR}/protocol/c3d_*.cpp)
 legik_add_fuzzer(fuzz_c3d_reader SOURCES fuzz_c3d_reader.cpp ${legik_fuzz_c3d_sources}
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
+
+# The config loaders: legik solve's chain config and legikd's server config.
+file(GLOB legik_fuzz_config_sources ${PROJECT_SOURCE_DIR}/config/*.cpp)
+legik_add_fuzzer(fuzz_config SOURCES fuzz_config.cpp ${legik_fuzz_config_sources}
+                 ${PROJECT_SOURCE_DIR}/server/server_config.cpp)
+target_link_libraries(fuzz_config PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+
+# WebSocket client messages: parsing, subscriptions, the replay source's controls, frame filtering.
+legik_add_fuzzer(fuzz_client_messages SOURCES fuzz_client_messages.cpp
+                 ${PROJECT_SOURCE_DIR}/server/client_messages.cpp
+                 ${PROJECT_SOURCE_DIR}/server/subscription.cpp
+                 ${PROJECT_SOURCE_DIR}/server/result_json.cpp
+                 ${PROJECT_SOURCE_DIR}/server/replay_source.cpp
+                 ${PROJECT_SOURCE_DIR}/server/metrics.cpp
+                 ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
+target_link_libraries(fuzz_client_messages PRIVATE nlohmann_json::nlohmann_json fmt::fmt
+                      Boost::headers Eigen3::Eigen Threads::Threads)
+target_compile_definitions(fuzz_client_messages PRIVATE BOOST_ASIO_NO_DEPRECATED)

@@ -44,6 +44,11 @@ TEST(ServerConfig, ChainKeysAndServerKeysShareOneFile) {
   EXPECT_EQ(c.logging.level, "debug");
 }
 
+TEST(ServerConfig, DocumentedExampleLoadsAsTheDefaults) {
+  const ServerConfig c = load_server_config(LEGIK_SOURCE_DIR "/config/examples/legikd.json");
+  EXPECT_EQ(to_json(c).dump(), to_json(parse_server_config(R"({"model": "thesis"})")).dump());
+}
+
 TEST(ServerConfig, PrintedConfigParsesBackToTheSame) {
   const ServerConfig c = parse_server_config(R"({"source": {"synthetic": {"rate_hz": 360}}, "budget_us": 250})");
   const std::string printed = to_json(c).dump();
@@ -73,6 +78,8 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
             "noise_mm, seed)");
   EXPECT_NE(error_of(R"({"model": "puppet"})").find("/model"), std::string::npos);
   EXPECT_NE(error_of("{").find("invalid JSON"), std::string::npos);
+  // Found by fuzz_config: an overflowing number used to escape as nlohmann's out_of_range.
+  EXPECT_EQ(error_of(R"({"source": {"speed": 1e4001}})"), "invalid JSON: number overflow parsing '1e4001'");
 }
 
 }  // namespace
