@@ -29,6 +29,14 @@ double sort_key(const BenchResult& r) {
   return std::isnan(v) ? INFINITY : v;
 }
 
+//! Micrometres, 0.1 µm resolution; below that one significant digit: solvers that keep lengths
+//! exact show rounding noise (about 1e-9 µm), i.e. the column is measured, not zero by construction.
+std::string um(double metres) {
+  if (!std::isfinite(metres)) return "inf";
+  const double v = 1e6 * metres;
+  return v >= 0.1 ? fmt::format("{:.1f}", v) : fmt::format("{:.1g}", v);
+}
+
 std::string label_of(const PointMetrics& p) { return p.marker.empty() ? p.name : p.marker; }
 
 }  // namespace
@@ -43,7 +51,7 @@ std::string bench_markdown(const std::vector<BenchResult>& results) {
   fmt::memory_buffer out;
   auto o = std::back_inserter(out);
   fmt::format_to(o, "| file | model | variant | algorithm | knee mean / p95 / max (cm) | heel mean / p95 / max (cm) "
-                    "| max segment dev (mm) | solve p50 / p99 (µs/frame) | iterations p50 / p99 | frames solved / total |\n"
+                    "| max segment dev (µm) | solve p50 / p99 (µs/frame) | iterations p50 / p99 | frames solved / total |\n"
                     "|---|---|---|---|---:|---:|---:|---:|---:|---:|\n");
   for (std::size_t i : order) {
     const BenchResult& r = results[i];
@@ -53,9 +61,9 @@ std::string bench_markdown(const std::vector<BenchResult>& results) {
       continue;
     }
     const TrialMetrics& m = r.metrics;
-    fmt::format_to(o, "| {} | {} | {} | {} | {} | {} | {:.2f} | {:.2f} / {:.2f} | {:g} / {:g} | {} / {} |\n", file,
+    fmt::format_to(o, "| {} | {} | {} | {} | {} | {} | {} | {:.2f} / {:.2f} | {:g} / {:g} | {} / {} |\n", file,
                    r.model, r.variant, r.algorithm, triple(m, knee_point(m)), triple(m, "heel"),
-                   1e3 * m.max_segment_deviation(), m.frame_solve_us.median, m.frame_solve_us.p99,
+                   um(m.max_segment_deviation()), m.frame_solve_us.median, m.frame_solve_us.p99,
                    m.iterations.median, m.iterations.p99, r.frames_solved, r.frames_total);
   }
   return fmt::to_string(out);

@@ -23,7 +23,7 @@ struct BenchResult {
 };
 
 //! The leaderboard: one Markdown table, rows ranked by knee mean error within each file (ties
-//! and failures keep the run order); knee/heel mean, p95, max (cm), max segment deviation (mm),
+//! and failures keep the run order); knee/heel mean, p95, max (cm), max segment deviation (µm),
 //! per-frame solve time p50/p99 (µs, both legs), iterations p50/p99, frames solved/total.
 [[nodiscard]] std::string bench_markdown(const std::vector<BenchResult>& results);
 

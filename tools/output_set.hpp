@@ -10,8 +10,8 @@
 namespace legik::cli {
 
 //! The files of one run, published together: every file is first written in full to a temporary
-//! name next to its target ("<name>.legik-tmp-<pid>"), and only when all of them are written are
-//! they renamed into place. A failure leaves no file under a final name that was not complete,
+//! name next to its target ("<name>.legik-tmp-<pid>") and fsynced, and only when all of them are
+//! written are they renamed into place (then each directory is fsynced). A failure leaves no file under a final name that was not complete,
 //! and removes the temporaries. Throws UsageError ("cannot write <file>: <reason>").
 class OutputSet {
  public:

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include "solver/synthetic_trial.hpp"
+#include "solver/trial_runner.hpp"
+
 namespace legik {
 namespace {
 
@@ -70,6 +73,37 @@ TEST(Metrics, OnlyFramesAfterTheWindowCount) {
   EXPECT_EQ(m.segments.size(), 4u);
   EXPECT_EQ(m.segments[0].name, "left.origin-knee");
   EXPECT_DOUBLE_EQ(m.iterations.median, 2.0);
+}
+
+// The segment deviation is measured on the solver's output joints against the calibrated
+// lengths of the layout: exact solvers give rounding noise, and a result whose joint moved along
+// its segment shows exactly that change.
+TEST(Metrics, SegmentDeviationComesFromTheSolvedJoints) {
+  SynthOptions o;
+  o.seconds = 2.0;
+  const Trial trial = make_synthetic_trial(o);
+  TrialRun run = run_trial(trial, LegModelConfig{});
+  const std::size_t first = run.metrics.first_evaluated_frame;
+  ASSERT_LT(first + 10, run.frames.size());
+  EXPECT_LT(run.metrics.max_segment_deviation(), 1e-9);
+  EXPECT_EQ(compute_trial_metrics(run.layouts, run.frames, first).max_segment_deviation(),
+            run.metrics.max_segment_deviation());
+  // Perturb one evaluated frame: the left heel moves 0.37 mm away from the knee along the shank.
+  LegResult& leg = run.frames[first + 5].legs[0];
+  ASSERT_NE(leg.status, SolveStatus::InvalidInput);
+  const Vec3 shank = (leg.joints[2] - leg.joints[1]).normalized();
+  const double before = (leg.joints[2] - leg.joints[1]).norm() - run.layouts[0].segment_lengths[1];
+  leg.joints[2] += 0.37e-3 * shank;
+  leg.joints[3] += 0.37e-3 * shank;  // the toe moves with it: only the knee-heel segment changes
+  const TrialMetrics m = compute_trial_metrics(run.layouts, run.frames, first);
+  EXPECT_NEAR(m.max_segment_deviation(), 0.37e-3 + before, 1e-9);
+  for (const SegmentMetrics& s : m.segments) {
+    EXPECT_EQ(s.max_abs_deviation > 1e-6, s.name == "left.knee-heel") << s.name;
+  }
+  // A perturbation inside the calibration window is not scored.
+  run.frames[first - 1].legs[1].joints[1] += Vec3(0.01, 0.0, 0.0);
+  EXPECT_NEAR(compute_trial_metrics(run.layouts, run.frames, first).max_segment_deviation(),
+              m.max_segment_deviation(), 1e-15);
 }
 
 }  // namespace

@@ -75,7 +75,7 @@ TEST(CliBench, MarkdownLeaderboardHasOneRowPerRun) {
   const auto rows = lines(r.out);
   ASSERT_EQ(rows.size(), 2u + 4u);
   EXPECT_EQ(rows[0], "| file | model | variant | algorithm | knee mean / p95 / max (cm) | heel mean / p95 / max (cm) "
-                     "| max segment dev (mm) | solve p50 / p99 (µs/frame) | iterations p50 / p99 | frames solved / "
+                     "| max segment dev (µm) | solve p50 / p99 (µs/frame) | iterations p50 / p99 | frames solved / "
                      "total |");
   EXPECT_EQ(rows[2].rfind("| synthetic_walk.c3d | thesis | ", 0), 0u) << rows[2];
   EXPECT_NE(rows[2].find(" / 2000 |"), std::string::npos) << rows[2];

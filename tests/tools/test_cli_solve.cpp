@@ -1,6 +1,8 @@
 // `legik solve` end to end: the binary on the bundled synthetic sample and on a real trial.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -151,6 +153,82 @@ TEST(CliSolve, TrcInputGivesAC3dOutput) {
   const C3dFile out = read_c3d(dir / "out.c3d");
   EXPECT_EQ(out.point_count, in.point_count() + 8);
   EXPECT_EQ(out.frame_count, in.frame_count);
+}
+
+//! summary.json's calibrated segment lengths ({name: metres}).
+std::map<std::string, double> calibrated_lengths(const nlohmann::json& summary) {
+  std::map<std::string, double> out;
+  for (const auto& [name, s] : summary["segments"].items()) out[name] = s["calibrated_length_m"].get<double>();
+  return out;
+}
+
+TEST(CliSolve, CalibrationTrialCalibratesAndEveryFrameIsEvaluated) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto cal = data / "c3d/btk/PiG/PiG_Calibration-FlatFoot-Full.c3d";
+  const auto walk = data / "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d";
+  const auto dir = test::scratch_dir("cli_solve_caltrial");
+  const auto solve = [&](const std::filesystem::path& in, const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args{"solve", in.string(), (dir / (name + ".c3d")).string(), "--results",
+                                  (dir / name).string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(test::read_file(dir / name / "summary.json"));
+  };
+  const auto with_cal = solve(walk, "with_cal", {"--calibration-trial", cal.string()});
+  const auto cal_alone = solve(cal, "cal_alone", {});
+  const auto walk_alone = solve(walk, "walk_alone", {});
+  // The lengths are the calibration trial's own (same default window over that file), not the walk's.
+  const auto lengths = calibrated_lengths(with_cal);
+  ASSERT_EQ(lengths.size(), 6u);
+  EXPECT_EQ(lengths, calibrated_lengths(cal_alone));
+  double largest_difference = 0.0;
+  for (const auto& [name, length] : calibrated_lengths(walk_alone)) {
+    largest_difference = std::max(largest_difference, std::abs(length - lengths.at(name)));
+  }
+  EXPECT_GT(largest_difference, 1e-4);
+  EXPECT_GT(walk_alone["first_evaluated_frame"].get<std::size_t>(), 0u);
+  // No frame of the solved walk calibrates: every one is evaluated, in the JSON and in delta.csv.
+  const C3dFile in = read_c3d(walk);
+  EXPECT_EQ(with_cal["first_evaluated_frame"], 0);
+  EXPECT_EQ(with_cal["frames_evaluated"], in.frame_count);
+  EXPECT_EQ(with_cal["frames_total"], in.frame_count);
+  const auto delta = lines(test::read_file(dir / "with_cal" / "delta.csv"));
+  ASSERT_EQ(delta.size(), 1 + in.frame_count * 4);  // knee and heel of each leg, every frame
+  for (std::size_t i = 1; i < delta.size(); ++i) {
+    const std::string& row = delta[i];
+    const auto first = row.find(',');
+    const auto second = row.find(',', first + 1);
+    ASSERT_EQ(row.substr(0, first), std::to_string((i - 1) / 4)) << row;
+    ASSERT_EQ(row.substr(second + 1, 2), "1,") << row;
+  }
+}
+
+TEST(CliSolve, EveryOutputIsFsyncedBeforeItsRename) {
+  if (std::system("strace -V >/dev/null 2>&1") != 0) GTEST_SKIP() << "strace is not installed";
+  const auto dir = test::scratch_dir("cli_solve_fsync");
+  const auto trace = dir / "trace.txt";
+  const std::string cmd = "strace -f -y -qq -e trace=fsync,rename -o '" + trace.string() + "' '" +
+                          test::cli_path().string() + "' solve '" + kSample + "' '" + (dir / "out.c3d").string() +
+                          "' '" + kLeft + "' '" + kRight + "' --results '" + (dir / "res").string() +
+                          "' --report '" + (dir / "r.html").string() + "' --quiet >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const auto calls = lines(test::read_file(trace));
+  std::vector<std::string> renamed;
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    const auto at = calls[i].find("rename(\"");
+    if (at == std::string::npos) continue;
+    const auto start = at + 8;
+    const std::string temp = calls[i].substr(start, calls[i].find('"', start) - start);
+    renamed.push_back(temp);
+    const bool synced = std::any_of(calls.begin(), calls.begin() + static_cast<std::ptrdiff_t>(i),
+                                    [&](const std::string& c) {
+                                      return c.find("fsync(") != std::string::npos &&
+                                             c.find(temp + ">") != std::string::npos;
+                                    });
+    EXPECT_TRUE(synced) << temp << " renamed without an fsync before";
+  }
+  EXPECT_EQ(renamed.size(), 6u);  // out.c3d, the four results, the report
 }
 
 }  // namespace
