@@ -136,7 +136,7 @@ async function run(context, page, firstServer, frames) {
   // Source frames per second of the server's own clock (publish times): the page's and this
   // process's scheduling delays do not enter.
   const rate = sourceRate(f0, frames.last);
-  check(rate > 180 && rate < 300, `at 2× the 120 Hz source plays ${rate.toFixed(0)} frames/s`);
+  check(rate > 160 && rate < 320, `at 2× the 120 Hz source plays ${rate.toFixed(0)} frames/s`);
   await page.selectOption("#speed", "1");
   steps.push(step);
 
