@@ -72,7 +72,7 @@ class Dashboard {
       case "subscribed": this.divisor = msg.divisor || 1; return undefined;
       case "replay": return this.onReplay(msg);
       case "algorithms": return this.onAlgorithms(msg);
-      case "error": setText("last-message", `server: ${msg.message}`); return undefined;
+      case "error": return this.onError(msg);
       default: return undefined;  // unknown messages are ignored (protocol rule)
     }
   }
@@ -158,11 +158,19 @@ class Dashboard {
     speed.value = [...speed.options].find((o) => Number(o.value) === r.speed).value;
   }
 
+  onError(e) {
+    setText("last-message", `server: ${e.message}`);
+    // A refused switch: show the names the chains really run again.
+    if (this.switching) this.conn.send({ op: "algorithms" });
+    this.switching = false;
+  }
+
   onAlgorithms(a) {
     const fill = (select, names, current) => {
       if (select.options.length !== names.length) select.replaceChildren(...names.map((n) => new Option(n, n)));
       select.value = current;
     };
+    this.switching = false;
     const first = (a.chains || [])[0];
     if (!first) return;
     fill($("algorithm"), a.algorithms || [], first.algorithm);
@@ -206,6 +214,7 @@ class Dashboard {
     });
     $("apply-algorithm").addEventListener("click", () => {
       setText("last-message", "");
+      this.switching = true;
       this.conn.send({ op: "set_algorithm", algorithm: $("algorithm").value, variant: $("variant").value });
     });
   }

@@ -76,20 +76,17 @@ async function waitReplay(frames, predicate, what, timeout = 5000) {
 
 const sourceRate = (a, b) => (b.source_frame - a.source_frame) / ((b.t.pub_ns - a.t.pub_ns) / 1e9);
 
-async function run(context, page, firstServer, frames) {
-  let server = firstServer;
+async function connects(page, server) {
   const url = `http://127.0.0.1:${server.port}/`;
-
-  step = "connects";
   const response = await page.goto(url);
   check(response.status() === 200, `GET / answered ${response.status()}`);
   check(/default-src 'none'/.test(response.headers()["content-security-policy"] || ""), "GET / has the CSP");
   await waitText(page, "#conn-state", (t) => t === "connected", "the page connects");
   await waitText(page, "#frames-received", (t) => Number(t) > 20, "frames arrive");
   check((await text(page, "#source-kind")) === "synthetic", "source kind shown");
-  steps.push(step);
+}
 
-  step = "plots change";
+async function plotsChange(page) {
   const planes = page.locator("#planes");
   const a = await planes.screenshot();
   await sleep(400);
@@ -98,9 +95,9 @@ async function run(context, page, firstServer, frames) {
   const errA = await page.locator("#error-plot").screenshot();
   await sleep(300);
   check(!errA.equals(await page.locator("#error-plot").screenshot()), "the error plot does not move");
-  steps.push(step);
+}
 
-  step = "error values";
+async function errorValues(page) {
   const rows = await page.locator("#errors tbody tr").allInnerTexts();
   const knee = rows.find((r) => r.startsWith("LKNE"));
   check(knee !== undefined, `no LKNE error row (rows: ${JSON.stringify(rows)})`);
@@ -111,9 +108,9 @@ async function run(context, page, firstServer, frames) {
   if (process.env.LEGIK_DASHBOARD_SCREENSHOT) {
     await page.screenshot({ path: process.env.LEGIK_DASHBOARD_SCREENSHOT, fullPage: true });
   }
-  steps.push(step);
+}
 
-  step = "replay controls";
+async function replayControls(page, frames) {
   check(await page.locator("#replay-panel").isVisible(), "replay panel visible for a replay source");
   await page.click("#play-pause");
   await waitText(page, "#replay-state", (t) => t === "paused", "pause is reported");
@@ -138,9 +135,9 @@ async function run(context, page, firstServer, frames) {
   const rate = sourceRate(f0, frames.last);
   check(rate > 160 && rate < 320, `at 2× the 120 Hz source plays ${rate.toFixed(0)} frames/s`);
   await page.selectOption("#speed", "1");
-  steps.push(step);
+}
 
-  step = "algorithm switch";
+async function algorithmSwitch(page, frames) {
   check(await page.locator("#algorithm-panel").isVisible(), "algorithm panel visible");
   check(frames.last.chains[0].algorithm === "fabrik", `starts with ${frames.last.chains[0].algorithm}`);
   await page.selectOption("#algorithm", "ccd");
@@ -150,9 +147,18 @@ async function run(context, page, firstServer, frames) {
   check(frames.last.chains.every((c) => c.algorithm === "ccd"), "frames name the new algorithm");
   await waitText(page, "#chain-algorithms", (t) => t.includes("left ccd/unconstrained"), "the page shows it");
   check((await text(page, "#last-message")) === "", "no error reply");
-  steps.push(step);
+  // A switch the server refuses is shown, and the chains keep their algorithm.
+  await page.selectOption("#variant", "sacrum");
+  await page.click("#apply-algorithm");
+  await waitText(page, "#last-message", (t) => t.includes("would change the chains' joints"), "the refusal is shown");
+  check(frames.last.chains.every((c) => c.algorithm === "ccd" && c.variant === "unconstrained"),
+    "a refused switch changed the frames");
+  const start = Date.now();
+  while ((await page.locator("#variant").inputValue()) !== "unconstrained" && Date.now() - start < 5000) await sleep(50);
+  check((await page.locator("#variant").inputValue()) === "unconstrained", "the variant choice returns to the one running");
+}
 
-  step = "reconnects";
+async function reconnects(page, server, frames) {
   const session = await text(page, "#session");
   frames.restarting = true;
   await stopLegikd(server.proc);
@@ -162,7 +168,27 @@ async function run(context, page, firstServer, frames) {
   frames.restarting = false;
   check((await text(page, "#session")) !== session, "a new session after the restart");
   await waitText(page, "#frames-received", (t) => Number(t) > 5, "frames after the restart");
-  steps.push(step);
+  return server;
+}
+
+// Each step names itself in `step` (failures say where) and is listed when it passed.
+async function run(page, firstServer, frames) {
+  let server = firstServer;
+  const plan = [
+    ["connects", () => connects(page, server)],
+    ["plots change", () => plotsChange(page)],
+    ["error values", () => errorValues(page)],
+    ["replay controls", () => replayControls(page, frames)],
+    ["algorithm switch", () => algorithmSwitch(page, frames)],
+    ["reconnects", async () => { server = await reconnects(page, server, frames); }],
+  ];
+  for (const [name, fn] of plan) {
+    step = name;
+    const t0 = Date.now();
+    await fn();
+    check(true, "");
+    steps.push(`${name} ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+  }
   return server;
 }
 
@@ -194,7 +220,7 @@ async function main() {
       frames.count += 1;
       frames.last = msg;
     }));
-    server = await run(context, page, server, frames);
+    server = await run(page, server, frames);
   } finally {
     await context.close();
     await stopLegikd(server.proc);
