@@ -76,11 +76,26 @@ async function waitReplay(frames, predicate, what, timeout = 5000) {
 
 const sourceRate = (a, b) => (b.source_frame - a.source_frame) / ((b.t.pub_ns - a.t.pub_ns) / 1e9);
 
+// The embedded files' headers, fetched by this process (outside the page).
+async function assetHeaders(url) {
+  const js = await fetch(`${url}dashboard.js`);
+  check(js.status === 200 && js.headers.get("content-type") === "text/javascript; charset=utf-8",
+    `GET /dashboard.js: ${js.status} ${js.headers.get("content-type")}`);
+  check(js.headers.get("cache-control") === "no-cache", "assets are revalidated (Cache-Control: no-cache)");
+  const etag = js.headers.get("etag");
+  const again = await fetch(`${url}dashboard.js`, { headers: { "If-None-Match": etag } });
+  check(again.status === 304, `a matching If-None-Match gets ${again.status}, not 304`);
+  const css = await fetch(`${url}dashboard.css`);
+  check(css.headers.get("content-type") === "text/css; charset=utf-8", "CSS content type");
+  check((await fetch(`${url}..%2fCMakeLists.txt`)).status === 404, "no path outside the embedded files");
+}
+
 async function connects(page, server) {
   const url = `http://127.0.0.1:${server.port}/`;
   const response = await page.goto(url);
   check(response.status() === 200, `GET / answered ${response.status()}`);
   check(/default-src 'none'/.test(response.headers()["content-security-policy"] || ""), "GET / has the CSP");
+  await assetHeaders(url);
   await waitText(page, "#conn-state", (t) => t === "connected", "the page connects");
   await waitText(page, "#frames-received", (t) => Number(t) > 20, "frames arrive");
   check((await text(page, "#source-kind")) === "synthetic", "source kind shown");
