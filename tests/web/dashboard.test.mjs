@@ -152,6 +152,20 @@ async function replayControls(page, frames) {
   await page.selectOption("#speed", "1");
 }
 
+// A page opened after the switch is told the new algorithm in its hello.
+async function laterClientsGetTheNewHello(page, frames) {
+  const other = await page.context().newPage();
+  watchErrors(other, frames);
+  const hello = new Promise((resolve) => other.on("websocket", (ws) => ws.on("framereceived", ({ payload }) => {
+    const msg = JSON.parse(payload);
+    if (msg.op === "hello") resolve(msg);
+  })));
+  await other.goto(page.url());
+  const h = await Promise.race([hello, sleep(10000).then(() => null)]);
+  await other.close();
+  check(h && h.chains.every((c) => c.algorithm === "ccd"), `a new client's hello: ${JSON.stringify(h && h.chains)}`);
+}
+
 async function algorithmSwitch(page, frames) {
   check(await page.locator("#algorithm-panel").isVisible(), "algorithm panel visible");
   check(frames.last.chains[0].algorithm === "fabrik", `starts with ${frames.last.chains[0].algorithm}`);
@@ -162,6 +176,7 @@ async function algorithmSwitch(page, frames) {
   check(frames.last.chains.every((c) => c.algorithm === "ccd"), "frames name the new algorithm");
   await waitText(page, "#chain-algorithms", (t) => t.includes("left ccd/unconstrained"), "the page shows it");
   check((await text(page, "#last-message")) === "", "no error reply");
+  await laterClientsGetTheNewHello(page, frames);
   // A switch the server refuses is shown, and the chains keep their algorithm.
   await page.selectOption("#variant", "sacrum");
   await page.click("#apply-algorithm");
@@ -207,6 +222,15 @@ async function run(page, firstServer, frames) {
   return server;
 }
 
+function watchErrors(page, frames) {
+  page.on("console", (m) => {
+    if (m.type() !== "error") return;
+    if (frames.restarting && /WebSocket connection to .* failed/.test(m.text())) return;
+    problems.push(`console error: ${m.text()}`);
+  });
+  page.on("pageerror", (e) => problems.push(`page error: ${e.message}`));
+}
+
 async function main() {
   const started = Date.now();
   const profile = mkdtempSync(join(scratch, "profile-"));
@@ -221,12 +245,7 @@ async function main() {
   const frames = { count: 0, last: null, replay: null, restarting: false };
   try {
     const page = context.pages()[0] || await context.newPage();
-    page.on("console", (m) => {
-      if (m.type() !== "error") return;
-      if (frames.restarting && /WebSocket connection to .* failed/.test(m.text())) return;
-      problems.push(`console error: ${m.text()}`);
-    });
-    page.on("pageerror", (e) => problems.push(`page error: ${e.message}`));
+    watchErrors(page, frames);
     // What the page really receives (not what it shows): the frames' own fields.
     page.on("websocket", (ws) => ws.on("framereceived", ({ payload }) => {
       const msg = JSON.parse(payload);
