@@ -10,16 +10,21 @@
 
 namespace legik {
 
+std::string without_json_prefix(std::string_view what) {
+  if (what.rfind("[json.exception.", 0) == 0) {
+    if (const auto pos = what.find("] "); pos != std::string_view::npos) what.remove_prefix(pos + 2);
+  }
+  return std::string(what);
+}
+
 nlohmann::json parse_config_json(std::string_view text) {
   try {
     return nlohmann::json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/true,
                                  /*ignore_comments=*/true);
   } catch (const nlohmann::json::exception& e) {
-    // parse_error (syntax) or out_of_range (a number that overflows a double, e.g. 1e400).
-    // Drop nlohmann's "[json.exception.parse_error.101] " prefix; keep its line/column detail.
-    std::string what = e.what();
-    if (const auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
-    throw ConfigError("", "invalid JSON: " + what);
+    // parse_error (syntax) or out_of_range (a number that overflows a double, e.g. 1e400);
+    // the line/column detail stays.
+    throw ConfigError("", "invalid JSON: " + without_json_prefix(e.what()));
   }
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 #include <nlohmann/json_fwd.hpp>
@@ -8,6 +9,9 @@
 #include "config/chain_config.hpp"
 
 namespace legik {
+
+//! nlohmann's exception text without its "[json.exception.parse_error.101] " prefix.
+[[nodiscard]] std::string without_json_prefix(std::string_view what);
 
 //! Parses the JSON text of a config file (// and /* */ comments allowed). Any JSON error (syntax,
 //! a number too large for a double) throws ConfigError with path "" naming it, with line and

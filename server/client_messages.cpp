@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "config/load_config.hpp"
 #include "server/result_json.hpp"
 
 namespace legik::server {
@@ -12,10 +13,13 @@ namespace legik::server {
 ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
                                   SourceControl* control, Subscription& sub) {
   ClientReply reply;
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  if (j.is_discarded()) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    // "malformed JSON: parse error at line 1, column 2: syntax error while parsing ..."
     reply.malformed = true;
-    reply.text = error_message("bad_request", "malformed JSON");
+    reply.text = error_message("bad_request", "malformed JSON: " + without_json_prefix(e.what()));
     return reply;
   }
   const auto op = j.is_object() ? j.find("op") : j.end();

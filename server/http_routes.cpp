@@ -23,6 +23,21 @@ std::string_view origin_authority(std::string_view origin) {
   return rest.substr(0, rest.find('/'));
 }
 
+// "127.0.0.1:8080" -> "127.0.0.1", "[::1]:8080" -> "::1", "localhost" -> "localhost".
+std::string_view authority_host(std::string_view authority) {
+  if (authority.starts_with('[')) return authority.substr(1, authority.find(']') - 1);
+  return authority.substr(0, authority.rfind(':'));
+}
+
+// A name no DNS answer can rebind: an IP literal or localhost. A page of evil.example whose
+// name an attacker re-points to 127.0.0.1 sends Origin and Host evil.example: refused.
+bool is_literal_host(std::string_view host) {
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  (void)asio::ip::make_address(std::string(host), ec);
+  return !ec;
+}
+
 std::string html_escape(std::string_view s) {
   std::string out;
   for (const char c : s) {
@@ -47,7 +62,7 @@ bool origin_allowed(std::string_view origin, std::string_view host,
   }
   if (!allowed.empty()) return false;
   const std::string_view authority = origin_authority(origin);
-  return !authority.empty() && authority == host;
+  return !authority.empty() && authority == host && is_literal_host(authority_host(authority));
 }
 
 bool offers_subprotocol(std::string_view header, std::string_view protocol) {
@@ -76,6 +91,7 @@ std::string health_json(const ServerContext& ctx) {
       {"frames_in", c.frames_in},
       {"dropped", c.frames_dropped},
       {"clients", c.clients},
+      {"sessions", ctx.live_sessions},
       {"uptime_s", uptime.count()}};
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }

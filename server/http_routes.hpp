@@ -14,7 +14,9 @@ namespace legik::server {
 inline constexpr std::string_view kSubprotocol = "legik.v1";
 
 //! True when a WebSocket upgrade with this Origin header (empty = none sent) may proceed.
-//! `host` is the request's Host header ("127.0.0.1:8080").
+//! `host` is the request's Host header ("127.0.0.1:8080"). With an empty `allowed` list the
+//! Origin must name the same host:port as Host, by IP address or localhost (a DNS name could be
+//! rebound to this machine by the page's owner); otherwise it must be listed (or "*" listed).
 [[nodiscard]] bool origin_allowed(std::string_view origin, std::string_view host,
                                   const std::vector<std::string>& allowed);
 

@@ -1,5 +1,7 @@
 #include "server/server_config.hpp"
 
+#include <arpa/inet.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cstdint>
@@ -126,6 +128,13 @@ void read_logging(const json& j, LoggingConfig& l) {
   }
 }
 
+// An IPv4 literal, an IPv6 literal (when `v6`) or localhost: never a name to resolve.
+bool is_ip_address(const std::string& host, bool v6) {
+  if (host == "localhost") return true;
+  unsigned char buf[sizeof(in6_addr)];
+  return inet_pton(AF_INET, host.c_str(), buf) == 1 || (v6 && inet_pton(AF_INET6, host.c_str(), buf) == 1);
+}
+
 }  // namespace
 
 void split_host_port(const std::string& text, const std::string& path, std::string& host,
@@ -181,9 +190,16 @@ void validate(const ServerConfig& c) {
   std::string host;
   unsigned short port = 0;
   split_host_port(c.outputs.listen, "/outputs/listen", host, port);
+  if (!is_ip_address(host, true)) {
+    throw ConfigError("/outputs/listen", "\"" + host + "\" is not an IP address (e.g. 127.0.0.1, 0.0.0.0, localhost)");
+  }
   for (std::size_t i = 0; i < c.outputs.udp.size(); ++i) {
-    split_host_port(c.outputs.udp[i], "/outputs/udp/" + std::to_string(i), host, port);
-    if (port == 0) throw ConfigError("/outputs/udp/" + std::to_string(i), "port must be 1..65535");
+    const std::string path = "/outputs/udp/" + std::to_string(i);
+    split_host_port(c.outputs.udp[i], path, host, port);
+    if (port == 0) throw ConfigError(path, "port must be 1..65535");
+    if (!is_ip_address(host, false)) {
+      throw ConfigError(path, "\"" + host + "\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
+    }
   }
   if (c.source.kind == "replay" && c.source.file.empty()) {
     throw ConfigError("/source/file", "the replay source needs a C3D or TRC file");

@@ -17,6 +17,10 @@ namespace websocket = beast::websocket;
 
 // Non-frame messages (replies, stats) queued beyond the frame limit before they are dropped.
 constexpr std::size_t kMaxControlBacklog = 64;
+// Replies queued at which the session stops reading requests until its client reads replies
+// (TCP back-pressure: a client that floods requests without reading loses no reply and holds
+// a bounded queue).
+constexpr std::size_t kMaxPendingReplies = kMaxControlBacklog / 2;
 
 bool is_normal_end(const beast::error_code& ec) {
   return ec == websocket::error::closed || ec == asio::error::operation_aborted ||
@@ -168,7 +172,17 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     rx_.consume(rx_.size());
     if (reply.malformed) ++ctx_.metrics.counters.malformed_input;
     send(std::make_shared<const std::string>(std::move(reply.text)), false);
+    if (pending_replies() >= kMaxPendingReplies) {
+      read_paused_ = true;  // on_write resumes once the client has read some
+      return;
+    }
     do_read();
+  }
+
+  [[nodiscard]] std::size_t pending_replies() noexcept {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < queue_.size(); ++i) n += queue_[i].frame ? 0 : 1;
+    return n;
   }
 
   void do_write() {
@@ -187,6 +201,10 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     if (queue_.front().frame) ++stats_.sent;
     queue_.pop_front();
     if (closing_) return do_close();
+    if (read_paused_ && pending_replies() < kMaxPendingReplies / 2) {
+      read_paused_ = false;
+      do_read();
+    }
     if (!queue_.empty()) do_write();
   }
 
@@ -223,6 +241,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   bool closing_ = false;
   bool open_ = false;
   bool registered_ = false;
+  bool read_paused_ = false;  //!< too many replies queued: no read until the client reads
 };
 
 }  // namespace

@@ -106,6 +106,14 @@ add_test(NAME e2e_legikd
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
 set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90)
+# WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
+add_test(NAME e2e_ws_faults
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_ws_faults $<$<BOOL:${LEGIK_SANITIZE}>:--sanitized>)
+add_test(NAME e2e_legikd_startup
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd_startup.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd_startup)
+set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300)
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
 legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
 legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)

@@ -40,6 +40,14 @@ shared_files() {  # shared_files DIR PATTERN...: copies of the shared files matc
   return 0
 }
 
+shared_heads() {  # shared_heads DIR NAME LINES: the first LINES lines of each shared text file NAME
+  local dir="$1" f  # (the TRC files are all over 200 KiB; their heads are valid, shorter TRC files)
+  [[ -d "$data" ]] || return 0
+  while IFS= read -r -d '' f; do
+    head -n "$3" "$f" >"$dir/$(basename "$f").head"
+  done < <(find "$data" -type f -name "$2" -print0)
+}
+
 # Real marker labels from the shared reference listings, as chain configs and subscribe requests.
 label_seeds() {  # label_seeds DIR config|subscribe
   [[ -d "$data" ]] || return 0
@@ -65,7 +73,7 @@ seed() {  # seed TARGET: prints the corpus folder of TARGET, filled with its see
   case "$1" in
     fuzz_natnet_parser) dir=$(corpus natnet); shared_files "$dir" -name '*.bin' ;;
     fuzz_c3d_reader) dir=$(corpus c3d); shared_files "$dir" -iname '*.c3d' ;;
-    fuzz_trc_reader) dir=$(corpus trc); shared_files "$dir" -name '*.trc' ;;
+    fuzz_trc_reader) dir=$(corpus trc); shared_files "$dir" -name '*.trc'; shared_heads "$dir" '*.trc' 12 ;;
     fuzz_config)
       dir=$(corpus config)
       cp config/examples/*.json "$dir/"

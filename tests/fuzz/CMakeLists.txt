@@ -38,6 +38,8 @@ legik_add_fuzzer(fuzz_client_messages SOURCES fuzz_client_messages.cpp
                  ${PROJECT_SOURCE_DIR}/server/result_json.cpp
                  ${PROJECT_SOURCE_DIR}/server/replay_source.cpp
                  ${PROJECT_SOURCE_DIR}/server/metrics.cpp
+                 ${PROJECT_SOURCE_DIR}/config/load_config.cpp
+                 ${PROJECT_SOURCE_DIR}/config/chain_config.cpp
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
 target_link_libraries(fuzz_client_messages PRIVATE nlohmann_json::nlohmann_json fmt::fmt
                       Boost::headers Eigen3::Eigen Threads::Threads)

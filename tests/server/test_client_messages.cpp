@@ -52,7 +52,12 @@ TEST(ClientMessages, MalformedAndUnknownOps) {
   ClientReply r;
   auto j = reply_of("{nope", nullptr, sub, &r);
   EXPECT_TRUE(r.malformed);
-  EXPECT_EQ(j["message"], "malformed JSON");
+  // Names where and what: a client can fix its message from the reply alone.
+  EXPECT_EQ(j["message"].get<std::string>().rfind("malformed JSON: parse error at line 1, column 3: ", 0), 0u)
+      << j["message"];
+  j = reply_of("{\"op\":\"subscribe\",\n\"rate_hz\":1e400}", nullptr, sub, &r);
+  EXPECT_TRUE(r.malformed);
+  EXPECT_EQ(j["message"], "malformed JSON: number overflow parsing '1e400'");
   j = reply_of(R"({"no_op":1})", nullptr, sub, &r);
   EXPECT_FALSE(r.malformed);
   EXPECT_EQ(j["message"], "a message must be a JSON object with a string \"op\"");

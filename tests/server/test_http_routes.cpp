@@ -15,6 +15,18 @@ TEST(HttpRoutes, OriginDefaultsToTheSameHost) {
   EXPECT_FALSE(origin_allowed("http://evil.example", "127.0.0.1:8080", none));
   EXPECT_FALSE(origin_allowed("http://127.0.0.1:9999", "127.0.0.1:8080", none));
   EXPECT_FALSE(origin_allowed("null", "127.0.0.1:8080", none));
+  EXPECT_TRUE(origin_allowed("http://localhost:8080", "localhost:8080", none));
+  EXPECT_TRUE(origin_allowed("http://[::1]:8080", "[::1]:8080", none));
+  EXPECT_TRUE(origin_allowed("http://192.168.1.20:8080", "192.168.1.20:8080", none));
+}
+
+// DNS rebinding: a page of evil.example whose name now resolves to 127.0.0.1 sends a matching
+// Origin and Host; only an IP literal or localhost counts as the same host by default.
+TEST(HttpRoutes, OriginOfARebindableNameIsRefusedByDefault) {
+  const std::vector<std::string> none;
+  EXPECT_FALSE(origin_allowed("http://evil.example:8080", "evil.example:8080", none));
+  EXPECT_FALSE(origin_allowed("http://mocap-pc:8080", "mocap-pc:8080", none));
+  EXPECT_TRUE(origin_allowed("http://mocap-pc:8080", "mocap-pc:8080", {"http://mocap-pc:8080"}));
 }
 
 TEST(HttpRoutes, OriginAllowList) {
@@ -40,11 +52,13 @@ TEST(HttpRoutes, HealthAndIndex) {
   WsPublisher publisher(info, metrics);
   ServerContext ctx(io, info, metrics, publisher, nullptr);
   ctx.server_name = "legikd 0.1.0";
+  ctx.live_sessions = 3;
   const auto health = nlohmann::json::parse(health_json(ctx));
   EXPECT_EQ(health["status"], "ok");
   EXPECT_EQ(health["frames"], 42);
   EXPECT_EQ(health["source"]["kind"], "synthetic");
   EXPECT_EQ(health["source"]["state"], "running");
+  EXPECT_EQ(health["sessions"], 3);  // WebSocket session objects alive (leak check of e2e_ws_faults)
   const std::string page = index_html(ctx, "127.0.0.1:8080");
   EXPECT_NE(page.find("ws://127.0.0.1:8080/stream"), std::string::npos);
   EXPECT_NE(page.find("dashboard"), std::string::npos);

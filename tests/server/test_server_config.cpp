@@ -78,6 +78,12 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
             "noise_mm, seed)");
   EXPECT_NE(error_of(R"({"model": "puppet"})").find("/model"), std::string::npos);
   EXPECT_NE(error_of("{").find("invalid JSON"), std::string::npos);
+  // Addresses are IP literals (or localhost), checked with their path before anything binds.
+  EXPECT_EQ(error_of(R"({"outputs": {"listen": "0.0.0.0.1:80"}})"),
+            "/outputs/listen: \"0.0.0.0.1\" is not an IP address (e.g. 127.0.0.1, 0.0.0.0, localhost)");
+  EXPECT_EQ(error_of(R"({"outputs": {"udp": ["127.0.0.1:9000", "example.com:9000"]}})"),
+            "/outputs/udp/1: \"example.com\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
+  EXPECT_EQ(error_of(R"({"outputs": {"listen": "localhost:0", "udp": ["localhost:9"]}})"), "no error");
   // Found by fuzz_config: an overflowing number used to escape as nlohmann's out_of_range.
   EXPECT_EQ(error_of(R"({"source": {"speed": 1e4001}})"), "invalid JSON: number overflow parsing '1e4001'");
 }

@@ -1,0 +1,313 @@
+#!/usr/bin/python3
+"""WebSocket fault tests of a real legikd on loopback (client: Debian's python3-websockets):
+the 64 KiB message limit (exactly 64 KiB is answered, one byte more closes with 1009), malformed
+JSON (an error naming line and column, the connection stays usable), a request flood from a
+client that does not read (every reply arrives once it reads), 200 connect/disconnect cycles of
+four kinds (sessions back to 0, RSS before/after), a client that never reads (its frames are
+dropped for it alone, another client's seq stays gap-free, RSS stays flat) and the client limit
+(HTTP 503, a freed slot is reused). Prints the figures (RSS, drops, cycle counts).
+
+usage: e2e_ws_faults.py LEGIKD SCRATCH_DIR [--sanitized]
+--sanitized: legikd is an ASan build; its allocator quarantine is capped so RSS stays meaningful.
+Every wait is bounded; legikd is killed on any failure.
+"""
+import asyncio
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+import websockets
+
+from legikd_harness import check, finish, start
+
+SANITIZED = "--sanitized" in sys.argv
+MAX_CLIENTS = 8
+URI = "ws://127.0.0.1:{}/stream"
+
+
+
+
+def start_legikd(legikd, scratch):
+    os.makedirs(scratch, exist_ok=True)
+    config = os.path.join(scratch, "legikd.json")
+    with open(config, "w") as f:
+        json.dump({"source": {"kind": "synthetic", "synthetic": {"rate_hz": 120, "seconds": 10}},
+                   "outputs": {"listen": "127.0.0.1:0", "ws_sndbuf": 8192, "ws_queue": 8,
+                               "max_clients": MAX_CLIENTS},
+                   "logging": {"level": "warn", "status_interval_s": 0}}, f)
+    env = dict(os.environ)
+    if SANITIZED:
+        env["ASAN_OPTIONS"] = env.get("ASAN_OPTIONS", "") + ":quarantine_size_mb=16"
+    return start([legikd, "--config", config], stderr=open(os.path.join(scratch, "legikd.log"), "w"), env=env)
+
+
+def rss_kib(proc):
+    with open(f"/proc/{proc.pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return -1
+
+
+def get(port, path):
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=5) as r:
+        return r.read().decode()
+
+
+def health(port):
+    return json.loads(get(port, "/health"))
+
+
+def client_dropped(port):
+    """{client id: frames dropped} from /metrics."""
+    out = {}
+    for line in get(port, "/metrics").splitlines():
+        if line.startswith('legik_client_dropped_total{client="'):
+            out[int(line.split('"')[1])] = int(line.split()[1])
+    return out
+
+
+async def wait_for_clients(port, n, seconds=5.0):
+    """Polls /health until `clients` and `sessions` are both n (bounded); returns the last."""
+    end = time.monotonic() + seconds
+    h = health(port)
+    while (h["clients"] != n or h.get("sessions") != n) and time.monotonic() < end:
+        await asyncio.sleep(0.05)
+        h = health(port)
+    return h
+
+
+async def recv_json(ws, seconds=5.0):
+    return json.loads(await asyncio.wait_for(ws.recv(), seconds))
+
+
+async def next_of(ws, op, seconds=5.0):
+    """The next message with this op (frames in between are skipped)."""
+    end = time.monotonic() + seconds
+    while True:
+        msg = await recv_json(ws, max(0.01, end - time.monotonic()))
+        if msg["op"] == op:
+            return msg
+
+
+def raw_upgrade(port, rcvbuf=None):
+    """A WebSocket handshake by hand; returns the socket, which the caller may never read."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    if rcvbuf:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    sock.settimeout(5)
+    sock.connect(("127.0.0.1", port))
+    sock.sendall((f"GET /stream HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                  "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                  "Sec-WebSocket-Version: 13\r\n\r\n").encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        chunk = sock.recv(1)
+        if not chunk:
+            break
+        head += chunk
+    if not head.startswith(b"HTTP/1.1 101"):
+        check(False, f"raw upgrade answered 101 ({head[:40]!r})")
+    return sock
+
+
+async def oversize(port):
+    malformed0 = health_metric(port, "legik_malformed_input_total")
+    async with websockets.connect(URI.format(port), max_size=None) as ws:
+        await next_of(ws, "hello")
+        prefix, suffix = '{"op":"subscribe","pad":"', '"}'
+        at_limit = prefix + "x" * (64 * 1024 - len(prefix) - len(suffix)) + suffix
+        await ws.send(at_limit)
+        reply = await next_of(ws, "error")
+        check(len(at_limit) == 65536 and "unknown key 'pad'" in reply["message"],
+              f"a 65536-byte message is read and answered ({reply['message'][:60]})")
+        await ws.send(at_limit[:-2] + 'x"}')
+        code = None
+        try:
+            while True:
+                await asyncio.wait_for(ws.recv(), 5)
+        except websockets.ConnectionClosed as e:
+            code = e.code
+        check(code == 1009, f"a 65537-byte message closes with 1009 (got {code})")
+    async with websockets.connect(URI.format(port)) as ws:
+        check((await next_of(ws, "hello"))["op"] == "hello", "legikd serves new clients after a 1009")
+    check(health_metric(port, "legik_malformed_input_total") >= malformed0 + 1,
+          "the oversize message is counted as malformed input")
+
+
+def health_metric(port, name):
+    for line in get(port, "/metrics").splitlines():
+        if line.startswith(name + " "):
+            return float(line.split()[1])
+    return -1.0
+
+
+async def malformed(port):
+    async with websockets.connect(URI.format(port), subprotocols=["legik.v1"]) as ws:
+        await next_of(ws, "hello")
+        await ws.send('{"op":"subscribe","chains":[left]}')
+        e = await next_of(ws, "error")
+        check(e["code"] == "bad_request" and e["message"].startswith("malformed JSON: parse error at line 1, column 29"),
+              f"malformed JSON is answered with where it broke ({e['message']})")
+        await ws.send("[1, 2]")
+        e = await next_of(ws, "error")
+        check('string "op"' in e["message"], f"a JSON array is refused naming op ({e['message']})")
+        await ws.send('{"op":"subscribe","chains":["right"],"fields":["pos"]}')
+        s = await next_of(ws, "subscribed")
+        check(s["chains"] == ["right"], "the same connection subscribes after the errors")
+        f = await next_of(ws, "frame")
+        check([c["name"] for c in f["chains"]] == ["right"], "and gets the frames it asked for")
+
+
+async def flood(port, requests=300):
+    """Requests sent while not reading: the server stops reading instead of dropping replies."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    sock.connect(("127.0.0.1", port))
+    async with websockets.connect(URI.format(port), sock=sock, max_queue=1, read_limit=4096) as ws:
+        await next_of(ws, "hello")
+        await asyncio.sleep(0.5)  # frames fill both socket buffers: the server's writes stall
+        for i in range(requests):
+            await ws.send(json.dumps({"op": "subscribe", "rate_hz": 120 - (i % 100)}))
+        await asyncio.sleep(1.0)
+        replies, frames = 0, 0
+        end = time.monotonic() + 20
+        while replies < requests and time.monotonic() < end:
+            msg = await recv_json(ws)
+            replies += msg["op"] == "subscribed"
+            frames += msg["op"] == "frame"
+        check(replies == requests, f"all {requests} replies of a request flood arrive ({replies}; {frames} frames between)")
+        check((await next_of(ws, "frame"))["op"] == "frame", "the flooding client still gets frames")
+
+
+async def one_cycle(port, kind):
+    if kind == 0:  # clean: hello, close handshake
+        async with websockets.connect(URI.format(port)) as ws:
+            await next_of(ws, "hello")
+    elif kind == 1:  # closes without reading anything
+        ws = await websockets.connect(URI.format(port))
+        await ws.close()
+    elif kind == 2:  # TCP reset right after the handshake, no close frame
+        sock = raw_upgrade(port)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\x00\x00\x00\x00\x00\x00\x00")
+        sock.close()
+    else:  # a request in flight, then gone
+        async with websockets.connect(URI.format(port)) as ws:
+            await ws.send('{"op":"subscribe","chains":["left"],"stats":true}')
+
+
+async def churn(port, proc, cycles=200):
+    for i in range(20):  # warm-up: allocator pools, first-use buffers
+        await one_cycle(port, i % 4)
+    await wait_for_clients(port, 0)
+    total0, rss0 = health_metric(port, "legik_clients_total"), rss_kib(proc)
+    t0 = time.monotonic()
+    for i in range(cycles):
+        await one_cycle(port, i % 4)
+    seconds = time.monotonic() - t0
+    h = await wait_for_clients(port, 0)
+    rss1 = rss_kib(proc)
+    accepted = health_metric(port, "legik_clients_total") - total0
+    print(f"figures: {cycles} connect/disconnect cycles in {seconds:.1f} s; {accepted:.0f} accepted; "
+          f"RSS {rss0} KiB before, {rss1} KiB after ({rss1 - rss0:+d} KiB)", flush=True)
+    check(accepted == cycles, f"every cycle was a session ({accepted:.0f} of {cycles})")
+    check(h["clients"] == 0 and h.get("sessions") == 0,
+          f"clients and live sessions back to 0 ({h['clients']}, {h.get('sessions')})")
+    bound = 32768 if SANITIZED else 8192
+    check(rss1 - rss0 < bound, f"RSS grew by less than {bound} KiB over {cycles} cycles")
+    async with websockets.connect(URI.format(port)) as ws:
+        await next_of(ws, "hello")
+        check((await next_of(ws, "frame"))["op"] == "frame", "legikd still serves frames after the cycles")
+
+
+async def never_reader(port, proc):
+    stalled = raw_upgrade(port, rcvbuf=4096)  # reads the 101, then nothing ever again
+    async with websockets.connect(URI.format(port)) as ws:
+        await next_of(ws, "hello")
+        await ws.send('{"op":"subscribe","stats":true}')
+        await next_of(ws, "subscribed")
+        seqs, me = [], None
+        rss_early, end = None, time.monotonic() + 5.0
+        t_early = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            msg = await recv_json(ws)
+            if msg["op"] == "frame":
+                seqs.append(msg["seq"])
+            elif msg["op"] == "stats":
+                me = msg["client"]["id"]
+            if rss_early is None and time.monotonic() >= t_early:
+                rss_early = rss_kib(proc)
+        rss_late = rss_kib(proc)
+        gaps = [b - a for a, b in zip(seqs, seqs[1:]) if b - a != 1]
+        check(len(seqs) > 400 and not gaps, f"the reading client's seq is gap-free ({len(seqs)} frames, gaps {gaps[:5]})")
+        dropped = client_dropped(port)
+        others = {k: v for k, v in dropped.items() if k != me}
+        print(f"figures: never-reading client dropped {sorted(others.values())} frames; reading client "
+              f"{dropped.get(me)}; RSS {rss_early} KiB at 1 s, {rss_late} KiB at 5 s "
+              f"({rss_late - rss_early:+d} KiB)", flush=True)
+        check(me is not None and dropped.get(me) == 0, "the reading client lost no frame")
+        check(any(v > 300 for v in others.values()), "the never-reading client's frames are dropped")
+        bound = 8192 if SANITIZED else 2048
+        check(rss_late - rss_early < bound, f"RSS flat while a client never reads (< {bound} KiB)")
+    stalled.close()
+    h = await wait_for_clients(port, 0)
+    check(h["clients"] == 0, "the never-reading client is gone once its socket closes")
+
+
+async def client_limit(port):
+    clients = []
+    try:
+        for _ in range(MAX_CLIENTS):
+            ws = await websockets.connect(URI.format(port))
+            await next_of(ws, "hello")
+            clients.append(ws)
+        status = None
+        try:
+            extra = await websockets.connect(URI.format(port))
+            await extra.close()
+        except websockets.InvalidStatusCode as e:
+            status = e.status_code
+        check(status == 503, f"client {MAX_CLIENTS + 1} of max_clients {MAX_CLIENTS} gets HTTP 503 (got {status})")
+        await clients.pop().close()
+        await wait_for_clients(port, MAX_CLIENTS - 1)
+        ws = await websockets.connect(URI.format(port))
+        clients.append(ws)
+        check((await next_of(ws, "hello"))["op"] == "hello", "a freed slot takes a new client")
+    finally:
+        for ws in clients:
+            await ws.close()
+
+
+async def run(legikd, scratch):
+    proc, port = start_legikd(legikd, scratch)
+    try:
+        for name, test in (("oversize", oversize(port)), ("malformed", malformed(port)),
+                           ("flood", flood(port)), ("churn", churn(port, proc)),
+                           ("never_reader", never_reader(port, proc)), ("client_limit", client_limit(port))):
+            try:
+                await asyncio.wait_for(test, 90)
+            except (asyncio.TimeoutError, OSError, websockets.WebSocketException) as e:
+                check(False, f"{name}: {type(e).__name__} {e}")
+        check(proc.poll() is None, "legikd is still running after every fault")
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+    check(proc.returncode == 0, f"legikd exits 0 on SIGTERM after the faults (got {proc.returncode})")
+
+
+def main():
+    asyncio.run(run(sys.argv[1], sys.argv[2]))
+    finish("WebSocket fault")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,34 @@
+"""What the legikd process tests share: bounded start-up (the listen line), checks that print
+as they go, and the exit status of a test script."""
+import select
+import subprocess
+import sys
+
+FAILURES = []
+
+
+def check(cond, what):
+    print(("ok:   " if cond else "FAIL: ") + what, flush=True)
+    if not cond:
+        FAILURES.append(what)
+
+
+def start(cmd, stderr=subprocess.PIPE, env=None, seconds=60):
+    """Starts legikd (`cmd`) and waits for its listen line; returns (process, port)."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=stderr, env=env)
+    if not select.select([proc.stdout], [], [], seconds)[0]:
+        proc.kill()
+        raise SystemExit(f"no listen line within {seconds} s from {cmd}")
+    line = proc.stdout.readline().decode()
+    if not line.startswith("legikd listening on "):
+        proc.kill()
+        raise SystemExit(f"unexpected first line {line!r} from {cmd}")
+    return proc, int(line.split()[-1].rsplit(":", 1)[1])
+
+
+def finish(what):
+    """Exits 1 when a check failed, else prints that every check of `what` passed."""
+    if FAILURES:
+        print(f"{len(FAILURES)} check(s) failed", flush=True)
+        sys.exit(1)
+    print(f"all {what} checks passed", flush=True)
