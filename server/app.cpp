@@ -9,6 +9,7 @@
 
 #include "legik/version.hpp"
 #include "server/leg_solver_setup.hpp"
+#include "server/output_axes.hpp"
 #include "server/result_json.hpp"
 #include "server/source_trial.hpp"
 
@@ -46,10 +47,14 @@ App::App(const ServerConfig& config) : config_(config) {
 
   info_.session = new_session_id();
   info_.source = {config_.source.kind, trial.source, trial.rate};
-  info_.up = "+z";  // the synthetic trial and C3D lab files are Z up; no conversion yet
+  // The synthetic trial and C3D/TRC lab files are Z up; outputs.up converts at the edge.
+  const UpAxis source_up = UpAxis::Z;
+  const UpAxis output_up = parse_up_axis(config_.outputs.up).value_or(source_up);
+  info_.up = std::string(to_string(output_up));
   info_.chains = solver_->chains();
 
-  pipeline_ = std::make_unique<Pipeline>(io_, *solver_, metrics_, PipelineOptions{config_.budget_us});
+  pipeline_ = std::make_unique<Pipeline>(
+      io_, *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up)});
   pipeline_->add_publisher(ws_);
   if (!config_.outputs.udp.empty()) {
     std::vector<udp::endpoint> destinations;

@@ -23,7 +23,7 @@ struct Flags {
   std::string config_file;
   bool print_config = false;
   std::string replay, natnet, local, listen, log_level, markerset, model, variant, algorithm;
-  std::string joints_left, joints_right, constraints_left, constraints_right, record;
+  std::string joints_left, joints_right, constraints_left, constraints_right, record, up;
   double speed = 0.0, budget_us = 0.0, status_interval = -1.0;
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
   std::vector<std::string> udp, origins;
@@ -49,6 +49,7 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");
   app.add_option("--ws-sndbuf", f.ws_sndbuf, "SO_SNDBUF of each client socket in bytes (default: system)");
   app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
+  app.add_option("--up", f.up, "output up axis: source (default), +y or +z");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
   app.add_option("--status-interval", f.status_interval, "seconds between status lines (0 = off)");
   app.add_option("--markerset", f.markerset, "auto|plugin-gait|optitrack-baseline|rizzoli");
@@ -101,6 +102,7 @@ ServerConfig make_config(const Flags& f) {
   if (!f.listen.empty()) c.outputs.listen = f.listen;
   if (!f.udp.empty()) c.outputs.udp = f.udp;
   if (!f.origins.empty()) c.outputs.allowed_origins = f.origins;
+  if (!f.up.empty()) c.outputs.up = f.up;
   if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
   if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
   if (f.ws_sndbuf != 0) c.outputs.ws_sndbuf = f.ws_sndbuf;

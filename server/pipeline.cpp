@@ -4,6 +4,8 @@
 
 #include <boost/asio/post.hpp>
 
+#include "server/output_axes.hpp"
+
 namespace legik::server {
 
 FrameStatus frame_status(const std::vector<ChainFrame>& chains, bool over_budget) noexcept {
@@ -20,7 +22,8 @@ FrameStatus frame_status(const std::vector<ChainFrame>& chains, bool over_budget
 
 Pipeline::Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics,
                    PipelineOptions options)
-    : io_(io), solver_(solver), metrics_(metrics), options_(options) {
+    : io_(io), solver_(solver), metrics_(metrics), options_(options),
+      rotate_(!options.output_rotation.isIdentity()) {
   record_.chains.resize(solver_.chains().size());
   for (std::size_t c = 0; c < record_.chains.size(); ++c) {
     record_.chains[c].joint_count = solver_.chains()[c].joints.size();
@@ -50,6 +53,8 @@ void Pipeline::process(const SourceFrame& frame) {
   if (frame.discontinuity) solver_.reset();
   const auto t0 = std::chrono::steady_clock::now();
   solver_.solve(frame.markers, record_.chains);
+  if (rotate_) rotate_positions(options_.output_rotation, record_.chains);
+  for (ChainFrame& c : record_.chains) fill_segment_orientations(c);
   const auto t1 = std::chrono::steady_clock::now();
   ++metrics_.counters.frames_solved;
   record_.t.capture_ns = frame.capture_ns;

@@ -17,6 +17,8 @@ namespace legik::server {
 
 struct PipelineOptions {
   double budget_us = 1000.0;  //!< receive -> solved budget per frame
+  //! Source axes -> output axes (`outputs.up`, output_axes.hpp), applied to every position.
+  Mat3 output_rotation = Mat3::Identity();
 };
 
 class Pipeline {
@@ -37,6 +39,7 @@ class Pipeline {
   FrameSolver& solver_;
   Metrics& metrics_;
   PipelineOptions options_;
+  bool rotate_ = false;  //!< output_rotation is not the identity
   std::vector<FramePublisher*> publishers_;
   FrameRecord record_;
   std::uint64_t next_seq_ = 0;

@@ -52,6 +52,15 @@ void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
     append_json_number(out, solved && seen ? (chain.pos[j] - measured).norm()
                                            : std::numeric_limits<double>::quiet_NaN());
   }
+  if (sub.has(JointField::QuatXyzw)) {
+    append(out, ",\"quat_xyzw\":");
+    const Quat& q = chain.quat[j];
+    if (solved && q.coeffs().allFinite()) {
+      fmt::format_to(fmt::appender(out), "[{},{},{},{}]", q.x(), q.y(), q.z(), q.w());
+    } else {
+      append(out, "null");
+    }
+  }
   out.push_back('}');
 }
 
@@ -164,6 +173,7 @@ std::string subscribed_message(const Subscription& sub, const StreamInfo& info) 
   if (sub.has(JointField::Pos)) fields.push_back("pos");
   if (sub.has(JointField::Measured)) fields.push_back("measured");
   if (sub.has(JointField::ErrM)) fields.push_back("err_m");
+  if (sub.has(JointField::QuatXyzw)) fields.push_back("quat_xyzw");
   const nlohmann::json j = {{"op", "subscribed"}, {"rate_hz", sub.rate_hz},
                             {"divisor", sub.divisor}, {"chains", std::move(chains)},
                             {"joints", std::move(joints)}, {"fields", std::move(fields)},

@@ -106,7 +106,8 @@ void read_source(const json& j, SourceConfig& s) {
 }
 
 void read_outputs(const json& j, OutputsConfig& o) {
-  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins"});
+  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up"});
+  if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
   if (j.contains("udp")) o.udp = get_strings(j["udp"], "/outputs/udp");
@@ -213,7 +214,8 @@ json to_json(const ServerConfig& c) {
                   {"ws_queue", c.outputs.ws_queue},
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
-                  {"allowed_origins", c.outputs.allowed_origins}};
+                  {"allowed_origins", c.outputs.allowed_origins},
+                  {"up", c.outputs.up}};
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
   return j;
 }

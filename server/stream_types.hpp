@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,11 +57,20 @@ enum class FrameStatus { Ok, Degraded, Partial, Invalid };
   return "invalid";
 }
 
+//! Every joint without an orientation (NaN coefficients).
+[[nodiscard]] inline JointArray<Quat> no_quats() noexcept {
+  JointArray<Quat> q;
+  q.fill(Quat(Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN())));
+  return q;
+}
+
 //! One chain's solve for one frame. NaN components in `measured` mean "marker not seen".
 struct ChainFrame {
   std::size_t joint_count = 0;  //!< == ChainInfo::joints.size()
-  JointArray<Vec3> pos{};       //!< solved joint positions, metres, source axes
+  JointArray<Vec3> pos{};       //!< solved joint positions, metres, output axes
   JointArray<Vec3> measured{};  //!< measured marker of each joint; NaN = not visible / not a marker
+  //! Orientation of the segment that starts at each joint (output_axes.hpp); NaN = none.
+  JointArray<Quat> quat = no_quats();
   SolveStatus status = SolveStatus::InvalidInput;
   int iterations = 0;
   double residual_m = 0.0;

@@ -69,9 +69,11 @@ void apply_fields(const json& j, Subscription& s) {
       s.fields |= static_cast<std::uint8_t>(JointField::Measured);
     } else if (name == "err_m") {
       s.fields |= static_cast<std::uint8_t>(JointField::ErrM);
+    } else if (name == "quat_xyzw") {
+      s.fields |= static_cast<std::uint8_t>(JointField::QuatXyzw);
     } else {
-      throw BadRequest{
-          fmt::format("unknown field '{}' in 'fields' (expected pos, measured, err_m)", name)};
+      throw BadRequest{fmt::format(
+          "unknown field '{}' in 'fields' (expected pos, measured, err_m, quat_xyzw)", name)};
     }
   }
 }

@@ -18,7 +18,9 @@ enum class JointField : std::uint8_t {
   Pos = 1,
   Measured = 2,
   ErrM = 4,
+  QuatXyzw = 8,  //!< segment orientation; only when a client lists it
 };
+//! The fields of a client that did not choose: all but quat_xyzw (for avatar clients, opt-in).
 inline constexpr std::uint8_t kAllJointFields = 1 | 2 | 4;
 
 struct Subscription {

@@ -111,3 +111,4 @@ legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
 legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
+legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)

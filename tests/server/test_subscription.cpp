@@ -70,7 +70,7 @@ TEST(Subscription, BadRequestsNameWhatIsWrong) {
   EXPECT_EQ(parse_error(R"({"chains":["middle"]})", info), "unknown chain 'middle' in 'chains'");
   EXPECT_EQ(parse_error(R"({"joints":["XKNE"]})", info), "unknown joint 'XKNE' in 'joints'");
   EXPECT_EQ(parse_error(R"({"fields":["pos","quat"]})", info),
-            "unknown field 'quat' in 'fields' (expected pos, measured, err_m)");
+            "unknown field 'quat' in 'fields' (expected pos, measured, err_m, quat_xyzw)");
   EXPECT_EQ(parse_error(R"({"rate_hz":0})", info), "'rate_hz' must be > 0, got 0");
   EXPECT_EQ(parse_error(R"({"rate_hz":"fast"})", info), "'rate_hz' must be a number");
   EXPECT_EQ(parse_error(R"({"chains":"left"})", info), "'chains' must be an array of strings");
