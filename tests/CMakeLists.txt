@@ -129,3 +129,4 @@ add_test(NAME dashboard_browser
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
+legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
