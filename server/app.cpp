@@ -9,6 +9,8 @@
 
 #include "legik/version.hpp"
 #include "server/leg_solver_setup.hpp"
+#include "server/natnet_source.hpp"
+#include "server/replay_source.hpp"
 #include "server/result_json.hpp"
 #include "server/source_trial.hpp"
 
@@ -34,19 +36,42 @@ std::string new_session_id() {
   return fmt::format("{:016x}", v);
 }
 
-App::App(const ServerConfig& config) : config_(config) {
-  if (config_.source.kind == "natnet") {
-    throw std::invalid_argument("source kind 'natnet' is not available in this build yet "
-                                "(use synthetic or --replay FILE)");
+// A live source first waits for the server's model definitions and rate (its labels); a replay
+// source loads or generates its trial. The live source's solver calibrates from the stream.
+Trial App::open_source() {
+  if (config_.source.kind != "natnet") return make_source_trial(config_.source);
+  auto natnet = std::make_unique<NatNetSource>(io_, natnet_client_options(config_.source), metrics_);
+  bool interrupted = false;
+  signals_.async_wait([&interrupted](boost::system::error_code ec, int) { interrupted = !ec; });
+  if (!natnet->wait_ready([&interrupted] { return interrupted; })) {
+    throw StartInterrupted("interrupted while waiting for the NatNet server");
   }
-  Trial trial = make_source_trial(config_.source);
+  signals_.cancel();
+  io_.poll();  // runs the cancelled wait's handler while `interrupted` still exists
+  io_.restart();
+  Trial trial = natnet->stream_trial();
+  info_.source = {"natnet", natnet->name(), natnet->rate_hz()};
+  info_.up = "+" + config_.source.natnet_up;
+  natnet->set_sink([this](const SourceFrame& f) { pipeline_->on_frame(f); });
+  source_ = std::move(natnet);
+  return trial;
+}
+
+App::App(const ServerConfig& config) : config_(config) {
+  Trial trial = open_source();
+  LiveCalibration live;
+  live.seconds = kDefaultLiveCalibrationSeconds;
+  live.rate_hz = trial.rate;
+  live.source = trial.source;
   std::string marker_set;
-  solver_ = make_leg_solver(config_.chains, trial, marker_set);
+  solver_ = make_leg_solver(config_.chains, trial, source_ ? &live : nullptr, marker_set);
   spdlog::info("marker set: {}", marker_set);
 
   info_.session = new_session_id();
-  info_.source = {config_.source.kind, trial.source, trial.rate};
-  info_.up = "+z";  // the synthetic trial and C3D lab files are Z up; no conversion yet
+  if (!source_) {
+    info_.source = {config_.source.kind, trial.source, trial.rate};
+    info_.up = "+z";  // the synthetic trial and C3D lab files are Z up; no conversion yet
+  }
   info_.chains = solver_->chains();
 
   pipeline_ = std::make_unique<Pipeline>(io_, *solver_, metrics_, PipelineOptions{config_.budget_us});
@@ -57,11 +82,13 @@ App::App(const ServerConfig& config) : config_(config) {
     udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
     pipeline_->add_publisher(*udp_);
   }
-  source_ = std::make_unique<ReplaySource>(
-      io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
-      [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
+  if (!source_) {
+    source_ = std::make_unique<ReplaySource>(
+        io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
+        [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
+  }
 
-  ctx_ = std::make_unique<ServerContext>(io_, info_, metrics_, ws_, source_.get());
+  ctx_ = std::make_unique<ServerContext>(io_, info_, metrics_, ws_, source_->control());
   ctx_->options.queue_limit = config_.outputs.ws_queue;
   ctx_->options.max_clients = config_.outputs.max_clients;
   ctx_->options.send_buffer = config_.outputs.ws_sndbuf;

@@ -5,16 +5,18 @@
 
 #include <csignal>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include "protocol/trial.hpp"
 #include "server/frame_solver.hpp"
 #include "server/metrics.hpp"
 #include "server/net.hpp"
 #include "server/pipeline.hpp"
-#include "server/replay_source.hpp"
+#include "server/frame_source.hpp"
 #include "server/server_config.hpp"
 #include "server/server_context.hpp"
 #include "server/udp_publisher.hpp"
@@ -22,6 +24,12 @@
 #include "server/ws_publisher.hpp"
 
 namespace legik::server {
+
+//! Thrown by App's constructor when SIGINT/SIGTERM arrives while it waits for a live source.
+class StartInterrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class App {
  public:
@@ -38,6 +46,7 @@ class App {
 
  private:
   void on_tick();
+  [[nodiscard]] Trial open_source();
   void wait_for_sessions(int polls_left);
 
   ServerConfig config_;
@@ -51,7 +60,7 @@ class App {
   WsPublisher ws_{info_, metrics_};
   std::unique_ptr<UdpPublisher> udp_;
   std::unique_ptr<Pipeline> pipeline_;
-  std::unique_ptr<ReplaySource> source_;
+  std::unique_ptr<FrameSource> source_;
   std::unique_ptr<WsListener> listener_;
   tcp::endpoint endpoint_;
   asio::signal_set signals_{io_, SIGINT, SIGTERM};

@@ -1,64 +1,43 @@
 #include "server/leg_solver_setup.hpp"
 
+#include <optional>
+#include <stdexcept>
+
 #include "config/config_error.hpp"
-#include "server/leg_tracker_solver.hpp"
+#include "config/leg_setup.hpp"
 #include "solver/leg_model.hpp"
 
 namespace legik::server {
-namespace {
 
-// The chain schema's marker-set names -> the leg models' preset names.
-std::string preset_for(const std::string& name) {
-  if (name == "plugin-gait") return "plug-in-gait";
-  if (name == "optitrack-baseline") return "optitrack";
-  return name;  // "auto", "rizzoli"
-}
-
-std::string joint_spec(const ChainSpec& chain) {
-  std::string out;
-  for (const JointRef& j : chain.joints) out += (out.empty() ? "" : ";") + j.text();
-  return out;
-}
-
-CalibrationWindow window_for(const CalibrationSpec& c) {
-  CalibrationWindow w;
-  if (c.kind == CalibrationKind::Frames) {
-    w.mode = CalibrationWindow::Mode::Frames;
-    w.frames = c.frames;
-  } else if (c.kind == CalibrationKind::Seconds) {
-    w.mode = CalibrationWindow::Mode::Seconds;
-    w.seconds = c.seconds;
-  }
-  return w;
-}
-
-}  // namespace
-
-std::unique_ptr<FrameSolver> make_leg_solver(const ChainConfig& chains, const Trial& trial,
-                                             std::string& description) {
-  LegModelConfig config;
-  config.model = parse_leg_model(chains.model);
-  config.variant = parse_thesis_variant(chains.variant);
-  config.algorithm = chains.algorithm;
-  config.solver.tolerance = chains.solver.tolerance_m;
-  config.solver.max_iterations = chains.solver.max_iterations;
-  config.marker_set = preset_for(chains.markerset);
-  if (chains.left || chains.right) {
-    if (!chains.left || !chains.right) {
-      throw ConfigError("/chains", "legikd needs both chains (left and right) when one is given");
-    }
-    if (!chains.left->constraints.empty() || !chains.right->constraints.empty()) {
-      throw ConfigError("/chains", "per-joint constraints are not supported by legikd yet "
-                                   "(the constrained variant uses the thesis's Table 2 limits)");
-    }
-    config.explicit_set = explicit_marker_set(joint_spec(*chains.left), joint_spec(*chains.right));
-  }
+std::unique_ptr<FrameSolver> make_leg_solver(const ChainConfig& chains, const Trial& stream,
+                                             const LiveCalibration* live, std::string& description) {
+  const std::array<ChainOrigin, 2> origins{
+      ChainOrigin{"/chains/left/joints", "/chains/left/constraints"},
+      ChainOrigin{"/chains/right/joints", "/chains/right/constraints"}};
+  std::optional<Trial> calibration_trial;
   if (chains.calibration.kind == CalibrationKind::Trial) {
-    throw ConfigError("/calibration/trial", "a separate calibration trial is not supported by legikd yet");
+    calibration_trial = load_trial(chains.calibration.trial);
   }
-  // The tracker calibrates from the stream's own recording (the auto or configured window).
-  auto solver = std::make_unique<LegTrackerSolver>(config, trial, window_for(chains.calibration));
-  description = solver->marker_set_description();
+  const auto setup = make_leg_setup(chains, stream, calibration_trial ? &*calibration_trial : nullptr, origins);
+  if (!setup) {
+    throw ConfigError("/markerset", "no chains given and no known marker set in " + stream.source +
+                                        " (" + detection_failure(chains, stream) + ")");
+  }
+  std::unique_ptr<LegTrackerSolver> solver;
+  if (calibration_trial) {
+    solver = std::make_unique<LegTrackerSolver>(setup->model, stream.labels, *calibration_trial,
+                                                setup->options.window);
+  } else if (live != nullptr) {
+    LiveCalibration l = *live;
+    if (chains.calibration.kind == CalibrationKind::Seconds) l.seconds = chains.calibration.seconds;
+    if (chains.calibration.kind == CalibrationKind::Frames) l.frames = chains.calibration.frames;
+    solver = std::make_unique<LegTrackerSolver>(setup->model, stream.labels, l);
+  } else {
+    solver = std::make_unique<LegTrackerSolver>(setup->model, stream.labels, stream, setup->options.window);
+  }
+  description = setup->markerset_note.empty() ? setup->markerset
+                                              : setup->markerset + " (" + setup->markerset_note + ")";
+  if (description.empty()) description = solver->marker_set_description();
   return solver;
 }
 

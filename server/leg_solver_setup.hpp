@@ -1,7 +1,8 @@
 #pragma once
 
 // Builds the FrameSolver for a stream from the chain schema (the same keys as
-// `legik solve --config`) and a trial to calibrate from.
+// `legik solve --config`, read by config/leg_setup.hpp): marker set, explicit chains, per-joint
+// constraints and calibration (the stream's own trial, a separate calibration trial, or live).
 
 #include <memory>
 #include <string>
@@ -9,13 +10,18 @@
 #include "config/chain_config.hpp"
 #include "protocol/trial.hpp"
 #include "server/frame_solver.hpp"
+#include "server/leg_tracker_solver.hpp"
 
 namespace legik::server {
 
-//! Throws ConfigError / std::invalid_argument naming the bad option or the missing label.
-//! `description` receives the marker set used and why.
+//! `stream` gives the labels (and, without `live`, the frames to calibrate from). With
+//! `calibration.trial` set that file calibrates; else with `live` the solver calibrates from the
+//! stream's first fully visible frames (`calibration.seconds` / `frames` override live's).
+//! Throws ConfigError / std::invalid_argument / FileError naming the bad option, the missing
+//! label or the file. `description` receives the marker set used and why.
 [[nodiscard]] std::unique_ptr<FrameSolver> make_leg_solver(const ChainConfig& chains,
-                                                           const Trial& trial,
+                                                           const Trial& stream,
+                                                           const LiveCalibration* live,
                                                            std::string& description);
 
 }  // namespace legik::server

@@ -24,6 +24,9 @@ struct Flags {
   bool print_config = false;
   std::string replay, natnet, local, listen, log_level, markerset, model, variant, algorithm;
   std::string joints_left, joints_right, constraints_left, constraints_right, record;
+  std::string natnet_up, calibration_trial;
+  double calibration_seconds = 0.0;
+  std::size_t calibration_frames = 0;
   double speed = 0.0, budget_us = 0.0, status_interval = -1.0;
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
   std::vector<std::string> udp, origins;
@@ -41,6 +44,11 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--natnet", f.natnet, "NatNet server address (live source)");
   app.add_option("--local", f.local, "NatNet local interface address");
   app.add_flag("--unicast", f.unicast, "NatNet unicast instead of multicast");
+  app.add_option("--natnet-up", f.natnet_up, "the NatNet stream's up axis: y (Motive's default) or z");
+  app.add_option("--calibration-seconds", f.calibration_seconds,
+                 "calibrate from this many seconds (live: of fully visible frames, default 3)");
+  app.add_option("--calibration-frames", f.calibration_frames, "calibrate from this many frames");
+  app.add_option("--calibration-trial", f.calibration_trial, "calibrate from this C3D/TRC file");
   app.add_option("--listen", f.listen, "HTTP/WebSocket HOST:PORT (default 127.0.0.1:8080; port 0 = any free)");
   app.add_option("--udp", f.udp, "UDP JSON destination HOST:PORT (repeatable)");
   app.add_option("--record", f.record, "record markers and joints to a C3D file");
@@ -66,6 +74,9 @@ void apply_chain_flags(const Flags& f, legik::ChainConfig& c) {
   if (!f.model.empty()) c.model = f.model;
   if (!f.variant.empty()) c.variant = f.variant;
   if (!f.algorithm.empty()) c.algorithm = f.algorithm;
+  if (f.calibration_seconds > 0.0) c.calibration = {legik::CalibrationKind::Seconds, 0, f.calibration_seconds, {}};
+  if (f.calibration_frames > 0) c.calibration = {legik::CalibrationKind::Frames, f.calibration_frames, 0.0, {}};
+  if (!f.calibration_trial.empty()) c.calibration = {legik::CalibrationKind::Trial, 0, 0.0, f.calibration_trial};
   const auto side = [](std::optional<legik::ChainSpec>& spec, const std::string& joints,
                        const std::string& constraints, const char* jname, const char* cname) {
     if (!joints.empty()) {
@@ -95,6 +106,7 @@ ServerConfig make_config(const Flags& f) {
   }
   if (!f.local.empty()) c.source.natnet_local = f.local;
   if (f.unicast) c.source.natnet_unicast = true;
+  if (!f.natnet_up.empty()) c.source.natnet_up = f.natnet_up;
   if (f.speed != 0.0) c.source.speed = f.speed;
   if (f.loop) c.source.loop = true;
   if (f.no_loop) c.source.loop = false;
@@ -145,6 +157,9 @@ int main(int argc, char** argv) {
     return cli.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return cli.exit(e);
+  } catch (const legik::server::StartInterrupted& e) {
+    std::fprintf(stderr, "legikd: %s\n", e.what());
+    return 0;
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "legikd: %s (see legikd --help)\n", e.what());
     return 2;

@@ -121,6 +121,12 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "Frames dropped from slow clients' queues.", c.client_drops);
   counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);
   counter_text(out, "legik_udp_errors_total", "counter", "UDP sends that failed.", c.udp_errors);
+  counter_text(out, "legik_natnet_malformed_total", "counter",
+               "NatNet datagrams that did not parse or came from another host.", c.natnet_malformed);
+  counter_text(out, "legik_natnet_handshakes_total", "counter",
+               "NatNet server info answers (connects and reconnects).", c.natnet_handshakes);
+  counter_text(out, "legik_natnet_model_defs_total", "counter", "NatNet model definitions received.",
+               c.natnet_model_defs);
   auto o = fmt::appender(out);
   fmt::format_to(o, "# HELP legik_client_sent_total Frames sent to each connected client.\n"
                     "# TYPE legik_client_sent_total counter\n");

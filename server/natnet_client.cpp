@@ -18,6 +18,13 @@ using Clock = std::chrono::steady_clock;
 constexpr std::int32_t kLateFrameWindow = 10;  // this far behind: a late datagram, not a restart
 constexpr auto kModelRetry = std::chrono::seconds(1);
 
+// NatNetLib 3.0's connect: an sSender naming the client and its NatNet version.
+nn::Connect connect_message() {
+  nn::Connect connect;
+  connect.sender = nn::Sender{"legikd", {0, 1, 0, 0}, {3, 0, 0, 0}};
+  return connect;
+}
+
 asio::ip::address address_option(const std::string& text, const char* what) {
   boost::system::error_code ec;
   const auto address = asio::ip::make_address(text, ec);
@@ -76,6 +83,8 @@ std::uint16_t NatNetClient::command_local_port() const {
   return command_socket_.local_endpoint().port();
 }
 
+std::uint16_t NatNetClient::data_local_port() const { return data_socket_.local_endpoint().port(); }
+
 void NatNetClient::start() {
   stopped_ = false;
   receive(command_socket_, command_buffer_, command_from_);
@@ -102,8 +111,12 @@ void NatNetClient::receive(udp::socket& socket, Buffer& buffer, udp::endpoint& f
         if (ec) {
           ++stats_.socket_errors;
         } else if (from.address() == server_.address()) {
-          last_heard_ = Clock::now();
+          const auto now = Clock::now();
+          if (connected_ && now - last_heard_ > options_.resync_gap) resync();
+          last_heard_ = now;
           on_packet(std::span<const std::byte>(buffer.data(), bytes));
+        } else {
+          ++stats_.foreign_packets;
         }
         receive(socket, buffer, from);
       });
@@ -130,6 +143,7 @@ void NatNetClient::on_packet(std::span<const std::byte> packet) {
     if (!version_known_) return;
     model_ = std::move(*model);
     model_pending_ = false;
+    awaiting_model_ = false;
     ++stats_.model_defs;
   }
   // Responses, message strings and echo replies need no action here.
@@ -145,7 +159,10 @@ void NatNetClient::on_server_info(const nn::ServerInfo& info) {
   connected_ = true;
   last_frame_number_.reset();
   model_pending_ = false;
-  if (version_known_) request_model();
+  if (version_known_) {
+    awaiting_model_ = true;
+    request_model();
+  }
 }
 
 void NatNetClient::on_frame(std::span<const std::byte> packet) {
@@ -157,6 +174,13 @@ void NatNetClient::on_frame(std::span<const std::byte> packet) {
   if (r.error) {
     ++stats_.parse_errors;
     ++stats_.frames_dropped;
+    // Perhaps the server now streams another version: ask again (at most once a second),
+    // meanwhile keep parsing with the version we have.
+    if (Clock::now() - resync_at_ > kModelRetry) {
+      resync_at_ = Clock::now();
+      ++stats_.resyncs;
+      send(connect_message());
+    }
     return;
   }
   if (r.warning) ++stats_.parse_warnings;
@@ -170,8 +194,11 @@ void NatNetClient::on_frame(std::span<const std::byte> packet) {
     if (n > last) {
       stats_.frame_gaps += static_cast<std::uint64_t>(n - last - 1);
     } else {
-      ++stats_.server_restarts;  // numbering started again: the models may differ too
-      request_model();
+      // Numbering started again: a restarted server, whose version and models may differ.
+      ++stats_.server_restarts;
+      ++stats_.frames_dropped;
+      resync();
+      return;
     }
   }
   last_frame_number_ = n;
@@ -189,6 +216,17 @@ void NatNetClient::request_model() {
   send(nn::RequestModelDef{});
 }
 
+// Forgets the version and handshakes again now; frames are dropped until SERVERINFO.
+void NatNetClient::resync() {
+  ++stats_.resyncs;
+  connected_ = false;
+  version_known_ = false;
+  last_frame_number_.reset();
+  resync_at_ = Clock::now();
+  ++stats_.connects_sent;
+  send(connect_message());
+}
+
 void NatNetClient::on_tick() {
   if (stopped_) return;
   const auto now = Clock::now();
@@ -198,10 +236,8 @@ void NatNetClient::on_tick() {
   }
   if (!connected_) {
     // NatNetLib 3.0's connect: an sSender naming the client and its NatNet version.
-    nn::Connect connect;
-    connect.sender = nn::Sender{"legikd", {0, 1, 0, 0}, {3, 0, 0, 0}};
     ++stats_.connects_sent;
-    send(connect);
+    send(connect_message());
   } else if (!options_.multicast) {
     send(nn::KeepAlive{});
   }

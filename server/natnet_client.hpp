@@ -31,6 +31,9 @@ struct NatNetClientOptions {
   std::uint16_t data_port = natnet::kDefaultDataPort;  //!< multicast data port
   std::chrono::milliseconds keepalive_interval{500};   //!< unicast keep-alive / retry tick
   std::chrono::milliseconds server_timeout{2000};      //!< silence after which the server is gone
+  //! Silence after which the next packet starts a new handshake (the server may have restarted
+  //! with another version): frames are dropped until its SERVERINFO arrives.
+  std::chrono::milliseconds resync_gap{300};
   natnet::ParseMode mode = natnet::ParseMode::Lenient;
 };
 
@@ -48,6 +51,8 @@ struct NatNetClientStats {
   std::uint64_t server_lost = 0;       //!< server_timeout expired while connected
   std::uint64_t server_restarts = 0;   //!< frame numbers went backwards or server came back
   std::uint64_t socket_errors = 0;
+  std::uint64_t foreign_packets = 0;   //!< datagrams from another address than the server's
+  std::uint64_t resyncs = 0;           //!< handshakes started again (silence, restart, parse error)
 };
 
 class NatNetClient {
@@ -66,8 +71,16 @@ class NatNetClient {
   [[nodiscard]] const natnet::ServerInfo& server_info() const noexcept { return server_info_; }
   [[nodiscard]] const natnet::ModelDef& model() const noexcept { return model_; }
   [[nodiscard]] bool has_model() const noexcept { return stats_.model_defs > 0; }
+  //! True from a (re)handshake until its model definitions arrived: frames may not match the
+  //! last model.
+  [[nodiscard]] bool awaiting_model() const noexcept { return awaiting_model_; }
+  //! Frames and packets that could not be used because they are malformed or foreign.
+  [[nodiscard]] std::uint64_t bad_packets() const noexcept {
+    return stats_.parse_errors + stats_.foreign_packets;
+  }
   [[nodiscard]] const NatNetClientStats& stats() const noexcept { return stats_; }
   [[nodiscard]] std::uint16_t command_local_port() const;
+  [[nodiscard]] std::uint16_t data_local_port() const;
 
  private:
   using udp = boost::asio::ip::udp;
@@ -80,6 +93,7 @@ class NatNetClient {
   void on_tick();
   void send(const natnet::Message& message);
   void request_model();
+  void resync();
 
   NatNetClientOptions options_;
   FrameHandler on_frame_;
@@ -101,9 +115,11 @@ class NatNetClient {
   bool connected_ = false;
   bool stopped_ = false;
   bool model_pending_ = false;
+  bool awaiting_model_ = false;
   std::optional<std::int32_t> last_frame_number_;
   std::chrono::steady_clock::time_point last_heard_{};
   std::chrono::steady_clock::time_point model_requested_at_{};
+  std::chrono::steady_clock::time_point resync_at_{};
   NatNetClientStats stats_;
 };
 

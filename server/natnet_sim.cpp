@@ -125,7 +125,8 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
     data_socket_.set_option(asio::ip::multicast::enable_loopback(true));
     data_socket_.set_option(asio::ip::multicast::hops(1));
   }
-  frame_number_ = trial_.first_frame;
+  first_number_ = options_.first_frame >= 0 ? options_.first_frame : trial_.first_frame;
+  frame_number_ = first_number_;
   build_frame();
   if (auto ec = nn::encode_frame(frame_, options_.version, out_)) {
     throw std::runtime_error(trial_.source + ": cannot stream as NatNet: " + ec.message());
@@ -289,7 +290,7 @@ void NatNetSim::build_frame() {
   nn::trial_frame(trial_, trial_index_, set_name_, axes_, frame_);
   frame_.frame_number = static_cast<std::int32_t>(frame_number_);
   frame_.timestamp = static_cast<double>(period_.count()) * 1e-9 *
-                     static_cast<double>(frame_number_ - trial_.first_frame);
+                     static_cast<double>(frame_number_ - first_number_);
   const std::uint64_t now = ticks();
   frame_.camera_mid_exposure = now;
   frame_.camera_data_received = now;

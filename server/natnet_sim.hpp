@@ -34,6 +34,7 @@ struct NatNetSimOptions {
   std::string up_axis;                      //!< "" = file axes, "y" (from Z-up), "z" (from Y-up)
   bool loop = false;
   std::uint64_t max_frames = 0;             //!< stop after this many frames (0 = no limit)
+  std::int64_t first_frame = -1;            //!< number of the first frame; < 0 = the trial's
   std::string ready_file;                   //!< written with "<command port> <data port>\n"
 };
 
@@ -93,6 +94,7 @@ class NatNetSim {
   std::vector<std::byte> out_;
   std::size_t trial_index_ = 0;
   std::int64_t frame_number_ = 0;
+  std::int64_t first_number_ = 0;
   std::uint64_t frames_sent_ = 0;
   bool paused_ = false;
   bool bitstream_changed_ = false;

@@ -13,6 +13,7 @@
 
 #include "protocol/trial.hpp"
 #include "server/client_messages.hpp"
+#include "server/frame_source.hpp"
 #include "server/metrics.hpp"
 #include "server/net.hpp"
 #include "server/source_frame.hpp"
@@ -24,17 +25,18 @@ struct ReplayOptions {
   bool loop = false;   //!< start again after the last frame
 };
 
-class ReplaySource final : public SourceControl {
+class ReplaySource final : public FrameSource, public SourceControl {
  public:
   //! `trial` must have frames and a rate > 0 (std::invalid_argument otherwise, naming the file).
   ReplaySource(asio::io_context& io, Trial trial, ReplayOptions options, FrameSink sink,
                Metrics& metrics);
 
-  void start();
-  void stop() noexcept;
+  void start() override;
+  void stop() noexcept override;
   [[nodiscard]] const Trial& trial() const noexcept { return trial_; }
   //! "running", "paused", "ended" or "stopped".
-  [[nodiscard]] std::string state() const;
+  [[nodiscard]] std::string state() const override;
+  [[nodiscard]] SourceControl* control() noexcept override { return this; }
   //! pause, resume, seek {"frame": index | "time_s": seconds}, speed {"speed": x}, loop {"loop": b}.
   std::optional<std::string> control(std::string_view op, const nlohmann::json& msg) override;
 

@@ -60,7 +60,7 @@ void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
   append(out, "{\"name\":");
   append_json_string(out, info.name);
   fmt::format_to(fmt::appender(out), ",\"status\":\"{}\",\"iterations\":{},\"residual_m\":",
-                 chain_status(chain.status), chain.iterations);
+                 chain.calibrating ? "calibrating" : chain_status(chain.status), chain.iterations);
   append_json_number(out, chain.status == SolveStatus::InvalidInput
                               ? std::numeric_limits<double>::quiet_NaN()
                               : chain.residual_m);

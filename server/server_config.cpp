@@ -98,10 +98,15 @@ void read_source(const json& j, SourceConfig& s) {
   if (j.contains("loop")) s.loop = get_bool(j["loop"], "/source/loop");
   if (j.contains("synthetic")) read_synthetic(j["synthetic"], s.synthetic);
   if (j.contains("natnet")) {
-    const json& n = object_at(j["natnet"], "/source/natnet", {"server", "local", "unicast"});
-    if (n.contains("server")) s.natnet_server = get_string(n["server"], "/source/natnet/server");
-    if (n.contains("local")) s.natnet_local = get_string(n["local"], "/source/natnet/local");
-    if (n.contains("unicast")) s.natnet_unicast = get_bool(n["unicast"], "/source/natnet/unicast");
+    const json& n = object_at(j["natnet"], "/source/natnet",
+                              {"server", "local", "unicast", "multicast_group", "data_port", "up"});
+    const std::string p = "/source/natnet/";
+    if (n.contains("server")) s.natnet_server = get_string(n["server"], p + "server");
+    if (n.contains("local")) s.natnet_local = get_string(n["local"], p + "local");
+    if (n.contains("unicast")) s.natnet_unicast = get_bool(n["unicast"], p + "unicast");
+    if (n.contains("multicast_group")) s.natnet_multicast_group = get_string(n["multicast_group"], p + "multicast_group");
+    if (n.contains("data_port")) s.natnet_data_port = get_count(n["data_port"], p + "data_port", 1, 65535);
+    if (n.contains("up")) s.natnet_up = get_string(n["up"], p + "up", {"y", "z"});
   }
 }
 
@@ -189,6 +194,15 @@ void validate(const ServerConfig& c) {
     split_host_port(c.outputs.udp[i], "/outputs/udp/" + std::to_string(i), host, port);
     if (port == 0) throw ConfigError("/outputs/udp/" + std::to_string(i), "port must be 1..65535");
   }
+  if (c.source.kind == "natnet") {
+    // HOST or HOST:PORT; the addresses themselves are checked when the sockets open.
+    const std::string& server = c.source.natnet_server;
+    if (server.empty()) throw ConfigError("/source/natnet/server", "must name the NatNet server");
+    if (server.find(':') != std::string::npos) {
+      split_host_port(server, "/source/natnet/server", host, port);
+      if (port == 0) throw ConfigError("/source/natnet/server", "command port must be 1..65535");
+    }
+  }
   if (c.source.kind == "replay" && c.source.file.empty()) {
     throw ConfigError("/source/file", "the replay source needs a C3D or TRC file");
   }
@@ -206,7 +220,9 @@ json to_json(const ServerConfig& c) {
                    {"marker_set", s.marker_set}, {"noise_mm", s.noise_mm}, {"seed", s.seed}}},
                  {"natnet",
                   {{"server", c.source.natnet_server}, {"local", c.source.natnet_local},
-                   {"unicast", c.source.natnet_unicast}}}};
+                   {"unicast", c.source.natnet_unicast},
+                   {"multicast_group", c.source.natnet_multicast_group},
+                   {"data_port", c.source.natnet_data_port}, {"up", c.source.natnet_up}}}};
   j["budget_us"] = c.budget_us;
   j["outputs"] = {{"listen", c.outputs.listen},
                   {"udp", c.outputs.udp},

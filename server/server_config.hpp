@@ -31,9 +31,12 @@ struct SourceConfig {
   double speed = 1.0;              //!< replay and synthetic: playback speed, (0, 100]
   bool loop = true;                //!< replay and synthetic: start again after the last frame
   SyntheticSourceConfig synthetic;
-  std::string natnet_server = "127.0.0.1";
+  std::string natnet_server = "127.0.0.1";  //!< HOST or HOST:COMMAND_PORT (default port 1510)
   std::string natnet_local = "127.0.0.1";
   bool natnet_unicast = false;
+  std::string natnet_multicast_group = "239.255.42.99";
+  std::size_t natnet_data_port = 1511;     //!< multicast data port
+  std::string natnet_up = "y";             //!< the stream's up axis (Motive's setting): y | z
 };
 
 struct OutputsConfig {

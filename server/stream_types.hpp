@@ -62,6 +62,7 @@ struct ChainFrame {
   JointArray<Vec3> pos{};       //!< solved joint positions, metres, source axes
   JointArray<Vec3> measured{};  //!< measured marker of each joint; NaN = not visible / not a marker
   SolveStatus status = SolveStatus::InvalidInput;
+  bool calibrating = false;     //!< live calibration still collecting (status is InvalidInput)
   int iterations = 0;
   double residual_m = 0.0;
   double solve_us = 0.0;

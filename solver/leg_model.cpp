@@ -215,6 +215,10 @@ void LegTracker::solve(std::span<const Marker> frame, FrameResult& out) noexcept
 
 void LegTracker::reset() noexcept { impl_->reset(); }
 
+std::vector<std::size_t> LegTracker::calibration_markers(std::span<const std::string> labels) const {
+  return impl_->calibration_markers(resolve_marker_set(impl_->set_, labels, impl_->needs()));
+}
+
 bool pelvis_frame(const Vec3& left, const Vec3& right, const Vec3& up, Mat3& frame) noexcept {
   Vec3 lateral = right - left;
   lateral -= lateral.dot(up) * up;

@@ -123,6 +123,8 @@ class LegTracker {
   //! std::invalid_argument when the window holds too few fully visible frames.
   CalibrationSummary calibrate(const Trial& trial, const CalibrationWindow& window = {});
   [[nodiscard]] bool calibrated() const noexcept;
+  //! The points of a trial with these labels that must all be visible in a calibration frame.
+  [[nodiscard]] std::vector<std::size_t> calibration_markers(std::span<const std::string> labels) const;
   //! The per-leg output layout; segment lengths are valid after calibrate().
   [[nodiscard]] const std::array<LegLayout, 2>& layouts() const noexcept;
 

@@ -111,3 +111,14 @@ legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
 legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
+legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp
+               LIBS legik::server)
+# legikd's live NatNet source: natnet-sim -> legikd --natnet -> python3-websockets (issue 6), and
+# the NatNet fault tests of issue 8 (garbage flood, emulator restarts). Loopback, ephemeral ports.
+foreach(mode stream garbage restart)
+  add_test(NAME e2e_natnet_${mode}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet.py
+                   $<TARGET_FILE:legik> $<TARGET_FILE:legikd>
+                   ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
+  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90)
+endforeach()

@@ -98,6 +98,8 @@ void add_sim(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"y", "z"}));
   sim->add_flag("--loop", o->loop, "start again after the last frame");
   sim->add_option("--max-frames", o->max_frames, "stop after sending this many frames (0 = no limit)");
+  sim->add_option("--first-frame", o->first_frame, "NatNet number of the first frame (default: the file's)")
+      ->check(CLI::NonNegativeNumber);
   sim->add_option("--ready-file", o->ready_file, "write the bound ports here once listening");
   sim->callback([o, version, multicast, &exit_code] {
     o->version = version_option(*version, "--natnet-version");

@@ -1,0 +1,176 @@
+// Live calibration in LegTrackerSolver: chains are "calibrating" until the window of fully
+// visible frames is collected (into storage allocated at construction), then solved; and the
+// legikd solver setup reads the chain schema through config/leg_setup (constraints, explicit
+// chains, calibration trial).
+#include "server/leg_tracker_solver.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "config/config_error.hpp"
+#include "config/leg_setup.hpp"
+#include "server/leg_solver_setup.hpp"
+#include "solver/leg_model.hpp"
+#include "solver/synthetic_trial.hpp"
+#include "tests/support/alloc_guard.hpp"
+
+namespace legik::server {
+namespace {
+
+Trial walk() {
+  SynthOptions o;
+  o.seconds = 4.0;
+  o.rate = 100.0;
+  return make_synthetic_trial(o);
+}
+
+Trial labels_only(const Trial& t) {
+  Trial s;
+  s.source = "natnet test";
+  s.labels = t.labels;
+  s.rate = t.rate;
+  return s;
+}
+
+LegSetup setup_for(const ChainConfig& c, const Trial& t) {
+  const std::array<ChainOrigin, 2> origins{ChainOrigin{"/l", "/lc"}, ChainOrigin{"/r", "/rc"}};
+  auto s = make_leg_setup(c, t, nullptr, origins);
+  EXPECT_TRUE(s.has_value());
+  return *s;
+}
+
+LegModelConfig plugin_gait_model(const Trial& t) {
+  ChainConfig config;
+  config.markerset = "plugin-gait";
+  return setup_for(config, t).model;
+}
+
+LiveCalibration live_window(double seconds, double rate_hz) {
+  LiveCalibration live;
+  live.seconds = seconds;
+  live.rate_hz = rate_hz;
+  return live;
+}
+
+std::vector<ChainFrame> frames_for(const FrameSolver& s) {
+  std::vector<ChainFrame> out(s.chains().size());
+  for (std::size_t c = 0; c < out.size(); ++c) out[c].joint_count = s.chains()[c].joints.size();
+  return out;
+}
+
+TEST(LiveCalibration, CalibratingUntilTheWindowOfVisibleFramesThenSolved) {
+  const Trial trial = walk();
+  LegTrackerSolver solver(plugin_gait_model(trial), trial.labels, live_window(0.5, 100.0));
+  EXPECT_EQ(solver.calibration_frames_needed(), 50U);
+  auto out = frames_for(solver);
+  const std::size_t lkne = *trial.find("LKNE");
+  std::vector<Marker> frame(trial.labels.size());
+  std::size_t fed = 0;
+  {
+    test::AllocGuard guard;
+    // Every other frame lacks a chain marker: it is published but not collected.
+    for (; solver.calibration_frames() + 1 < 50; ++fed) {
+      const auto m = trial.frame(fed);
+      std::copy(m.begin(), m.end(), frame.begin());
+      if (fed % 2 == 1) frame[lkne] = Marker::missing();
+      solver.solve(frame, out);
+      ASSERT_FALSE(solver.calibrated());
+      ASSERT_TRUE(out[0].calibrating);
+      ASSERT_EQ(out[0].status, SolveStatus::InvalidInput);
+      ASSERT_TRUE(out[0].measured[0].allFinite());  // the measured markers are published
+    }
+    EXPECT_EQ(guard.count(), 0U) << "collecting must not allocate";
+  }
+  EXPECT_EQ(fed, 97U);  // 49 visible frames out of 97 fed
+  solver.solve(trial.frame(fed++), out);  // the 50th visible frame completes the window
+  EXPECT_TRUE(solver.calibrated());
+  std::size_t converged = 0;
+  for (std::size_t k = fed; k < trial.frame_count; ++k) {
+    solver.solve(trial.frame(k), out);
+    EXPECT_FALSE(out[0].calibrating);
+    converged += out[0].status != SolveStatus::InvalidInput && out[1].status != SolveStatus::InvalidInput;
+  }
+  EXPECT_EQ(converged, trial.frame_count - fed);
+}
+
+TEST(LiveCalibration, BufferBoundsAreChecked) {
+  const Trial trial = walk();
+  const LegModelConfig model = plugin_gait_model(trial);
+  EXPECT_THROW(LegTrackerSolver(model, trial.labels, live_window(1000.0, 1000.0)), std::invalid_argument);
+  // 5 frames: too few to calibrate from
+  EXPECT_THROW(LegTrackerSolver(model, trial.labels, live_window(0.005, 1000.0)), std::invalid_argument);
+}
+
+TEST(LegSolverSetup, LiveSourceTakesTheCalibrationSecondsOfTheChainSchema) {
+  const Trial trial = walk();
+  ChainConfig config;
+  config.calibration.kind = CalibrationKind::Seconds;
+  config.calibration.seconds = 1.5;
+  LiveCalibration live;
+  live.rate_hz = 100.0;
+  std::string description;
+  auto solver = make_leg_solver(config, labels_only(trial), &live, description);
+  auto* tracker = dynamic_cast<LegTrackerSolver*>(solver.get());
+  ASSERT_NE(tracker, nullptr);
+  EXPECT_EQ(tracker->calibration_frames_needed(), 150U);
+  EXPECT_FALSE(tracker->calibrated());
+  EXPECT_EQ(description.rfind("plugin-gait", 0), 0U) << description;
+}
+
+TEST(LegSolverSetup, PerJointConstraintsAndExplicitChainsAreAccepted) {
+  const Trial trial = walk();
+  ChainConfig config;
+  config.variant = "constrained";
+  config.left = ChainSpec{{JointRef{std::nullopt, "LASI"}, JointRef{std::nullopt, "LKNE"},
+                           JointRef{std::nullopt, "LHEE"}, JointRef{std::nullopt, "LTOE"}},
+                          {JointConstraint{JointRef{std::nullopt, "LKNE"}, 30, 30, 1, 1}}};
+  config.right = ChainSpec{{JointRef{std::nullopt, "RASI"}, JointRef{std::nullopt, "RKNE"},
+                            JointRef{std::nullopt, "RHEE"}, JointRef{std::nullopt, "RTOE"}},
+                           {}};
+  std::string description;
+  auto solver = make_leg_solver(config, trial, nullptr, description);
+  EXPECT_EQ(description, "explicit");
+  EXPECT_EQ(solver->chains()[0].joints, (std::vector<std::string>{"LASI", "LKNE", "LHEE", "LTOE"}));
+  auto out = frames_for(*solver);
+  solver->solve(trial.frame(200), out);
+  EXPECT_NE(out[0].status, SolveStatus::InvalidInput);
+  // A constraint on a joint outside the chain is a ConfigError naming the schema path.
+  config.left->constraints = {JointConstraint{JointRef{std::nullopt, "RKNE"}, 10, 10, 10, 10}};
+  try {
+    (void)make_leg_solver(config, trial, nullptr, description);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/chains/left/constraints"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LegSolverSetup, MissingCalibrationTrialNamesTheFile) {
+  const Trial trial = walk();
+  ChainConfig config;
+  config.calibration.kind = CalibrationKind::Trial;
+  config.calibration.trial = "/nonexistent/static.c3d";
+  std::string description;
+  try {
+    (void)make_leg_solver(config, trial, nullptr, description);
+    FAIL() << "expected an error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/static.c3d"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LegSetup, SchemaMarkerSetNamesMapToPresets) {
+  EXPECT_EQ(preset_name("plugin-gait"), "plug-in-gait");
+  EXPECT_EQ(preset_name("optitrack-baseline"), "optitrack");
+  EXPECT_EQ(preset_name("rizzoli"), "rizzoli");
+  EXPECT_EQ(schema_markerset_name("plug-in-gait"), "plugin-gait");
+  EXPECT_EQ(schema_markerset_name("optitrack"), "optitrack-baseline");
+  for (const auto& name : markerset_names()) {
+    if (name == "auto") continue;
+    EXPECT_NO_THROW((void)marker_set_preset(preset_name(std::string(name)))) << name;
+    EXPECT_EQ(schema_markerset_name(preset_name(std::string(name))), name);
+  }
+}
+
+}  // namespace
+}  // namespace legik::server
