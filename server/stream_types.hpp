@@ -72,6 +72,7 @@ struct ChainFrame {
   //! Orientation of the segment that starts at each joint (output_axes.hpp); NaN = none.
   JointArray<Quat> quat = no_quats();
   SolveStatus status = SolveStatus::InvalidInput;
+  bool calibrating = false;     //!< live calibration still collecting (status is InvalidInput)
   int iterations = 0;
   double residual_m = 0.0;
   double solve_us = 0.0;

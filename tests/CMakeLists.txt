@@ -130,3 +130,14 @@ add_test(NAME dashboard_browser
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
 legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
+legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp
+               LIBS legik::server)
+# legikd's live NatNet source: natnet-sim -> legikd --natnet -> python3-websockets (issue 6), and
+# the NatNet fault tests of issue 8 (garbage flood, emulator restarts). Loopback, ephemeral ports.
+foreach(mode stream garbage restart)
+  add_test(NAME e2e_natnet_${mode}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet.py
+                   $<TARGET_FILE:legik> $<TARGET_FILE:legikd>
+                   ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
+  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90)
+endforeach()
