@@ -36,7 +36,8 @@ std::string errno_text(const char* what) { return std::string(what) + ": " + std
 
 }  // namespace
 
-C3dStreamWriter::C3dStreamWriter(const std::filesystem::path& path, const C3dStreamLayout& layout)
+C3dStreamWriter::C3dStreamWriter(const std::filesystem::path& path, const C3dStreamLayout& layout,
+                                 bool replace_existing)
     : name_(path.string()), head_(empty_file(path.string(), layout)) {
   point_count_ = head_.point_count;
   frame_bytes_ = point_count_ * 16;
@@ -46,7 +47,11 @@ C3dStreamWriter::C3dStreamWriter(const std::filesystem::path& path, const C3dStr
   head_.frame_count = 0;
   const std::vector<std::byte> head = head_for(0);
   data_offset_ = head.size();
-  fd_ = ::open(name_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int mode = replace_existing ? O_TRUNC : O_EXCL;
+  fd_ = ::open(name_.c_str(), O_WRONLY | O_CREAT | mode | O_CLOEXEC, 0644);
+  if (fd_ < 0 && errno == EEXIST) {
+    throw FileError(name_, "already exists (a recording is never overwritten: remove it or choose another name)");
+  }
   if (fd_ < 0) throw FileError(name_, errno_text("cannot create the recording"));
   try {
     write_at(head.data(), head.size(), 0);

@@ -30,9 +30,11 @@ struct C3dStreamLayout {
 
 class C3dStreamWriter {
  public:
-  //! Creates (truncates) `path` and writes a valid 0-frame file. Throws FileError naming the file
-  //! (cannot create, write failed) or std::invalid_argument (no labels, bad rate, descriptions).
-  C3dStreamWriter(const std::filesystem::path& path, const C3dStreamLayout& layout);
+  //! Creates `path` (truncating an existing file when `replace_existing`, else refusing it) and
+  //! writes a valid 0-frame file. Throws FileError naming the file (exists, cannot create, write
+  //! failed) or std::invalid_argument (no labels, bad rate, descriptions).
+  C3dStreamWriter(const std::filesystem::path& path, const C3dStreamLayout& layout,
+                  bool replace_existing = true);
   //! Closes without throwing (a final flush error is lost: call close() to see it).
   ~C3dStreamWriter();
   C3dStreamWriter(const C3dStreamWriter&) = delete;

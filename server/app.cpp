@@ -57,6 +57,7 @@ App::App(const ServerConfig& config) : config_(config) {
     udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
     pipeline_->add_publisher(*udp_);
   }
+  const std::vector<std::string> labels = trial.labels;
   source_ = std::make_unique<ReplaySource>(
       io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
       [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
@@ -71,6 +72,13 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->source_state = [this] { return source_->state(); };
   listener_ = std::make_unique<WsListener>(*ctx_);
   endpoint_ = listener_->open(listen_endpoint(config_.outputs.listen));
+  if (!config_.outputs.record.empty()) {
+    const double rate = info_.source.rate_hz;
+    recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate,
+                                           RecorderOptions{rate * config_.source.speed});
+    pipeline_->add_publisher(*recorder_);
+    spdlog::info("recording to {} ({} points)", recorder_->path(), recorder_->point_count());
+  }
 }
 
 int App::run() {
@@ -86,6 +94,7 @@ int App::run() {
     if (!ec) on_tick();
   });
   io_.run();
+  if (recorder_) recorder_->finish();
   spdlog::info("stopped: {} frames in, {} published, {} dropped", metrics_.counters.frames_in,
                metrics_.counters.frames_published, metrics_.counters.frames_dropped);
   return 0;
@@ -94,6 +103,7 @@ int App::run() {
 void App::on_tick() {
   metrics_.roll_window();
   ws_.send_stats();
+  if (recorder_) recorder_->on_tick(metrics_);
   const double interval = config_.logging.status_interval_s;
   if (interval > 0.0 && ++ticks_since_status_ >= static_cast<int>(std::max(1.0, std::round(interval)))) {
     spdlog::info("{}", status_line(metrics_, last_status_));

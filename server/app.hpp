@@ -14,6 +14,7 @@
 #include "server/metrics.hpp"
 #include "server/net.hpp"
 #include "server/pipeline.hpp"
+#include "server/recorder.hpp"
 #include "server/replay_source.hpp"
 #include "server/server_config.hpp"
 #include "server/server_context.hpp"
@@ -50,6 +51,7 @@ class App {
   std::unique_ptr<FrameSolver> solver_;
   WsPublisher ws_{info_, metrics_};
   std::unique_ptr<UdpPublisher> udp_;
+  std::unique_ptr<Recorder> recorder_;  //!< --record; created last (its file exists only if legikd starts)
   std::unique_ptr<Pipeline> pipeline_;
   std::unique_ptr<ReplaySource> source_;
   std::unique_ptr<WsListener> listener_;

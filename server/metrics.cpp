@@ -121,6 +121,9 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "Frames dropped from slow clients' queues.", c.client_drops);
   counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);
   counter_text(out, "legik_udp_errors_total", "counter", "UDP sends that failed.", c.udp_errors);
+  counter_text(out, "legik_record_frames_total", "counter", "Frames in the recording (flushed).", c.record_frames);
+  counter_text(out, "legik_record_dropped_total", "counter", "Frames not recorded.", c.record_dropped);
+  counter_text(out, "legik_record_errors_total", "counter", "Recording flushes that failed.", c.record_errors);
   auto o = fmt::appender(out);
   fmt::format_to(o, "# HELP legik_client_sent_total Frames sent to each connected client.\n"
                     "# TYPE legik_client_sent_total counter\n");
@@ -130,6 +133,7 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   for (const ClientStats& s : clients) fmt::format_to(o, "legik_client_dropped_total{{client=\"{}\"}} {}\n", s.id, s.dropped);
   histogram_text(out, "legik_solve_seconds", "Per-frame solve time.", m.solve_us);
   histogram_text(out, "legik_total_seconds", "Receive to publish time.", m.total_us);
+  histogram_text(out, "legik_record_flush_seconds", "Recording flush time (write + fdatasync).", m.record_flush_us);
   return fmt::to_string(out);
 }
 

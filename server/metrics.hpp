@@ -51,6 +51,9 @@ struct Counters {
   std::uint64_t client_drops = 0;      //!< frames dropped from slow clients' queues (all clients)
   std::uint64_t udp_datagrams = 0;     //!< datagrams sent
   std::uint64_t udp_errors = 0;        //!< datagram sends that failed
+  std::uint64_t record_frames = 0;     //!< frames in the recording (last completed flush)
+  std::uint64_t record_dropped = 0;    //!< frames not recorded (buffer full while writing, backlog)
+  std::uint64_t record_errors = 0;     //!< recording flushes that failed (disk errors)
 };
 
 //! One connected client as /metrics shows it.
@@ -69,6 +72,7 @@ struct Metrics {
   LatencyHistogram window_total_us;
   LatencyHistogram last_solve_us;    //!< the last complete second (stats, status line)
   LatencyHistogram last_total_us;
+  LatencyHistogram record_flush_us;  //!< recording: each flush (write + fdatasync), writer thread
 
   void record_latency(double solve, double total) noexcept;
   //! Called once a second: the current window becomes the last one.

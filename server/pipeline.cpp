@@ -63,6 +63,7 @@ void Pipeline::process(const SourceFrame& frame) {
   if (record_.status == FrameStatus::Degraded) ++metrics_.counters.frames_degraded;
   record_.seq = next_seq_++;
   record_.source_frame = frame.source_frame;
+  record_.markers = frame.markers;
   record_.t.pub_ns = realtime_ns();
   record_.total_us = static_cast<double>(record_.t.pub_ns - record_.t.rx_ns) / 1000.0;
   for (FramePublisher* p : publishers_) p->publish(record_);

@@ -106,13 +106,14 @@ void read_source(const json& j, SourceConfig& s) {
 }
 
 void read_outputs(const json& j, OutputsConfig& o) {
-  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins"});
+  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "record"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
   if (j.contains("udp")) o.udp = get_strings(j["udp"], "/outputs/udp");
   if (j.contains("ws_queue")) o.ws_queue = get_count(j["ws_queue"], "/outputs/ws_queue", 1, 1024);
   if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
+  if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
 }
 
 void read_logging(const json& j, LoggingConfig& l) {
@@ -213,7 +214,8 @@ json to_json(const ServerConfig& c) {
                   {"ws_queue", c.outputs.ws_queue},
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
-                  {"allowed_origins", c.outputs.allowed_origins}};
+                  {"allowed_origins", c.outputs.allowed_origins},
+                  {"record", c.outputs.record}};
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
   return j;
 }

@@ -43,6 +43,7 @@ struct OutputsConfig {
   std::size_t max_clients = 64;
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
+  std::string record;                       //!< C3D file to record markers + joints to; "" = off
 };
 
 struct LoggingConfig {

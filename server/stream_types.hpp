@@ -6,10 +6,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "protocol/marker.hpp"
 #include "solver/solve_status.hpp"
 #include "solver/types.hpp"
 
@@ -84,6 +86,7 @@ struct FrameRecord {
   double solve_us = 0.0;           //!< whole per-frame solve
   double total_us = 0.0;           //!< pub - rx
   std::vector<ChainFrame> chains;  //!< one per StreamInfo::chains, sized once
+  std::span<const Marker> markers;  //!< the frame's input markers (stream labels); valid during publish
 };
 
 }  // namespace legik::server

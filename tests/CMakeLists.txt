@@ -112,3 +112,11 @@ legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/al
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
 legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
+legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
+# End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against
+# `legik solve`, checked with python3-websockets and an independent C3D reader (c3d_check.py).
+add_test(NAME e2e_record
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_record.py
+                 $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_record
+                 ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(e2e_record PROPERTIES TIMEOUT 120)

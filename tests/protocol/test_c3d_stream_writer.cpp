@@ -192,6 +192,12 @@ TEST(C3dStreamWriter, BadArgumentsAndUnwritablePaths) {
     }
   }
   C3dStreamWriter w(dir / "ok.c3d", layout(2));
+  try {
+    C3dStreamWriter again(dir / "ok.c3d", layout(2), false);
+    FAIL() << "expected FileError";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("already exists"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(w.append(frame(0, 3)), std::invalid_argument);
   EXPECT_THROW(w.append_samples(std::vector<C3dSample>(3)), std::invalid_argument);
   w.close();

@@ -77,3 +77,17 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
 
 }  // namespace
 }  // namespace legik::server
+
+namespace legik::server {
+namespace {
+
+TEST(ServerConfig, RecordIsAnOutputKey) {
+  EXPECT_EQ(parse_server_config("{}").outputs.record, "") << "recording is off by default";
+  const ServerConfig c = parse_server_config(R"({"outputs": {"record": "session.c3d"}})");
+  EXPECT_EQ(c.outputs.record, "session.c3d");
+  EXPECT_EQ(to_json(c)["outputs"]["record"], "session.c3d");
+  EXPECT_EQ(error_of(R"({"outputs": {"record": 3}})"), "/outputs/record: expected a string");
+}
+
+}  // namespace
+}  // namespace legik::server

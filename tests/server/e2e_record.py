@@ -1,0 +1,287 @@
+#!/usr/bin/python3
+"""End-to-end checks of legikd --record and of determinism, on loopback:
+
+* determinism: a replayed file at 10x speed, every frame collected by a fast WebSocket client
+  (Debian's python3-websockets), equals what `legik solve` writes for the same file and options
+  (joint by joint, frame by frame, after the same float32 rounding the C3D output applies);
+* SIGTERM during recording: the C3D reads back (legik inspect --json and the independent reader in
+  c3d_check.py) with the stream's labels plus the solved joints and every published frame;
+* SIGKILL after > 2 s: the file reads back up to the last flush, header and parameters consistent;
+* an unwritable or existing --record path: exit 2 naming it; a disk error later (a file size limit):
+  logged, counted in /metrics, legikd keeps serving.
+
+usage: e2e_record.py LEGIKD LEGIK SCRATCH_DIR [SHARED_DATA_DIR]
+Every wait is bounded; legikd is killed on any failure.
+"""
+import asyncio
+import json
+import os
+import resource
+import select
+import signal
+import struct
+import subprocess
+import sys
+import time
+import urllib.request
+
+import websockets
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import c3d_check  # noqa: E402
+
+FAILURES = []
+
+
+def check(cond, what):
+    if not cond:
+        FAILURES.append(what)
+        print("FAIL:", what, flush=True)
+    return cond
+
+
+def f32(x):
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def start_legikd(legikd, log, args, preexec=None):
+    proc = subprocess.Popen([legikd, "--listen", "127.0.0.1:0", "--status-interval", "0"] + args,
+                            stdout=subprocess.PIPE, stderr=open(log, "w"), preexec_fn=preexec)
+    ready, _, _ = select.select([proc.stdout], [], [], 30)
+    line = proc.stdout.readline().decode() if ready else ""
+    if not line.startswith("legikd listening on "):
+        proc.kill()
+        raise SystemExit(f"legikd did not start ({line!r}); log: {open(log).read()}")
+    return proc, int(line.split()[-1].rsplit(":", 1)[1])
+
+
+def metrics(port):
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=5) as r:
+        text = r.read().decode()
+    out = {}
+    for line in text.splitlines():
+        if line and not line.startswith("#") and "{" not in line:
+            name, value = line.split()
+            out[name] = float(value)
+    return out
+
+
+def inspect(legik, path):
+    out = subprocess.run([legik, "inspect", "--json", path], capture_output=True, text=True, timeout=60)
+    check(out.returncode == 0, f"legik inspect {path}: {out.stderr.strip()}")
+    return json.loads(out.stdout) if out.returncode == 0 else {"frames": -1, "labels": [], "warnings": []}
+
+
+def stop(proc, sig=signal.SIGTERM):
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    try:
+        rc = proc.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        rc = proc.wait()
+    return rc, time.monotonic() - t0
+
+
+async def collect_pass(port, first, count):
+    """Seeks to frame 0 and collects the replay's whole pass (frames first .. first+count-1)."""
+    frames = []
+    async with websockets.connect(f"ws://127.0.0.1:{port}/stream", subprotocols=["legik.v1"],
+                                  max_queue=None) as ws:
+        hello = json.loads(await asyncio.wait_for(ws.recv(), 5))
+        await ws.send(json.dumps({"op": "seek", "frame": 0}))
+        seeked = False
+        end = time.monotonic() + 60
+        while time.monotonic() < end:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            if msg["op"] == "replay":
+                seeked = True
+            elif msg["op"] == "frame" and seeked:
+                if not frames and msg["source_frame"] != first:
+                    continue  # solved before the seek took effect
+                frames.append(msg)
+                if msg["source_frame"] == first + count - 1:
+                    break
+    return hello, frames
+
+
+def solved_points(path):
+    """{label: [[x,y,z] or None per frame]} of the points of a C3D read by c3d_check."""
+    c = c3d_check.read(path)
+    check(not c["problems"], f"{path}: header/parameters consistent {c['problems']}")
+    out = {}
+    for i, label in enumerate(c["labels"]):
+        out[label] = [None if s[3] < 0 else s[:3] for s in (frame[i] for frame in c["data"])]
+    return c, out
+
+
+def determinism(legikd, legik, scratch, trial, name, options):
+    """legikd's published joints for `trial` == `legik solve trial` with the same options."""
+    solved = os.path.join(scratch, f"{name}_solved.c3d")
+    rec = os.path.join(scratch, f"{name}_rec.c3d")
+    for p in (solved, rec):
+        if os.path.exists(p):
+            os.remove(p)
+    out = subprocess.run([legik, "solve", trial, solved, "--results", os.path.join(scratch, f"{name}_res"),
+                          "--quiet"] + options, capture_output=True, text=True, timeout=120)
+    if not check(out.returncode == 0, f"{name}: legik solve: {out.stderr.strip()}"):
+        return
+    info = inspect(legik, trial)
+    first, count = info["first_frame"], info["frames"]
+    proc, port = start_legikd(legikd, os.path.join(scratch, f"{name}.log"),
+                              ["--replay", trial, "--speed", "10", "--no-loop", "--ws-queue", "1024",
+                               "--record", rec] + options)
+    try:
+        # A replay that falls > 100 ms behind (this machine is shared) skips frames by design, and
+        # a skipped frame changes the warm starts after it: such a pass is retried from frame 0.
+        for attempt in range(1, 4):
+            dropped = metrics(port)["legik_frames_dropped_total"]
+            hello, frames = asyncio.run(asyncio.wait_for(collect_pass(port, first, count), 90))
+            m = metrics(port)
+            if len(frames) == count and m["legik_frames_dropped_total"] == dropped:
+                break
+            print(f"{name}: pass {attempt} incomplete ({len(frames)} frames, "
+                  f"{m['legik_frames_dropped_total'] - dropped} dropped): again", flush=True)
+    finally:
+        rc, took = stop(proc)
+    check(rc == 0 and took < 1.0, f"{name}: SIGTERM -> exit 0 within 1 s (rc {rc}, {took:.2f} s)")
+    check(len(frames) == count, f"{name}: the client collected the whole pass ({len(frames)} of {count})")
+    seqs = [f["seq"] for f in frames]
+    check(all(b - a == 1 for a, b in zip(seqs, seqs[1:])), f"{name}: seq without gaps")
+    check([f["source_frame"] for f in frames] == list(range(first, first + len(frames))), f"{name}: every source frame once")
+    check(m["legik_frames_dropped_total"] == dropped, f"{name}: no frame dropped in the compared pass")
+    _, ref = solved_points(solved)
+    scale = 1000.0 if info["units"] == "mm" else 1.0
+    labels = inspect(legik, rec)["labels"][len(info["labels"]):]
+    mismatches, compared = [], 0
+    for f in frames:
+        k = f["source_frame"] - first
+        names = [j for c in f["chains"] for j in c["joints"]]
+        for label, joint in zip(labels, names):
+            want = ref[label][k]
+            got = None if joint["pos"] is None else [f32(v * scale) for v in joint["pos"]]
+            compared += 1
+            if (want is None) != (got is None) or (got is not None and list(want) != got):
+                mismatches.append((k, label, want, got))
+    check(compared == count * len(labels) and len(labels) >= 6,
+          f"{name}: {compared} joint positions compared ({len(labels)} joints x {count} frames)")
+    check(not mismatches, f"{name}: published joints == legik solve output ({len(mismatches)} differ, "
+                          f"first {mismatches[:3]})")
+    check_recording(legik, rec, info["labels"], labels, int(m["legik_frames_published_total"]), name)
+    # The recording's last pass holds the same joints (metres, float32).
+    if scale == 1.0:
+        c, recorded = solved_points(rec)
+        tail = c["frames"] - count
+        same = all(recorded[l][tail + k] == ref[l][k] for l in labels for k in range(count))
+        check(same, f"{name}: recorded joints == legik solve output, bit for bit")
+    print(f"{name}: {len(frames)} frames, {compared} joint positions equal", flush=True)
+
+
+def check_recording(legik, rec, marker_labels, joint_labels, published, name):
+    info = inspect(legik, rec)
+    check(info["labels"] == marker_labels + joint_labels, f"{name}: recording labels = stream labels + joints")
+    check(all(l.endswith(("_fabrik", "_ccd", "_analytic", "_lsq")) for l in joint_labels) and joint_labels,
+          f"{name}: joints recorded as <label>_<algorithm> ({joint_labels[:4]})")
+    check(info["units"] == "m" and not info["warnings"], f"{name}: units m, no reader warnings {info['warnings']}")
+    # SIGTERM finalises: the file holds every published frame (the replay has ended: none in flight).
+    check(info["frames"] == published, f"{name}: recorded {info['frames']} of {published} published frames")
+    c = c3d_check.read(rec)
+    check(not c["problems"], f"{name}: independent reader finds header/parameters consistent {c['problems']}")
+    check(c["frames"] == info["frames"], f"{name}: both readers agree on the frame count")
+
+
+def sigkill(legikd, legik, scratch):
+    rec = os.path.join(scratch, "killed.c3d")
+    if os.path.exists(rec):
+        os.remove(rec)
+    proc, port = start_legikd(legikd, os.path.join(scratch, "killed.log"), ["--synthetic", "--record", rec])
+    try:
+        time.sleep(2.6)
+        flushed = metrics(port)["legik_record_frames_total"]
+    finally:
+        stop(proc, signal.SIGKILL)
+    info = inspect(legik, rec)
+    check(flushed >= 120, f"SIGKILL: at least one flush before the kill ({flushed} frames)")
+    check(info["frames"] >= flushed, f"SIGKILL: the file reads back up to the last flush ({info['frames']} >= {flushed})")
+    check(info["frames"] <= flushed + 130, f"SIGKILL: no more than the flush after the last metrics ({info['frames']})")
+    check(not info["warnings"], f"SIGKILL: our reader sees a consistent file {info['warnings']}")
+    c = c3d_check.read(rec)
+    check(not c["problems"], f"SIGKILL: independent reader: header/parameters consistent {c['problems']}")
+    check(c["frames"] == info["frames"] and c["labels"] == info["labels"], "SIGKILL: both readers agree")
+    print(f"SIGKILL: {info['frames']} frames read back ({flushed} flushed at the last /metrics)", flush=True)
+
+
+def bad_paths(legikd, scratch):
+    missing = os.path.join(scratch, "no_such_dir", "x.c3d")
+    out = subprocess.run([legikd, "--listen", "127.0.0.1:0", "--record", missing], capture_output=True, text=True,
+                         timeout=60)
+    check(out.returncode == 2 and missing in out.stderr and "cannot create" in out.stderr,
+          f"unwritable --record: exit 2 naming it ({out.returncode}, {out.stderr.strip()})")
+    existing = os.path.join(scratch, "existing.c3d")
+    with open(existing, "w") as f:
+        f.write("keep me")
+    out = subprocess.run([legikd, "--listen", "127.0.0.1:0", "--record", existing], capture_output=True, text=True,
+                         timeout=60)
+    check(out.returncode == 2 and "already exists" in out.stderr, f"existing --record file refused ({out.stderr.strip()})")
+    check(open(existing).read() == "keep me", "an existing file is left untouched")
+
+
+def disk_error(legikd, legik, scratch):
+    """A file size limit makes the second flush fail: legikd logs, counts and keeps serving."""
+    rec = os.path.join(scratch, "full.c3d")
+    if os.path.exists(rec):
+        os.remove(rec)
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (100 * 1024, resource.RLIM_INFINITY))
+
+    log = os.path.join(scratch, "full.log")
+    proc, port = start_legikd(legikd, log, ["--synthetic", "--record", rec], preexec=limit)
+    try:
+        end = time.monotonic() + 8
+        m0 = metrics(port)
+        while m0["legik_record_errors_total"] < 1 and time.monotonic() < end:
+            time.sleep(0.2)
+            m0 = metrics(port)
+        time.sleep(0.5)
+        m1 = metrics(port)
+    finally:
+        rc, _ = stop(proc)
+    check(m0["legik_record_errors_total"] >= 1, f"disk error counted in /metrics ({m0['legik_record_errors_total']})")
+    check(m1["legik_frames_published_total"] > m0["legik_frames_published_total"], "legikd keeps serving")
+    check(rc == 0, f"legikd exits 0 after SIGTERM despite the recording error ({rc})")
+    check("recording:" in open(log).read(), "the recording error is logged")
+    info = inspect(legik, rec)
+    check(info["frames"] >= 120 and not info["warnings"], f"the file keeps the frames flushed before the error "
+                                                          f"({info['frames']}, {info['warnings']})")
+    check(not c3d_check.read(rec)["problems"], "the file stays consistent after the disk error")
+
+
+def main():
+    legikd, legik, scratch = sys.argv[1:4]
+    data = os.environ.get("LEGIK_TEST_DATA") or (sys.argv[4] if len(sys.argv) > 4 else "")
+    os.makedirs(scratch, exist_ok=True)
+    synth = os.path.join(scratch, "walk.c3d")
+    subprocess.run([legik, "synth", synth, "--seconds", "12", "--rate", "100", "--noise-mm", "1", "--seed", "3"],
+                   check=True, capture_output=True, timeout=60)
+    determinism(legikd, legik, scratch, synth, "synthetic", [])
+    determinism(legikd, legik, scratch, synth, "synthetic_tracked_lsq", ["--model", "tracked", "--algorithm", "lsq"])
+    real = os.path.join(data, "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d")
+    if data and os.path.exists(real):
+        determinism(legikd, legik, scratch, real, "real_mm", [])
+    elif os.environ.get("LEGIK_REQUIRE_TEST_DATA") == "1":
+        check(False, f"shared data file {real} missing and LEGIK_REQUIRE_TEST_DATA=1")
+    else:
+        print("skipping the real-trial determinism check: no shared data", flush=True)
+    sigkill(legikd, legik, scratch)
+    bad_paths(legikd, scratch)
+    disk_error(legikd, legik, scratch)
+    if FAILURES:
+        print(f"{len(FAILURES)} check(s) failed", flush=True)
+        sys.exit(1)
+    print("all recording and determinism checks passed", flush=True)
+
+
+if __name__ == "__main__":
+    main()
