@@ -51,6 +51,7 @@ add_dependencies(test_cli_solve legik legik_sample)
 legik_add_test(test_cli_solve_errors SOURCES tools/test_cli_solve_errors.cpp LIBS legik::protocol)
 target_compile_definitions(test_cli_solve_errors PRIVATE LEGIK_SAMPLE_TRIAL="${LEGIK_SAMPLE_TRIAL}")
 add_dependencies(test_cli_solve_errors legik legik_sample)
+legik_add_test(test_bench_table SOURCES tools/test_bench_table.cpp LIBS legik::tools)
 legik_add_test(test_cli_bench SOURCES tools/test_cli_bench.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_bench PRIVATE LEGIK_SAMPLE_TRIAL="${LEGIK_SAMPLE_TRIAL}")
 add_dependencies(test_cli_bench legik legik_sample)
@@ -98,6 +99,7 @@ legik_add_test(test_result_json SOURCES server/test_result_json.cpp support/allo
 legik_add_test(test_subscription SOURCES server/test_subscription.cpp LIBS legik::server)
 legik_add_test(test_server_metrics SOURCES server/test_metrics.cpp LIBS legik::server)
 legik_add_test(test_server_config SOURCES server/test_server_config.cpp LIBS legik::server)
+target_compile_definitions(test_server_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 legik_add_test(test_pipeline SOURCES server/test_pipeline.cpp LIBS legik::server)
 legik_add_test(test_replay_source SOURCES server/test_replay_source.cpp LIBS legik::server)
 # End-to-end: legikd on the synthetic source, checked by Debian's python3-websockets.
@@ -111,6 +113,13 @@ legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
 legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
+legik_add_test(test_solver_switch SOURCES server/test_solver_switch.cpp LIBS legik::server)
+legik_add_test(test_web_assets SOURCES server/test_web_assets.cpp LIBS legik::server)
+# The dashboard in headless chromium (playwright-core from tests/web/node_modules); exit 77 = skipped.
+add_test(NAME dashboard_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run.sh $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
 legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
 # End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against
