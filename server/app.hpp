@@ -18,6 +18,7 @@
 #include "server/pipeline.hpp"
 #include "server/frame_source.hpp"
 #include "server/leg_tracker_solver.hpp"
+#include "server/recorder.hpp"
 #include "server/replay_source.hpp"
 #include "server/server_config.hpp"
 #include "server/server_context.hpp"
@@ -62,6 +63,7 @@ class App {
   std::unique_ptr<FrameSolver> solver_;
   WsPublisher ws_{info_, metrics_};
   std::unique_ptr<UdpPublisher> udp_;
+  std::unique_ptr<Recorder> recorder_;  //!< --record; created last (its file exists only if legikd starts)
   std::unique_ptr<Pipeline> pipeline_;
   std::unique_ptr<FrameSource> source_;
   ReplaySource* replay_ = nullptr;  //!< source_ when it is a replay (its trial recalibrates)

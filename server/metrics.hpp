@@ -54,6 +54,9 @@ struct Counters {
   std::uint64_t natnet_malformed = 0;  //!< NatNet datagrams unparsable or from another host
   std::uint64_t natnet_handshakes = 0; //!< NatNet SERVERINFO answers (connects and reconnects)
   std::uint64_t natnet_model_defs = 0; //!< NatNet model definitions received
+  std::uint64_t record_frames = 0;     //!< frames in the recording (last completed flush)
+  std::uint64_t record_dropped = 0;    //!< frames not recorded (buffer full while writing, backlog)
+  std::uint64_t record_errors = 0;     //!< recording flushes that failed (disk errors)
 };
 
 //! One connected client as /metrics shows it.
@@ -72,6 +75,7 @@ struct Metrics {
   LatencyHistogram window_total_us;
   LatencyHistogram last_solve_us;    //!< the last complete second (stats, status line)
   LatencyHistogram last_total_us;
+  LatencyHistogram record_flush_us;  //!< recording: each flush (write + fdatasync), writer thread
 
   void record_latency(double solve, double total) noexcept;
   //! Called once a second: the current window becomes the last one.

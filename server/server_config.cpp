@@ -114,7 +114,8 @@ void read_source(const json& j, SourceConfig& s) {
 }
 
 void read_outputs(const json& j, OutputsConfig& o) {
-  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up"});
+  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
+                           "record"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -122,6 +123,7 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("ws_queue")) o.ws_queue = get_count(j["ws_queue"], "/outputs/ws_queue", 1, 1024);
   if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
+  if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
 }
 
 void read_logging(const json& j, LoggingConfig& l) {
@@ -243,7 +245,8 @@ json to_json(const ServerConfig& c) {
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
                   {"allowed_origins", c.outputs.allowed_origins},
-                  {"up", c.outputs.up}};
+                  {"up", c.outputs.up},
+                  {"record", c.outputs.record}};
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
   return j;
 }

@@ -141,3 +141,11 @@ foreach(mode stream garbage restart)
                    ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
   set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90)
 endforeach()
+legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
+# End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against
+# `legik solve`, checked with python3-websockets and an independent C3D reader (c3d_check.py).
+add_test(NAME e2e_record
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_record.py
+                 $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_record
+                 ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(e2e_record PROPERTIES TIMEOUT 120)
