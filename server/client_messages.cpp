@@ -11,7 +11,8 @@
 namespace legik::server {
 
 ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
-                                  SourceControl* control, Subscription& sub) {
+                                  SourceControl* control, Subscription& sub,
+                                  AlgorithmControl* algorithms) {
   ClientReply reply;
   nlohmann::json j;
   try {
@@ -40,6 +41,10 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
     return reply;
   }
   try {
+    if (algorithms != nullptr && (name == "algorithms" || name == "set_algorithm")) {
+      reply.text = name == "algorithms" ? algorithms->algorithms() : algorithms->set_algorithm(j);
+      return reply;
+    }
     if (control != nullptr) {
       if (auto r = control->control(name, j)) {
         reply.text = std::move(*r);
@@ -52,8 +57,9 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
   }
   reply.text = error_message(
       "bad_request",
-      fmt::format("unknown op '{}' (expected subscribe{})", name,
-                  control != nullptr ? ", pause, resume, seek, speed, loop" : ""));
+      fmt::format("unknown op '{}' (expected subscribe{}{})", name,
+                  control != nullptr ? ", pause, resume, seek, speed, loop, replay" : "",
+                  algorithms != nullptr ? ", algorithms, set_algorithm" : ""));
   return reply;
 }
 

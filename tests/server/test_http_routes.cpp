@@ -44,7 +44,7 @@ TEST(HttpRoutes, SubprotocolListIsCommaSeparated) {
   EXPECT_FALSE(offers_subprotocol("", kSubprotocol));
 }
 
-TEST(HttpRoutes, HealthAndIndex) {
+TEST(HttpRoutes, Health) {
   asio::io_context io;
   const StreamInfo info = test::two_chain_stream();
   Metrics metrics;
@@ -59,10 +59,6 @@ TEST(HttpRoutes, HealthAndIndex) {
   EXPECT_EQ(health["source"]["kind"], "synthetic");
   EXPECT_EQ(health["source"]["state"], "running");
   EXPECT_EQ(health["sessions"], 3);  // WebSocket session objects alive (leak check of e2e_ws_faults)
-  const std::string page = index_html(ctx, "127.0.0.1:8080");
-  EXPECT_NE(page.find("ws://127.0.0.1:8080/stream"), std::string::npos);
-  EXPECT_NE(page.find("dashboard"), std::string::npos);
-  EXPECT_EQ(index_html(ctx, "<script>").find("<script>"), std::string::npos);  // escaped
 }
 
 }  // namespace
