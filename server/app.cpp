@@ -100,8 +100,9 @@ void App::on_tick() {
   metrics_.roll_window();
   ws_.send_stats();
   const double interval = config_.logging.status_interval_s;
-  if (interval > 0.0 && ++ticks_since_status_ >= static_cast<int>(std::max(1.0, std::round(interval)))) {
-    spdlog::info("{}", status_line(metrics_, last_status_));
+  const int every = static_cast<int>(std::max(1.0, std::round(interval)));
+  if (interval > 0.0 && ++ticks_since_status_ >= every) {
+    spdlog::info("{}", status_line(metrics_, last_status_, every));
     last_status_ = metrics_.counters;
     ticks_since_status_ = 0;
   }

@@ -151,17 +151,17 @@ std::string stats_message(const Metrics& m, const ClientStats& you) {
   return fmt::to_string(out);
 }
 
-std::string status_line(const Metrics& m, const Counters& a_second_ago) {
+std::string status_line(const Metrics& m, const Counters& since, double seconds) {
   const Counters& c = m.counters;
+  const double s = seconds > 0.0 ? seconds : 1.0;
+  const auto rate = [s](std::uint64_t now, std::uint64_t then) { return static_cast<double>(now - then) / s; };
   return fmt::format(
-      "in {}/s solved {}/s published {}/s dropped {} degraded {} clients {} client-drops {} "
+      "in {:.0f}/s solved {:.0f}/s published {:.0f}/s dropped {} degraded {} clients {} client-drops {} "
       "solve p50 {:.1f} p99 {:.1f} us, total p50 {:.1f} p99 {:.1f} max {:.1f} us",
-      c.frames_in - a_second_ago.frames_in, c.frames_solved - a_second_ago.frames_solved,
-      c.frames_published - a_second_ago.frames_published,
-      c.frames_dropped - a_second_ago.frames_dropped,
-      c.frames_degraded - a_second_ago.frames_degraded, c.clients,
-      c.client_drops - a_second_ago.client_drops, m.last_solve_us.quantile(0.5),
-      m.last_solve_us.quantile(0.99), m.last_total_us.quantile(0.5),
+      rate(c.frames_in, since.frames_in), rate(c.frames_solved, since.frames_solved),
+      rate(c.frames_published, since.frames_published), c.frames_dropped - since.frames_dropped,
+      c.frames_degraded - since.frames_degraded, c.clients, c.client_drops - since.client_drops,
+      m.last_solve_us.quantile(0.5), m.last_solve_us.quantile(0.99), m.last_total_us.quantile(0.5),
       m.last_total_us.quantile(0.99), m.last_total_us.max());
 }
 

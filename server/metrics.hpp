@@ -82,6 +82,7 @@ struct Metrics {
 [[nodiscard]] std::string stats_message(const Metrics& m, const ClientStats& you);
 
 //! One log line: rates, drops, clients and latency of the last second.
-[[nodiscard]] std::string status_line(const Metrics& m, const Counters& a_second_ago);
+//! `since` are the counters `seconds` ago (the status interval): rates are per second.
+[[nodiscard]] std::string status_line(const Metrics& m, const Counters& since, double seconds = 1.0);
 
 }  // namespace legik::server

@@ -104,6 +104,10 @@ TEST(Metrics, StatusLineReportsPerSecondRates) {
   m.counters.frames_solved = 120;
   const std::string line = status_line(m, before);
   EXPECT_NE(line.find("in 120/s solved 120/s"), std::string::npos) << line;
+  // Over a 5 s status interval the counts are divided by 5 (a 100 Hz source is 100/s, not 500/s).
+  m.counters.frames_in = 500;
+  const std::string five = status_line(m, before, 5.0);
+  EXPECT_NE(five.find("in 100/s solved 24/s"), std::string::npos) << five;
 }
 
 }  // namespace
