@@ -9,8 +9,11 @@
 
 #include "legik/version.hpp"
 #include "server/leg_solver_setup.hpp"
+#include "server/natnet_source.hpp"
 #include "server/output_axes.hpp"
+#include "server/replay_source.hpp"
 #include "server/result_json.hpp"
+#include "server/solver_switch.hpp"
 #include "server/source_trial.hpp"
 
 namespace legik::server {
@@ -35,20 +38,63 @@ std::string new_session_id() {
   return fmt::format("{:016x}", v);
 }
 
-App::App(const ServerConfig& config) : config_(config) {
-  if (config_.source.kind == "natnet") {
-    throw std::invalid_argument("source kind 'natnet' is not available in this build yet "
-                                "(use synthetic or --replay FILE)");
+// A live source first waits for the server's model definitions and rate (its labels); a replay
+// source loads or generates its trial. The live source's solver calibrates from the stream.
+Trial App::open_source() {
+  if (config_.source.kind != "natnet") return make_source_trial(config_.source);
+  auto natnet = std::make_unique<NatNetSource>(io_, natnet_client_options(config_.source), metrics_);
+  bool interrupted = false;
+  signals_.async_wait([&interrupted](boost::system::error_code ec, int) { interrupted = !ec; });
+  if (!natnet->wait_ready([&interrupted] { return interrupted; })) {
+    throw StartInterrupted("interrupted while waiting for the NatNet server");
   }
-  Trial trial = make_source_trial(config_.source);
+  signals_.cancel();
+  io_.poll();  // runs the cancelled wait's handler while `interrupted` still exists
+  io_.restart();
+  Trial trial = natnet->stream_trial();
+  info_.source = {"natnet", natnet->name(), natnet->rate_hz()};
+  natnet->set_sink([this](const SourceFrame& f) { pipeline_->on_frame(f); });
+  source_ = std::move(natnet);
+  return trial;
+}
+
+App::App(const ServerConfig& config) : config_(config) {
+  Trial trial = open_source();
+  live_.seconds = kDefaultLiveCalibrationSeconds;
+  live_.rate_hz = trial.rate;
+  live_.source = trial.source;
+  if (source_) {
+    stream_labels_.labels = trial.labels;
+    stream_labels_.rate = trial.rate;
+    stream_labels_.source = trial.source;
+  }
   std::string marker_set;
-  solver_ = make_leg_solver(config_.chains, trial, marker_set);
+  // set_algorithm rebuilds the model with the other algorithm/variant, calibrated as the first
+  // one was: from the replayed trial (the source owns it by then), or live from the stream.
+  auto switchable = std::make_unique<SwitchableSolver>(
+      [this](const std::string& algorithm, const std::string& variant) {
+        ChainConfig chains = config_.chains;
+        chains.algorithm = algorithm;
+        chains.variant = variant;
+        std::string unused;
+        if (replay_ != nullptr) return make_leg_solver(chains, replay_->trial(), nullptr, unused);
+        return make_leg_solver(chains, stream_labels_, &live_, unused);
+      },
+      make_leg_solver(config_.chains, trial, source_ ? &live_ : nullptr, marker_set));
+  switchable->on_switched([this] { on_algorithm_switched(); });
+  AlgorithmControl* algorithms = switchable.get();
+  solver_ = std::move(switchable);
   spdlog::info("marker set: {}", marker_set);
 
   info_.session = new_session_id();
-  info_.source = {config_.source.kind, trial.source, trial.rate};
-  // The synthetic trial and C3D/TRC lab files are Z up; outputs.up converts at the edge.
-  const UpAxis source_up = UpAxis::Z;
+  // The synthetic trial and C3D/TRC lab files are Z up, a NatNet stream as --natnet-up says;
+  // outputs.up converts at the edge.
+  UpAxis source_up = UpAxis::Z;
+  if (source_) {
+    source_up = parse_up_axis("+" + config_.source.natnet_up).value_or(UpAxis::Y);
+  } else {
+    info_.source = {config_.source.kind, trial.source, trial.rate};
+  }
   const UpAxis output_up = parse_up_axis(config_.outputs.up).value_or(source_up);
   info_.up = std::string(to_string(output_up));
   info_.chains = solver_->chains();
@@ -62,11 +108,16 @@ App::App(const ServerConfig& config) : config_(config) {
     udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
     pipeline_->add_publisher(*udp_);
   }
-  source_ = std::make_unique<ReplaySource>(
-      io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
-      [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
+  const std::vector<std::string> labels = trial.labels;
+  if (!source_) {
+    auto replay = std::make_unique<ReplaySource>(
+        io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
+        [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
+    replay_ = replay.get();
+    source_ = std::move(replay);
+  }
 
-  ctx_ = std::make_unique<ServerContext>(io_, info_, metrics_, ws_, source_.get());
+  ctx_ = std::make_unique<ServerContext>(io_, info_, metrics_, ws_, source_->control());
   ctx_->options.queue_limit = config_.outputs.ws_queue;
   ctx_->options.max_clients = config_.outputs.max_clients;
   ctx_->options.send_buffer = config_.outputs.ws_sndbuf;
@@ -74,8 +125,16 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->server_name = std::string("legikd ") + kVersion;
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   ctx_->source_state = [this] { return source_->state(); };
+  ctx_->algorithms = algorithms;
   listener_ = std::make_unique<WsListener>(*ctx_);
   endpoint_ = listener_->open(listen_endpoint(config_.outputs.listen));
+  if (!config_.outputs.record.empty()) {
+    const double rate = info_.source.rate_hz;
+    recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate,
+                                           RecorderOptions{rate * config_.source.speed});
+    pipeline_->add_publisher(*recorder_);
+    spdlog::info("recording to {} ({} points)", recorder_->path(), recorder_->point_count());
+  }
 }
 
 int App::run() {
@@ -91,6 +150,7 @@ int App::run() {
     if (!ec) on_tick();
   });
   io_.run();
+  if (recorder_) recorder_->finish();
   spdlog::info("stopped: {} frames in, {} published, {} dropped", metrics_.counters.frames_in,
                metrics_.counters.frames_published, metrics_.counters.frames_dropped);
   return 0;
@@ -99,6 +159,7 @@ int App::run() {
 void App::on_tick() {
   metrics_.roll_window();
   ws_.send_stats();
+  if (recorder_) recorder_->on_tick(metrics_);
   const double interval = config_.logging.status_interval_s;
   const int every = static_cast<int>(std::max(1.0, std::round(interval)));
   if (interval > 0.0 && ++ticks_since_status_ >= every) {
@@ -110,6 +171,14 @@ void App::on_tick() {
   tick_.async_wait([this](boost::system::error_code ec) {
     if (!ec) on_tick();
   });
+}
+
+// Frames from now on carry the new names (the writers read info_); new clients get a new hello.
+void App::on_algorithm_switched() {
+  info_.chains = solver_->chains();
+  ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
+  spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
+               info_.chains.front().variant);
 }
 
 void App::stop() {

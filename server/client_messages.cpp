@@ -5,17 +5,22 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "config/load_config.hpp"
 #include "server/result_json.hpp"
 
 namespace legik::server {
 
 ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
-                                  SourceControl* control, Subscription& sub) {
+                                  SourceControl* control, Subscription& sub,
+                                  AlgorithmControl* algorithms) {
   ClientReply reply;
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  if (j.is_discarded()) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    // "malformed JSON: parse error at line 1, column 2: syntax error while parsing ..."
     reply.malformed = true;
-    reply.text = error_message("bad_request", "malformed JSON");
+    reply.text = error_message("bad_request", "malformed JSON: " + without_json_prefix(e.what()));
     return reply;
   }
   const auto op = j.is_object() ? j.find("op") : j.end();
@@ -36,6 +41,10 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
     return reply;
   }
   try {
+    if (algorithms != nullptr && (name == "algorithms" || name == "set_algorithm")) {
+      reply.text = name == "algorithms" ? algorithms->algorithms() : algorithms->set_algorithm(j);
+      return reply;
+    }
     if (control != nullptr) {
       if (auto r = control->control(name, j)) {
         reply.text = std::move(*r);
@@ -48,8 +57,9 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
   }
   reply.text = error_message(
       "bad_request",
-      fmt::format("unknown op '{}' (expected subscribe{})", name,
-                  control != nullptr ? ", pause, resume, seek, speed, loop" : ""));
+      fmt::format("unknown op '{}' (expected subscribe{}{})", name,
+                  control != nullptr ? ", pause, resume, seek, speed, loop, replay" : "",
+                  algorithms != nullptr ? ", algorithms, set_algorithm" : ""));
   return reply;
 }
 

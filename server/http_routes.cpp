@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 namespace legik::server {
@@ -23,18 +22,19 @@ std::string_view origin_authority(std::string_view origin) {
   return rest.substr(0, rest.find('/'));
 }
 
-std::string html_escape(std::string_view s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
+// "127.0.0.1:8080" -> "127.0.0.1", "[::1]:8080" -> "::1", "localhost" -> "localhost".
+std::string_view authority_host(std::string_view authority) {
+  if (authority.starts_with('[')) return authority.substr(1, authority.find(']') - 1);
+  return authority.substr(0, authority.rfind(':'));
+}
+
+// A name no DNS answer can rebind: an IP literal or localhost. A page of evil.example whose
+// name an attacker re-points to 127.0.0.1 sends Origin and Host evil.example: refused.
+bool is_literal_host(std::string_view host) {
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  (void)asio::ip::make_address(std::string(host), ec);
+  return !ec;
 }
 
 }  // namespace
@@ -47,7 +47,7 @@ bool origin_allowed(std::string_view origin, std::string_view host,
   }
   if (!allowed.empty()) return false;
   const std::string_view authority = origin_authority(origin);
-  return !authority.empty() && authority == host;
+  return !authority.empty() && authority == host && is_literal_host(authority_host(authority));
 }
 
 bool offers_subprotocol(std::string_view header, std::string_view protocol) {
@@ -76,22 +76,9 @@ std::string health_json(const ServerContext& ctx) {
       {"frames_in", c.frames_in},
       {"dropped", c.frames_dropped},
       {"clients", c.clients},
+      {"sessions", ctx.live_sessions},
       {"uptime_s", uptime.count()}};
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-std::string index_html(const ServerContext& ctx, std::string_view host) {
-  const std::string h = html_escape(host);
-  return fmt::format(
-      "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>legikd</title></head><body>\n"
-      "<h1>{}</h1>\n<p>The lower-body IK stream server. The live dashboard is not built yet "
-      "(it comes with the dashboard issue); this page only lists the endpoints.</p>\n<ul>\n"
-      "<li>Stream: <code>ws://{}/stream</code> (subprotocol <code>legik.v1</code>)</li>\n"
-      "<li><a href=\"/health\">/health</a>: JSON status</li>\n"
-      "<li><a href=\"/metrics\">/metrics</a>: Prometheus metrics</li>\n</ul>\n"
-      "<p>Source: {} ({}, {} Hz), session {}.</p>\n</body></html>\n",
-      html_escape(ctx.server_name), h, html_escape(ctx.info.source.kind),
-      html_escape(ctx.info.source.name), ctx.info.source.rate_hz, html_escape(ctx.info.session));
 }
 
 }  // namespace legik::server

@@ -1,7 +1,7 @@
 #pragma once
 
-// The transport-free parts of HTTP handling: Origin and subprotocol checks and the bodies of
-// GET /health, /metrics and /.
+// The transport-free parts of HTTP handling: Origin and subprotocol checks and the body of
+// GET /health (the dashboard at / is web_assets.hpp).
 
 #include <string>
 #include <string_view>
@@ -14,7 +14,9 @@ namespace legik::server {
 inline constexpr std::string_view kSubprotocol = "legik.v1";
 
 //! True when a WebSocket upgrade with this Origin header (empty = none sent) may proceed.
-//! `host` is the request's Host header ("127.0.0.1:8080").
+//! `host` is the request's Host header ("127.0.0.1:8080"). With an empty `allowed` list the
+//! Origin must name the same host:port as Host, by IP address or localhost (a DNS name could be
+//! rebound to this machine by the page's owner); otherwise it must be listed (or "*" listed).
 [[nodiscard]] bool origin_allowed(std::string_view origin, std::string_view host,
                                   const std::vector<std::string>& allowed);
 
@@ -23,7 +25,5 @@ inline constexpr std::string_view kSubprotocol = "legik.v1";
 
 //! GET /health body: {"status":"ok","source":{...},"frames":N,...}.
 [[nodiscard]] std::string health_json(const ServerContext& ctx);
-//! GET / body: a placeholder page until the dashboard lands.
-[[nodiscard]] std::string index_html(const ServerContext& ctx, std::string_view host);
 
 }  // namespace legik::server

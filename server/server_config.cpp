@@ -1,5 +1,7 @@
 #include "server/server_config.hpp"
 
+#include <arpa/inet.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cstdint>
@@ -10,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/config_error.hpp"
+#include "config/load_config.hpp"
 
 namespace legik::server {
 namespace {
@@ -98,15 +101,21 @@ void read_source(const json& j, SourceConfig& s) {
   if (j.contains("loop")) s.loop = get_bool(j["loop"], "/source/loop");
   if (j.contains("synthetic")) read_synthetic(j["synthetic"], s.synthetic);
   if (j.contains("natnet")) {
-    const json& n = object_at(j["natnet"], "/source/natnet", {"server", "local", "unicast"});
-    if (n.contains("server")) s.natnet_server = get_string(n["server"], "/source/natnet/server");
-    if (n.contains("local")) s.natnet_local = get_string(n["local"], "/source/natnet/local");
-    if (n.contains("unicast")) s.natnet_unicast = get_bool(n["unicast"], "/source/natnet/unicast");
+    const json& n = object_at(j["natnet"], "/source/natnet",
+                              {"server", "local", "unicast", "multicast_group", "data_port", "up"});
+    const std::string p = "/source/natnet/";
+    if (n.contains("server")) s.natnet_server = get_string(n["server"], p + "server");
+    if (n.contains("local")) s.natnet_local = get_string(n["local"], p + "local");
+    if (n.contains("unicast")) s.natnet_unicast = get_bool(n["unicast"], p + "unicast");
+    if (n.contains("multicast_group")) s.natnet_multicast_group = get_string(n["multicast_group"], p + "multicast_group");
+    if (n.contains("data_port")) s.natnet_data_port = get_count(n["data_port"], p + "data_port", 1, 65535);
+    if (n.contains("up")) s.natnet_up = get_string(n["up"], p + "up", {"y", "z"});
   }
 }
 
 void read_outputs(const json& j, OutputsConfig& o) {
-  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up"});
+  object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
+                           "record"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -114,6 +123,7 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("ws_queue")) o.ws_queue = get_count(j["ws_queue"], "/outputs/ws_queue", 1, 1024);
   if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
+  if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
 }
 
 void read_logging(const json& j, LoggingConfig& l) {
@@ -124,6 +134,13 @@ void read_logging(const json& j, LoggingConfig& l) {
   if (j.contains("status_interval_s")) {
     l.status_interval_s = get_number(j["status_interval_s"], "/logging/status_interval_s", 0.0, 3600.0);
   }
+}
+
+// An IPv4 literal, an IPv6 literal (when `v6`) or localhost: never a name to resolve.
+bool is_ip_address(const std::string& host, bool v6) {
+  if (host == "localhost") return true;
+  unsigned char buf[sizeof(in6_addr)];
+  return inet_pton(AF_INET, host.c_str(), buf) == 1 || (v6 && inet_pton(AF_INET6, host.c_str(), buf) == 1);
 }
 
 }  // namespace
@@ -144,12 +161,7 @@ void split_host_port(const std::string& text, const std::string& path, std::stri
 }
 
 ServerConfig parse_server_config(std::string_view text) {
-  json j;
-  try {
-    j = json::parse(text.begin(), text.end(), nullptr, true, true);
-  } catch (const json::parse_error& e) {
-    throw ConfigError("", std::string("invalid JSON: ") + e.what());
-  }
+  const json j = parse_config_json(text);
   if (!j.is_object()) throw ConfigError("", "expected a JSON object");
   std::vector<std::string> all = kChainKeys;
   all.insert(all.end(), kServerKeys.begin(), kServerKeys.end());
@@ -186,9 +198,25 @@ void validate(const ServerConfig& c) {
   std::string host;
   unsigned short port = 0;
   split_host_port(c.outputs.listen, "/outputs/listen", host, port);
+  if (!is_ip_address(host, true)) {
+    throw ConfigError("/outputs/listen", "\"" + host + "\" is not an IP address (e.g. 127.0.0.1, 0.0.0.0, localhost)");
+  }
   for (std::size_t i = 0; i < c.outputs.udp.size(); ++i) {
-    split_host_port(c.outputs.udp[i], "/outputs/udp/" + std::to_string(i), host, port);
-    if (port == 0) throw ConfigError("/outputs/udp/" + std::to_string(i), "port must be 1..65535");
+    const std::string path = "/outputs/udp/" + std::to_string(i);
+    split_host_port(c.outputs.udp[i], path, host, port);
+    if (port == 0) throw ConfigError(path, "port must be 1..65535");
+    if (!is_ip_address(host, false)) {
+      throw ConfigError(path, "\"" + host + "\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
+    }
+  }
+  if (c.source.kind == "natnet") {
+    // HOST or HOST:PORT; the addresses themselves are checked when the sockets open.
+    const std::string& server = c.source.natnet_server;
+    if (server.empty()) throw ConfigError("/source/natnet/server", "must name the NatNet server");
+    if (server.find(':') != std::string::npos) {
+      split_host_port(server, "/source/natnet/server", host, port);
+      if (port == 0) throw ConfigError("/source/natnet/server", "command port must be 1..65535");
+    }
   }
   if (c.source.kind == "replay" && c.source.file.empty()) {
     throw ConfigError("/source/file", "the replay source needs a C3D or TRC file");
@@ -207,7 +235,9 @@ json to_json(const ServerConfig& c) {
                    {"marker_set", s.marker_set}, {"noise_mm", s.noise_mm}, {"seed", s.seed}}},
                  {"natnet",
                   {{"server", c.source.natnet_server}, {"local", c.source.natnet_local},
-                   {"unicast", c.source.natnet_unicast}}}};
+                   {"unicast", c.source.natnet_unicast},
+                   {"multicast_group", c.source.natnet_multicast_group},
+                   {"data_port", c.source.natnet_data_port}, {"up", c.source.natnet_up}}}};
   j["budget_us"] = c.budget_us;
   j["outputs"] = {{"listen", c.outputs.listen},
                   {"udp", c.outputs.udp},
@@ -215,7 +245,8 @@ json to_json(const ServerConfig& c) {
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
                   {"allowed_origins", c.outputs.allowed_origins},
-                  {"up", c.outputs.up}};
+                  {"up", c.outputs.up},
+                  {"record", c.outputs.record}};
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
   return j;
 }

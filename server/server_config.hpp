@@ -31,9 +31,12 @@ struct SourceConfig {
   double speed = 1.0;              //!< replay and synthetic: playback speed, (0, 100]
   bool loop = true;                //!< replay and synthetic: start again after the last frame
   SyntheticSourceConfig synthetic;
-  std::string natnet_server = "127.0.0.1";
+  std::string natnet_server = "127.0.0.1";  //!< HOST or HOST:COMMAND_PORT (default port 1510)
   std::string natnet_local = "127.0.0.1";
   bool natnet_unicast = false;
+  std::string natnet_multicast_group = "239.255.42.99";
+  std::size_t natnet_data_port = 1511;     //!< multicast data port
+  std::string natnet_up = "y";             //!< the stream's up axis (Motive's setting): y | z
 };
 
 struct OutputsConfig {
@@ -44,6 +47,7 @@ struct OutputsConfig {
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
   std::string up = "source";                //!< "source" (keep the source's axes), "+y" or "+z"
+  std::string record;                       //!< C3D file to record markers + joints to; "" = off
 };
 
 struct LoggingConfig {

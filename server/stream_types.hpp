@@ -7,10 +7,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "protocol/marker.hpp"
 #include "solver/solve_status.hpp"
 #include "solver/types.hpp"
 
@@ -72,6 +74,7 @@ struct ChainFrame {
   //! Orientation of the segment that starts at each joint (output_axes.hpp); NaN = none.
   JointArray<Quat> quat = no_quats();
   SolveStatus status = SolveStatus::InvalidInput;
+  bool calibrating = false;     //!< live calibration still collecting (status is InvalidInput)
   int iterations = 0;
   double residual_m = 0.0;
   double solve_us = 0.0;
@@ -94,6 +97,7 @@ struct FrameRecord {
   double solve_us = 0.0;           //!< whole per-frame solve
   double total_us = 0.0;           //!< pub - rx
   std::vector<ChainFrame> chains;  //!< one per StreamInfo::chains, sized once
+  std::span<const Marker> markers;  //!< the frame's input markers (stream labels); valid during publish
 };
 
 }  // namespace legik::server

@@ -51,6 +51,7 @@ add_dependencies(test_cli_solve legik legik_sample)
 legik_add_test(test_cli_solve_errors SOURCES tools/test_cli_solve_errors.cpp LIBS legik::protocol)
 target_compile_definitions(test_cli_solve_errors PRIVATE LEGIK_SAMPLE_TRIAL="${LEGIK_SAMPLE_TRIAL}")
 add_dependencies(test_cli_solve_errors legik legik_sample)
+legik_add_test(test_bench_table SOURCES tools/test_bench_table.cpp LIBS legik::tools)
 legik_add_test(test_cli_bench SOURCES tools/test_cli_bench.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli_bench PRIVATE LEGIK_SAMPLE_TRIAL="${LEGIK_SAMPLE_TRIAL}")
 add_dependencies(test_cli_bench legik legik_sample)
@@ -98,6 +99,7 @@ legik_add_test(test_result_json SOURCES server/test_result_json.cpp support/allo
 legik_add_test(test_subscription SOURCES server/test_subscription.cpp LIBS legik::server)
 legik_add_test(test_server_metrics SOURCES server/test_metrics.cpp LIBS legik::server)
 legik_add_test(test_server_config SOURCES server/test_server_config.cpp LIBS legik::server)
+target_compile_definitions(test_server_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 legik_add_test(test_pipeline SOURCES server/test_pipeline.cpp LIBS legik::server)
 legik_add_test(test_replay_source SOURCES server/test_replay_source.cpp LIBS legik::server)
 # End-to-end: legikd on the synthetic source, checked by Debian's python3-websockets.
@@ -105,10 +107,45 @@ add_test(NAME e2e_legikd
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
 set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90)
+# WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
+add_test(NAME e2e_ws_faults
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_ws_faults $<$<BOOL:${LEGIK_SANITIZE}>:--sanitized>)
+add_test(NAME e2e_legikd_startup
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd_startup.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd_startup)
+set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300)
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
 legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
 legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_constraints SOURCES solver/test_constraints.cpp LIBS legik_test_chains)
 legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp LIBS legik_test_chains)
+legik_add_test(test_solver_switch SOURCES server/test_solver_switch.cpp LIBS legik::server)
+legik_add_test(test_web_assets SOURCES server/test_web_assets.cpp LIBS legik::server)
+# The dashboard in headless chromium (playwright-core from tests/web/node_modules); exit 77 = skipped.
+add_test(NAME dashboard_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run.sh $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
+legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
 legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
+legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp
+               LIBS legik::server)
+# legikd's live NatNet source: natnet-sim -> legikd --natnet -> python3-websockets (issue 6), and
+# the NatNet fault tests of issue 8 (garbage flood, emulator restarts). Loopback, ephemeral ports.
+foreach(mode stream garbage restart)
+  add_test(NAME e2e_natnet_${mode}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet.py
+                   $<TARGET_FILE:legik> $<TARGET_FILE:legikd>
+                   ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
+  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90)
+endforeach()
+legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
+# End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against
+# `legik solve`, checked with python3-websockets and an independent C3D reader (c3d_check.py).
+add_test(NAME e2e_record
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_record.py
+                 $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_record
+                 ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(e2e_record PROPERTIES TIMEOUT 120)

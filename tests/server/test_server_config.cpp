@@ -44,6 +44,11 @@ TEST(ServerConfig, ChainKeysAndServerKeysShareOneFile) {
   EXPECT_EQ(c.logging.level, "debug");
 }
 
+TEST(ServerConfig, DocumentedExampleLoadsAsTheDefaults) {
+  const ServerConfig c = load_server_config(LEGIK_SOURCE_DIR "/config/examples/legikd.json");
+  EXPECT_EQ(to_json(c).dump(), to_json(parse_server_config(R"({"model": "thesis"})")).dump());
+}
+
 TEST(ServerConfig, PrintedConfigParsesBackToTheSame) {
   const ServerConfig c = parse_server_config(R"({"source": {"synthetic": {"rate_hz": 360}}, "budget_us": 250})");
   const std::string printed = to_json(c).dump();
@@ -73,6 +78,28 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
             "noise_mm, seed)");
   EXPECT_NE(error_of(R"({"model": "puppet"})").find("/model"), std::string::npos);
   EXPECT_NE(error_of("{").find("invalid JSON"), std::string::npos);
+  // Addresses are IP literals (or localhost), checked with their path before anything binds.
+  EXPECT_EQ(error_of(R"({"outputs": {"listen": "0.0.0.0.1:80"}})"),
+            "/outputs/listen: \"0.0.0.0.1\" is not an IP address (e.g. 127.0.0.1, 0.0.0.0, localhost)");
+  EXPECT_EQ(error_of(R"({"outputs": {"udp": ["127.0.0.1:9000", "example.com:9000"]}})"),
+            "/outputs/udp/1: \"example.com\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
+  EXPECT_EQ(error_of(R"({"outputs": {"listen": "localhost:0", "udp": ["localhost:9"]}})"), "no error");
+  // Found by fuzz_config: an overflowing number used to escape as nlohmann's out_of_range.
+  EXPECT_EQ(error_of(R"({"source": {"speed": 1e4001}})"), "invalid JSON: number overflow parsing '1e4001'");
+}
+
+}  // namespace
+}  // namespace legik::server
+
+namespace legik::server {
+namespace {
+
+TEST(ServerConfig, RecordIsAnOutputKey) {
+  EXPECT_EQ(parse_server_config("{}").outputs.record, "") << "recording is off by default";
+  const ServerConfig c = parse_server_config(R"({"outputs": {"record": "session.c3d"}})");
+  EXPECT_EQ(c.outputs.record, "session.c3d");
+  EXPECT_EQ(to_json(c)["outputs"]["record"], "session.c3d");
+  EXPECT_EQ(error_of(R"({"outputs": {"record": 3}})"), "/outputs/record: expected a string");
 }
 
 }  // namespace
