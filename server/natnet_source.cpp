@@ -70,8 +70,11 @@ bool NatNetSource::wait_ready(const std::function<bool()>& abort) {
     if (Clock::now() >= next_log) {
       next_log += kWaitLog;
       const auto& st = client_.stats();
-      spdlog::info("natnet: waiting for {} (server infos {}, model definitions {}, frames {})",
-                   server_, st.server_infos, st.model_defs, st.frames);
+      spdlog::info("natnet: waiting for {} (server infos {}, model definitions {}, frames {}){}",
+                   server_, st.server_infos, st.model_defs, st.frames,
+                   st.model_defs > 0 && labels_.empty()
+                       ? ": the model definitions name no markers (no marker set besides 'all')"
+                       : "");
     }
   }
   spdlog::info("natnet: {} at {:.1f} Hz, {} labels from the model definitions", name(), rate_hz_,

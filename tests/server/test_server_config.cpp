@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/config_error.hpp"
+#include "server/natnet_source.hpp"
 
 namespace legik::server {
 namespace {
@@ -100,6 +101,51 @@ TEST(ServerConfig, RecordIsAnOutputKey) {
   EXPECT_EQ(c.outputs.record, "session.c3d");
   EXPECT_EQ(to_json(c)["outputs"]["record"], "session.c3d");
   EXPECT_EQ(error_of(R"({"outputs": {"record": 3}})"), "/outputs/record: expected a string");
+}
+
+}  // namespace
+}  // namespace legik::server
+
+namespace legik::server {
+namespace {
+
+TEST(ServerConfigNatNet, SourceKeysReachTheClientOptions) {
+  const ServerConfig c = parse_server_config(
+      R"({"source": {"kind": "natnet", "natnet": {"server": "127.0.0.2:3510", "local": "127.0.0.1",
+          "unicast": false, "multicast_group": "239.1.2.3", "data_port": 4511, "up": "z"}},
+          "calibration": {"seconds": 2.5}})");
+  EXPECT_EQ(c.source.natnet_up, "z");
+  const NatNetClientOptions o = natnet_client_options(c.source);
+  EXPECT_EQ(o.server_address, "127.0.0.2");
+  EXPECT_EQ(o.command_port, 3510);
+  EXPECT_TRUE(o.multicast);
+  EXPECT_EQ(o.multicast_group, "239.1.2.3");
+  EXPECT_EQ(o.data_port, 4511);
+  EXPECT_EQ(c.chains.calibration.seconds, 2.5);
+  EXPECT_EQ(natnet_client_options(parse_server_config(R"({"source": {"natnet": {"server": "10.0.0.1"}}})").source)
+                .command_port,
+            natnet::kDefaultCommandPort);
+  EXPECT_EQ(parse_server_config(to_json(c).dump()).source.natnet_server, "127.0.0.2:3510");
+}
+
+TEST(ServerConfigNatNet, BadNatNetValuesNameTheirPath) {
+  const auto error_at = [](const char* text) {
+    try {
+      (void)parse_server_config(text);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_at(R"({"source": {"natnet": {"up": "x"}}})"),
+            "/source/natnet/up: unknown value \"x\" (expected one of: y, z)");
+  EXPECT_EQ(error_at(R"({"source": {"kind": "natnet", "natnet": {"server": "127.0.0.1:0"}}})"),
+            "/source/natnet/server: command port must be 1..65535");
+  EXPECT_EQ(error_at(R"({"source": {"kind": "natnet", "natnet": {"server": "127.0.0.1:port"}}})"),
+            "/source/natnet/server: \"127.0.0.1:port\": port must be 0..65535");
+  EXPECT_EQ(error_at(R"({"source": {"natnet": {"data_port": 0}}})"),
+            "/source/natnet/data_port: must be within [1, 65535], got 0");
+  EXPECT_EQ(error_at(R"({"source": {"natnet": {"group": "x"}}})").rfind("/source/natnet/group: unknown key", 0), 0U);
 }
 
 }  // namespace
