@@ -137,6 +137,11 @@ void App::on_algorithm_switched() {
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
                info_.chains.front().variant);
+  if (recorder_) {
+    spdlog::warn("recording {}: from frame {} on the joints are solved with {} (their labels keep the "
+                 "algorithm legikd started with)",
+                 recorder_->path(), recorder_->frames_seen(), info_.chains.front().algorithm);
+  }
 }
 
 void App::stop() {

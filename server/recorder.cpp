@@ -79,6 +79,7 @@ Recorder::~Recorder() { finish(); }
 
 void Recorder::publish(const FrameRecord& frame) {
   if (finished_) return;
+  ++frames_seen_;
   if (front_.size() + points_ > front_.capacity() && !hand_over()) {
     ++dropped_front_;
     return;

@@ -67,6 +67,8 @@ class Recorder final : public FramePublisher {
   [[nodiscard]] RecorderStats stats() const;
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
   [[nodiscard]] std::size_t point_count() const noexcept { return points_; }
+  //! Frames handed to publish() so far (recorded or dropped): the next frame's index.
+  [[nodiscard]] std::uint64_t frames_seen() const noexcept { return frames_seen_; }
 
  private:
   bool hand_over();  //!< io thread: front_ -> back_ if the writer is idle
@@ -82,6 +84,7 @@ class Recorder final : public FramePublisher {
   std::unique_ptr<C3dStreamWriter> writer_;
   std::vector<C3dSample> front_;  //!< io thread only
   std::uint64_t dropped_front_ = 0;
+  std::uint64_t frames_seen_ = 0;
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
