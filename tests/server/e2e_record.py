@@ -190,16 +190,31 @@ def check_recording(legik, rec, marker_labels, joint_labels, published, name):
     check(c["frames"] == info["frames"], f"{name}: both readers agree on the frame count")
 
 
+async def switch_algorithm(port, algorithm):
+    async with websockets.connect(f"ws://127.0.0.1:{port}/stream", subprotocols=["legik.v1"]) as ws:
+        await asyncio.wait_for(ws.recv(), 5)
+        await ws.send(json.dumps({"op": "set_algorithm", "algorithm": algorithm}))
+        while True:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            if msg["op"] in ("algorithms", "error"):
+                return msg
+
+
 def sigkill(legikd, legik, scratch):
     rec = os.path.join(scratch, "killed.c3d")
     if os.path.exists(rec):
         os.remove(rec)
-    proc, port = start_legikd(legikd, os.path.join(scratch, "killed.log"), ["--synthetic", "--record", rec])
+    log = os.path.join(scratch, "killed.log")
+    proc, port = start_legikd(legikd, log, ["--synthetic", "--record", rec])
     try:
-        time.sleep(2.6)
+        t0 = time.monotonic()
+        reply = asyncio.run(asyncio.wait_for(switch_algorithm(port, "ccd"), 20))
+        check(reply.get("op") == "algorithms", f"set_algorithm during recording answered ({reply})")
+        time.sleep(max(0.0, 2.6 - (time.monotonic() - t0)))
         flushed = metrics(port)["legik_record_frames_total"]
     finally:
         stop(proc, signal.SIGKILL)
+    check("are solved with ccd" in open(log).read(), "a set_algorithm switch during recording is logged")
     info = inspect(legik, rec)
     check(flushed >= 120, f"SIGKILL: at least one flush before the kill ({flushed} frames)")
     check(info["frames"] >= flushed, f"SIGKILL: the file reads back up to the last flush ({info['frames']} >= {flushed})")
@@ -253,8 +268,9 @@ def disk_error(legikd, legik, scratch):
     check(rc == 0, f"legikd exits 0 after SIGTERM despite the recording error ({rc})")
     check("recording:" in open(log).read(), "the recording error is logged")
     info = inspect(legik, rec)
-    check(info["frames"] >= 120 and not info["warnings"], f"the file keeps the frames flushed before the error "
-                                                          f"({info['frames']}, {info['warnings']})")
+    check(info["frames"] == m1["legik_record_frames_total"] > 0 and not info["warnings"],
+          f"the file keeps the frames flushed before the error ({info['frames']} frames, "
+          f"{m1['legik_record_frames_total']} counted, {info['warnings']})")
     check(not c3d_check.read(rec)["problems"], "the file stays consistent after the disk error")
 
 
