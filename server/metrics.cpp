@@ -121,6 +121,12 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "Frames dropped from slow clients' queues.", c.client_drops);
   counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);
   counter_text(out, "legik_udp_errors_total", "counter", "UDP sends that failed.", c.udp_errors);
+  counter_text(out, "legik_natnet_malformed_total", "counter",
+               "NatNet datagrams that did not parse or came from another host.", c.natnet_malformed);
+  counter_text(out, "legik_natnet_handshakes_total", "counter",
+               "NatNet server info answers (connects and reconnects).", c.natnet_handshakes);
+  counter_text(out, "legik_natnet_model_defs_total", "counter", "NatNet model definitions received.",
+               c.natnet_model_defs);
   counter_text(out, "legik_record_frames_total", "counter", "Frames in the recording (flushed).", c.record_frames);
   counter_text(out, "legik_record_dropped_total", "counter", "Frames not recorded.", c.record_dropped);
   counter_text(out, "legik_record_errors_total", "counter", "Recording flushes that failed.", c.record_errors);

@@ -107,6 +107,14 @@ add_test(NAME e2e_legikd
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
 set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90)
+# WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
+add_test(NAME e2e_ws_faults
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_ws_faults $<$<BOOL:${LEGIK_SANITIZE}>:--sanitized>)
+add_test(NAME e2e_legikd_startup
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd_startup.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd_startup)
+set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300)
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
 legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
 legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)
@@ -121,6 +129,18 @@ add_test(NAME dashboard_browser
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
+legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
+legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp
+               LIBS legik::server)
+# legikd's live NatNet source: natnet-sim -> legikd --natnet -> python3-websockets (issue 6), and
+# the NatNet fault tests of issue 8 (garbage flood, emulator restarts). Loopback, ephemeral ports.
+foreach(mode stream garbage restart)
+  add_test(NAME e2e_natnet_${mode}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet.py
+                   $<TARGET_FILE:legik> $<TARGET_FILE:legikd>
+                   ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
+  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90)
+endforeach()
 legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
 # End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against
 # `legik solve`, checked with python3-websockets and an independent C3D reader (c3d_check.py).
