@@ -130,8 +130,10 @@ App::App(const ServerConfig& config) : config_(config) {
   endpoint_ = listener_->open(listen_endpoint(config_.outputs.listen));
   if (!config_.outputs.record.empty()) {
     const double rate = info_.source.rate_hz;
-    recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate,
-                                           RecorderOptions{rate * config_.source.speed});
+    RecorderOptions options;
+    options.frames_per_second = rate * config_.source.speed;
+    options.marker_rotation = up_rotation(source_up, output_up);
+    recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate, options);
     pipeline_->add_publisher(*recorder_);
     spdlog::info("recording to {} ({} points)", recorder_->path(), recorder_->point_count());
   }

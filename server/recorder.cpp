@@ -17,10 +17,6 @@ C3dSample sample_of(const Vec3& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()), 0.0F};
 }
 
-C3dSample sample_of(const Marker& m) {
-  if (!m.valid()) return C3dSample{};
-  return {static_cast<float>(m.x), static_cast<float>(m.y), static_cast<float>(m.z), 0.0F};
-}
 
 C3dStreamLayout layout_of(std::span<const std::string> markers, const std::vector<ChainInfo>& chains,
                           double rate_hz) {
@@ -59,7 +55,8 @@ std::vector<std::string> recorded_joint_labels(const std::vector<ChainInfo>& cha
 
 Recorder::Recorder(const std::string& path, std::span<const std::string> marker_labels,
                    const std::vector<ChainInfo>& chains, double rate_hz, RecorderOptions options)
-    : path_(path), markers_(marker_labels.size()) {
+    : path_(path), markers_(marker_labels.size()), rotation_(options.marker_rotation),
+      rotate_(!options.marker_rotation.isIdentity()) {
   const C3dStreamLayout layout = layout_of(marker_labels, chains, rate_hz);
   writer_ = std::make_unique<C3dStreamWriter>(path, layout, false);
   points_ = layout.labels.size();
@@ -85,7 +82,14 @@ void Recorder::publish(const FrameRecord& frame) {
     return;
   }
   const std::size_t n = std::min(frame.markers.size(), markers_);
-  for (std::size_t i = 0; i < n; ++i) front_.push_back(sample_of(frame.markers[i]));
+  for (std::size_t i = 0; i < n; ++i) {
+    const Marker& m = frame.markers[i];
+    if (!m.valid()) {
+      front_.push_back(C3dSample{});
+    } else {
+      front_.push_back(sample_of(rotate_ ? Vec3(rotation_ * to_vec(m)) : to_vec(m)));
+    }
+  }
   for (std::size_t i = n; i < markers_; ++i) front_.push_back(C3dSample{});
   // Exactly the announced joints of each chain: a chain not solved (or not in the frame) and a
   // joint the solve did not produce are written invalid.

@@ -35,6 +35,8 @@ struct RecorderOptions {
   double frames_per_second = 120.0;  //!< expected input rate (sizes the buffers: ~2 s of frames)
   std::size_t max_buffer_bytes = std::size_t{8} << 20;  //!< cap of each of the two buffers
   double max_backlog_seconds = 60.0;  //!< unwritten frames kept across write errors
+  //! Applied to the input markers so they share the published joints' axes (outputs.up).
+  Mat3 marker_rotation = Mat3::Identity();
 };
 
 //! What a recording's writer thread reports (read on the io_context thread at each tick).
@@ -77,6 +79,8 @@ class Recorder final : public FramePublisher {
 
   std::string path_;
   std::size_t markers_ = 0;
+  Mat3 rotation_ = Mat3::Identity();
+  bool rotate_ = false;
   std::size_t points_ = 0;
   std::vector<std::size_t> chain_joints_;  //!< recorded joints per chain (ChainInfo::joints)
   std::size_t capacity_frames_ = 0;

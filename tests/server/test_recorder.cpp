@@ -95,6 +95,23 @@ TEST(Recorder, EveryFrameIsWrittenOrCountedWhenTheBufferFills) {
   EXPECT_EQ(read_c3d(path).frame_count, s.frames_written);
 }
 
+TEST(Recorder, MarkersShareTheJointsOutputAxes) {
+  const auto path = test::scratch_dir("recorder_axes") / "rec.c3d";
+  const std::vector<std::string> labels = {"A", "B", "C"};
+  RecorderOptions options;
+  options.marker_rotation << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // +z up -> +y up
+  std::vector<Marker> markers;
+  {
+    Recorder rec(path.string(), labels, two_chains(), 100.0, options);
+    rec.publish(frame(4, markers));
+  }
+  const Trial t = to_trial(read_c3d(path));
+  EXPECT_EQ(t.frame(0)[0].x, 1.0);
+  EXPECT_EQ(t.frame(0)[0].y, 4.0) << "z became y";
+  EXPECT_EQ(t.frame(0)[0].z, -2.0);
+  EXPECT_FALSE(t.frame(0)[1].valid());
+}
+
 TEST(Recorder, RefusesAnExistingFileAndAnUnwritablePath) {
   const auto dir = test::scratch_dir("recorder_bad");
   const std::vector<std::string> labels = {"A"};
