@@ -35,6 +35,8 @@ struct RecorderOptions {
   double frames_per_second = 120.0;  //!< expected input rate (sizes the buffers: ~2 s of frames)
   std::size_t max_buffer_bytes = std::size_t{8} << 20;  //!< cap of each of the two buffers
   double max_backlog_seconds = 60.0;  //!< unwritten frames kept across write errors
+  //! Applied to the input markers so they share the published joints' axes (outputs.up).
+  Mat3 marker_rotation = Mat3::Identity();
 };
 
 //! What a recording's writer thread reports (read on the io_context thread at each tick).
@@ -67,6 +69,8 @@ class Recorder final : public FramePublisher {
   [[nodiscard]] RecorderStats stats() const;
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
   [[nodiscard]] std::size_t point_count() const noexcept { return points_; }
+  //! Frames handed to publish() so far (recorded or dropped): the next frame's index.
+  [[nodiscard]] std::uint64_t frames_seen() const noexcept { return frames_seen_; }
 
  private:
   bool hand_over();  //!< io thread: front_ -> back_ if the writer is idle
@@ -75,6 +79,8 @@ class Recorder final : public FramePublisher {
 
   std::string path_;
   std::size_t markers_ = 0;
+  Mat3 rotation_ = Mat3::Identity();
+  bool rotate_ = false;
   std::size_t points_ = 0;
   std::vector<std::size_t> chain_joints_;  //!< recorded joints per chain (ChainInfo::joints)
   std::size_t capacity_frames_ = 0;
@@ -82,6 +88,7 @@ class Recorder final : public FramePublisher {
   std::unique_ptr<C3dStreamWriter> writer_;
   std::vector<C3dSample> front_;  //!< io thread only
   std::uint64_t dropped_front_ = 0;
+  std::uint64_t frames_seen_ = 0;
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
