@@ -33,7 +33,8 @@ enum class ThesisVariant {
 //! Where the tracked model takes the knee's bend direction from.
 //! Foot / Pelvis: a flexion-dependent angle law against that body; Both: their sum; Regression:
 //! an affine map of the foot's orientation and the hip-ankle direction in the pelvis frame; All:
-//! Regression and Both averaged (the default, measured best in docs/accuracy.md).
+//! Regression (weighted by the length of its estimate) plus Both (the default, measured best in
+//! docs/accuracy.md).
 enum class PoleSource { Foot, Pelvis, Both, Regression, All };
 //! What the tracked model's shank ends at.
 enum class AnkleSource {

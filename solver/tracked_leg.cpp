@@ -148,6 +148,8 @@ class TrackedModel final : public LegModelImpl {
     //! Largest hip-ankle distance solved at: the knee marker (on the lateral epicondyle) stays
     //! off the hip-ankle line by its extended-pose distance instead of the leg going straight.
     double reach = 0.0;
+    double flex_min = 0.0;  //!< flexion_measure() range of the calibration window
+    double flex_max = 0.0;
   };
 
   static void gather(std::span<const Marker> frame, const std::vector<std::size_t>& idx,
@@ -281,6 +283,10 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
     samples.push_back({pelvis_poses[i].rotation, foot_poses[i].rotation, u, off.normalized(),
                        flexion_measure(leg.chain, (a - h).norm())});
   }
+  const auto [lo, hi] = std::minmax_element(samples.begin(), samples.end(),
+                                            [](const BendSample& a, const BendSample& b) { return a.flex < b.flex; });
+  leg.flex_min = lo->flex;
+  leg.flex_max = hi->flex;
   leg.bend_foot = fit_bend_law(samples, true);
   leg.bend_pelvis = fit_bend_law(samples, false);
   leg.bend_regression = fit_bend_regression(samples, kBendRidge);
@@ -292,7 +298,10 @@ Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
   const Vec3 axis = leg.targets.tip - leg.targets.root;
   const double dist = axis.norm();
   const Vec3 u = axis / dist;
-  const double flex = flexion_measure(leg.chain, dist);
+  // The laws and the regression are fitted over the window's flexion range only: outside it (a
+  // stance leg straighter than any calibration frame, a deeper bend) their quadratic / affine
+  // terms extrapolate and the bend direction can swing by 90-180 degrees (docs/accuracy.md).
+  const double flex = std::clamp(flexion_measure(leg.chain, dist), leg.flex_min, leg.flex_max);
   const Vec3 f = leg.bend_foot.predict(foot.rotation, u, flex);
   const Vec3 p = leg.bend_pelvis.predict(pelvis.rotation, u, flex);
   switch (config_.tracked.pole) {
@@ -301,9 +310,13 @@ Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
     case PoleSource::Both: return f + p;
     case PoleSource::Regression:
       return leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex);
-    case PoleSource::All:
-      return perpendicular_unit(leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex), u) +
-             perpendicular_unit(f + p, u);
+    case PoleSource::All: {
+      // The regression's estimate of a unit vector is shorter where the window's directions
+      // disagree (e.g. near full extension, where the marker passes close to the hip-ankle line
+      // and its direction turns fast): its length weighs it against the unit angle laws.
+      const Vec3 r = leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex);
+      return (r - r.dot(u) * u) + perpendicular_unit(f + p, u);
+    }
   }
   return f;
 }

@@ -1,8 +1,19 @@
 #include "solver/trial_runner.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <ctime>
 
 namespace legik {
+namespace {
+
+double thread_cpu_seconds() noexcept {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
 
 TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
                    const TrialRunOptions& options) {
@@ -17,10 +28,15 @@ TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
   std::vector<FrameResult> frames(trial.frame_count);
   // The window's own frames are solved too (so the output has every frame), but never scored.
   const std::size_t report_every = std::max<std::size_t>(1, trial.frame_count / 100);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double cpu_start = thread_cpu_seconds();
   for (std::size_t f = 0; f < trial.frame_count; ++f) {
     tracker.solve(trial.frame(f), frames[f]);
     if (options.progress && (f + 1) % report_every == 0) options.progress(f + 1, trial.frame_count);
   }
+  run.loop = {trial.frame_count,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count(),
+              thread_cpu_seconds() - cpu_start};
   if (options.progress) options.progress(trial.frame_count, trial.frame_count);
   run.metrics = compute_trial_metrics(run.layouts, frames, first);
   if (options.keep_frames) run.frames = std::move(frames);

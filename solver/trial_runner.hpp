@@ -22,6 +22,14 @@ struct TrialRunOptions {
   std::function<void(std::size_t, std::size_t)> progress{};
 };
 
+//! Time of the frame loop of run_trial (every frame solved once, calibration window included):
+//! wall clock and this thread's CPU time (the CPU time leaves out preemption by other processes).
+struct SolveLoopTime {
+  std::size_t frames = 0;
+  double wall_s = 0.0;
+  double cpu_s = 0.0;
+};
+
 //! One model × variant × algorithm over a whole trial.
 struct TrialRun {
   LegModelConfig config;
@@ -30,6 +38,7 @@ struct TrialRun {
   std::array<LegLayout, 2> layouts;
   std::vector<FrameResult> frames;   //!< one per trial frame (when keep_frames)
   TrialMetrics metrics;              //!< frames after the calibration window only
+  SolveLoopTime loop;                //!< the frame loop alone (no calibration, no metrics)
 };
 
 //! Builds a LegTracker for `trial`'s labels, calibrates it (window of `trial`, or

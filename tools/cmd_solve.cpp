@@ -125,6 +125,7 @@ struct Timings {
   double read = 0.0;
   double run = 0.0;  //!< the leg models over the whole trial: calibration, every frame, metrics
   double write = 0.0;
+  double format = 0.0;  //!< of write: building the C3D and CSV/JSON/HTML bytes in memory
   double total = 0.0;
 };
 
@@ -138,13 +139,16 @@ void print_summary(const SolveArgs& a, const SolvedTrial& run, const Timings& t)
     fmt::print("  {:<18} mean {:7.2f} cm  p95 {:7.2f} cm  max {:7.2f} cm\n", p.name, 100 * p.magnitude.mean,
                100 * p.magnitude.p95, 100 * p.magnitude.max);
   }
-  // Solving rate: evaluated frames over the summed per-frame solve times (both legs per frame).
-  const double solve_s = 1e-6 * m.frame_solve_us.mean * static_cast<double>(m.frame_solve_us.count);
-  const double rate = solve_s > 0 ? static_cast<double>(m.frame_solve_us.count) / solve_s : 0.0;
-  fmt::print("solve: p50 {:.2f} us, p99 {:.2f} us per frame; {:.0f} frames/s ({:.1f} ms for {} frames)\n",
-             m.frame_solve_us.median, m.frame_solve_us.p99, rate, 1e3 * solve_s, m.frame_solve_us.count);
-  fmt::print("time: read {:.1f} ms, run {:.1f} ms (calibration, solve, metrics), write {:.1f} ms, total {:.1f} ms\n",
-             1e3 * t.read, 1e3 * t.run, 1e3 * t.write, 1e3 * t.total);
+  // Per-frame solve times as each frame measured itself (both legs), and the whole frame loop.
+  fmt::print("solve: p50 {:.2f} us, p99 {:.2f} us per frame (evaluated frames)\n", m.frame_solve_us.median,
+             m.frame_solve_us.p99);
+  const auto per_s = [&](double s) { return s > 0 ? static_cast<double>(run.loop.frames) / s : 0.0; };
+  fmt::print("solve loop: {} frames in {:.1f} ms wall, {:.1f} ms CPU: {:.0f} frames/s wall, {:.0f} frames/s CPU\n",
+             run.loop.frames, 1e3 * run.loop.wall_s, 1e3 * run.loop.cpu_s, per_s(run.loop.wall_s),
+             per_s(run.loop.cpu_s));
+  fmt::print("time: read {:.1f} ms, run {:.1f} ms (calibration, solve loop, metrics), write {:.1f} ms "
+             "(format {:.1f}, write + fsync + rename {:.1f}), total {:.1f} ms\n",
+             1e3 * t.read, 1e3 * t.run, 1e3 * t.write, 1e3 * t.format, 1e3 * (t.write - t.format), 1e3 * t.total);
   fmt::print("results: {}/{{distances,delta,summary}}.csv, summary.json{}\n", a.results,
              a.report.empty() ? "" : ", " + a.report);
 }
@@ -189,6 +193,7 @@ int run_solve(SolveArgs a) {
   out.add(dir / "summary.csv", summary_csv(run));
   out.add(dir / "summary.json", summary_json(run).dump(2) + "\n");
   if (!a.report.empty()) out.add(a.report, report_html(run));
+  time.format = seconds_since(t_write);
   out.commit();
   time.write = seconds_since(t_write);
   time.total = seconds_since(t0);

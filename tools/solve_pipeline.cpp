@@ -32,6 +32,7 @@ SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainCo
   out.frames = std::move(run.frames);
   out.first_evaluated_frame = run.metrics.first_evaluated_frame;
   out.metrics = std::move(run.metrics);
+  out.loop = run.loop;
   return out;
 }
 

@@ -10,6 +10,7 @@
 
 #include "solver/leg_result.hpp"
 #include "solver/metrics.hpp"
+#include "solver/trial_runner.hpp"
 
 namespace legik::cli {
 
@@ -26,6 +27,7 @@ struct SolvedTrial {
   std::vector<FrameResult> frames;    //!< one per trial frame
   std::size_t first_evaluated_frame = 0;  //!< frames before it are the calibration window
   TrialMetrics metrics;
+  SolveLoopTime loop;  //!< the frame loop alone: wall and CPU time
 };
 
 //! Frames after the calibration window in which both legs were solved.
