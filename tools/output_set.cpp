@@ -66,18 +66,18 @@ void OutputSet::probe(const std::filesystem::path& path) {
 }
 
 void OutputSet::add(const std::filesystem::path& path, std::string text) {
-  std::vector<std::byte> bytes(text.size());
-  std::memcpy(bytes.data(), text.data(), text.size());
-  add(path, std::move(bytes));
+  entries_.push_back({path, temp_name(path), std::move(text), {}});
 }
 
 void OutputSet::add(const std::filesystem::path& path, std::vector<std::byte> bytes) {
-  entries_.push_back({path, temp_name(path), std::move(bytes)});
+  entries_.push_back({path, temp_name(path), {}, std::move(bytes)});
 }
 
 void OutputSet::commit() {
   try {
-    for (const Entry& e : entries_) write_all(e.temp, e.bytes, e.path);
+    for (const Entry& e : entries_) {
+      write_all(e.temp, e.bytes.empty() ? std::as_bytes(std::span(e.text)) : std::span<const std::byte>(e.bytes), e.path);
+    }
   } catch (...) {
     remove_temps();
     throw;

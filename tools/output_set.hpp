@@ -32,7 +32,8 @@ class OutputSet {
   struct Entry {
     std::filesystem::path path;
     std::filesystem::path temp;
-    std::vector<std::byte> bytes;
+    std::string text;              //!< the content when added as text (kept as is: no copy)
+    std::vector<std::byte> bytes;  //!< the content when added as bytes
   };
   void remove_temps() noexcept;
   std::vector<Entry> entries_;

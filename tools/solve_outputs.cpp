@@ -1,8 +1,10 @@
 #include "tools/solve_outputs.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 namespace legik::cli {
@@ -10,10 +12,24 @@ namespace {
 
 using Buffer = fmt::memory_buffer;
 
-//! A coordinate or length in metres, or an empty cell when it does not exist.
+//! A coordinate or length in metres with six decimals (to the µm), or an empty cell when it does
+//! not exist. These cells are most of delta.csv and distances.csv (about 0.5 M per 10,000 frames):
+//! they are written as an integer count of µm (fmt's general {:.6f} cost ~1,100 instructions per
+//! cell), the same text as "{:.6f}".
 void put_metres(Buffer& out, double v) {
   out.push_back(',');
-  if (std::isfinite(v)) fmt::format_to(std::back_inserter(out), "{:.6f}", v);
+  if (!std::isfinite(v)) return;
+  const double scaled = std::abs(v) * 1e6;
+  // Near a half µm the product's rounding could pick the other neighbour than the exact decimal
+  // expansion does: those (and huge values) take the general path, so the text is always {:.6f}'s.
+  const double frac = scaled - std::floor(scaled);
+  if (!(scaled < 1e15) || std::abs(frac - 0.5) <= scaled * 4e-16 + 1e-9) {
+    fmt::format_to(std::back_inserter(out), FMT_COMPILE("{:.6f}"), v);
+    return;
+  }
+  const auto micro = static_cast<std::uint64_t>(std::llround(scaled));
+  if (std::signbit(v)) out.push_back('-');
+  fmt::format_to(std::back_inserter(out), FMT_COMPILE("{}.{:06}"), micro / 1000000, micro % 1000000);
 }
 
 void put_vec(Buffer& out, const Vec3& v) {
@@ -22,7 +38,7 @@ void put_vec(Buffer& out, const Vec3& v) {
 
 void put_frame_prefix(Buffer& out, const SolvedTrial& run, std::size_t f) {
   const double t = run.rate > 0.0 ? static_cast<double>(f) / run.rate : NAN;
-  fmt::format_to(std::back_inserter(out), "{},{:.6f},{}", f, t, f >= run.first_evaluated_frame ? 1 : 0);
+  fmt::format_to(std::back_inserter(out), FMT_COMPILE("{},{:.6f},{}"), f, t, f >= run.first_evaluated_frame ? 1 : 0);
 }
 
 std::string segment_name(std::size_t leg, const LegLayout& layout, std::size_t j) {

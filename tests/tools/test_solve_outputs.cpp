@@ -1,10 +1,12 @@
 #include "tools/solve_outputs.hpp"
 
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "tests/support/test_data.hpp"
@@ -77,6 +79,28 @@ TEST(SolveOutputs, DeltaHasOneRowPerFrameAndPoint) {
                      "-0.030000,0.000000,0.040000,0.050000");
   // Right leg unsolved in frame 2: measured kept, solved and delta empty.
   EXPECT_EQ(rows[6], "2,0.020000,1,right.knee,RKNE,0.030000,0.000000,0.460000,,,,,,,");
+}
+
+// The metre cells are written by a fast integer path: the text must be what "{:.6f}" gives,
+// for seeded random coordinates over the lab's range, signs, negative zero and huge values.
+TEST(SolveOutputs, MetreCellsMatchSixDecimalFormatting) {
+  SolvedTrial run = sample_run();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> coord(-3.0, 3.0);
+  std::vector<double> values{-0.0, 0.0, -1e-9, 4e-7, 5e-7, 0.0000015, -2.5e-6, 123456.789012345, 1e16, -3e17};
+  while (values.size() < 3000) values.push_back(coord(rng) * (values.size() % 7 == 0 ? 1e-4 : 1.0));
+  run.frames.assign(values.size() / 3, run.frames[0]);
+  run.frame_count = run.frames.size();
+  for (std::size_t f = 0; f < run.frames.size(); ++f) {
+    run.frames[f].legs[0].measured[0] = {values[3 * f], values[3 * f + 1], values[3 * f + 2]};
+  }
+  const auto rows = lines(delta_csv(run));
+  for (std::size_t f = 0; f < run.frames.size(); ++f) {
+    const std::string& row = rows[1 + 2 * f];
+    const std::string expected = fmt::format(",LKNE,{:.6f},{:.6f},{:.6f},", values[3 * f], values[3 * f + 1],
+                                             values[3 * f + 2]);
+    ASSERT_NE(row.find(expected), std::string::npos) << row << " vs " << expected;
+  }
 }
 
 TEST(SolveOutputs, SummaryCsvAndJsonCarryTheMetrics) {
