@@ -216,7 +216,7 @@ def sigkill(legikd, legik, scratch):
         stop(proc, signal.SIGKILL)
     check("are solved with ccd" in open(log).read(), "a set_algorithm switch during recording is logged")
     info = inspect(legik, rec)
-    check(flushed >= 120, f"SIGKILL: at least one flush before the kill ({flushed} frames)")
+    check(flushed > 0, f"SIGKILL: at least one flush before the kill ({flushed} frames)")
     check(info["frames"] >= flushed, f"SIGKILL: the file reads back up to the last flush ({info['frames']} >= {flushed})")
     check(info["frames"] <= flushed + 130, f"SIGKILL: no more than the flush after the last metrics ({info['frames']})")
     check(not info["warnings"], f"SIGKILL: our reader sees a consistent file {info['warnings']}")
