@@ -1,5 +1,6 @@
 #include "server/udp_publisher.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <stdexcept>
 
@@ -36,6 +37,11 @@ UdpPublisher::UdpPublisher(asio::io_context& io, const StreamInfo& info, Metrics
       destinations_(std::move(destinations)), all_(default_subscription(info)) {
   socket_.non_blocking(true);
   socket_.set_option(asio::ip::multicast::hops(1));
+  // An unbound socket would be bound to 0.0.0.0 (every interface) by its first send.
+  if (std::all_of(destinations_.begin(), destinations_.end(),
+                  [](const udp::endpoint& to) { return to.address().is_loopback(); })) {
+    socket_.bind({asio::ip::address_v4::loopback(), 0});
+  }
 }
 
 void UdpPublisher::send(std::string_view text) {

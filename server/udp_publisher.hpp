@@ -21,11 +21,14 @@ inline constexpr std::size_t kMaxDatagram = 1400;
 
 class UdpPublisher final : public FramePublisher {
  public:
-  //! Opens a non-blocking IPv4 socket (multicast TTL 1). Sends never block the io thread; a
-  //! failed send is counted, not retried.
+  //! Opens a non-blocking IPv4 socket (multicast TTL 1), bound to 127.0.0.1 when every
+  //! destination is on loopback (else the system binds it at the first send). Sends never block
+  //! the io thread; a failed send is counted, not retried.
   UdpPublisher(asio::io_context& io, const StreamInfo& info, Metrics& metrics,
                std::vector<udp::endpoint> destinations);
   void publish(const FrameRecord& frame) override;
+  //! Where datagrams are sent from.
+  [[nodiscard]] udp::endpoint local_endpoint() const { return socket_.local_endpoint(); }
 
  private:
   void send(std::string_view text);

@@ -10,3 +10,10 @@ cmake --build --preset dev
 # A bounded libFuzzer run of every target, one after the other (LEGIK_FUZZ_SECONDS each, default 60).
 tools/fuzz.sh
 ctest --preset dev -j "$(nproc)" "$@"
+# The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer: any report fails
+# the test that triggered it (the e2e tests run the asan legikd/legik of build/asan).
+cmake --preset asan >/dev/null
+cmake --build --preset asan
+ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:check_initialization_order=1:strict_init_order=1" \
+UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1" \
+  ctest --preset asan -j "$(nproc)" "$@"

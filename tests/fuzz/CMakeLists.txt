@@ -26,7 +26,8 @@ legik_add_fuzzer(fuzz_c3d_reader SOURCES fuzz_c3d_reader.cpp ${legik_fuzz_c3d_so
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
 
 # The config loaders: legik solve's chain config and legikd's server config.
-file(GLOB legik_fuzz_config_sources ${PROJECT_SOURCE_DIR}/config/*.cpp)
+set(legik_fuzz_config_sources ${PROJECT_SOURCE_DIR}/config/chain_config.cpp
+    ${PROJECT_SOURCE_DIR}/config/config_error.cpp ${PROJECT_SOURCE_DIR}/config/load_config.cpp)
 legik_add_fuzzer(fuzz_config SOURCES fuzz_config.cpp ${legik_fuzz_config_sources}
                  ${PROJECT_SOURCE_DIR}/server/server_config.cpp)
 target_link_libraries(fuzz_config PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
@@ -38,8 +39,7 @@ legik_add_fuzzer(fuzz_client_messages SOURCES fuzz_client_messages.cpp
                  ${PROJECT_SOURCE_DIR}/server/result_json.cpp
                  ${PROJECT_SOURCE_DIR}/server/replay_source.cpp
                  ${PROJECT_SOURCE_DIR}/server/metrics.cpp
-                 ${PROJECT_SOURCE_DIR}/config/load_config.cpp
-                 ${PROJECT_SOURCE_DIR}/config/chain_config.cpp
+                 ${legik_fuzz_config_sources}
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
 target_link_libraries(fuzz_client_messages PRIVATE nlohmann_json::nlohmann_json fmt::fmt
                       Boost::headers Eigen3::Eigen Threads::Threads)

@@ -43,6 +43,16 @@ TEST_F(UdpTest, OneCompactDatagramPerFramePerDestination) {
   EXPECT_EQ(metrics.counters.udp_datagrams, 2u);
 }
 
+// Security default: with loopback destinations nothing is bound beyond 127.0.0.1.
+TEST_F(UdpTest, SendsFromLoopbackOnlyToLoopbackDestinations) {
+  const StreamInfo info = test::two_chain_stream();
+  UdpPublisher pub(io, info, metrics, {rx.local_endpoint()});
+  pub.publish(test::sample_frame(1));
+  EXPECT_EQ(pub.local_endpoint().address().to_string(), "127.0.0.1");
+  EXPECT_NE(pub.local_endpoint().port(), 0);
+  ASSERT_EQ(receive_all().size(), 1u);
+}
+
 TEST_F(UdpTest, ALargeFrameIsSplitPerChainWithTheSameSeq) {
   StreamInfo info = test::two_chain_stream();
   FrameRecord frame = test::sample_frame(9);
