@@ -90,7 +90,9 @@ class Dashboard {
     const natnet = src.kind === "natnet";
     $("natnet-label").hidden = !natnet;
     $("natnet-version").hidden = !natnet;
-    setText("natnet-version", src.natnet_version || src.version || "–");
+    // legikd names a NatNet source "<app> <version> NatNet <x.y> @ <server>".
+    const named = /NatNet (\d+(?:\.\d+)*)/.exec(src.name || "");
+    setText("natnet-version", src.natnet_version || (named ? named[1] : "–"));
     this.planes.setUp(hello.up);
     this.showChainAlgorithms(hello.chains || []);
     $("replay-panel").hidden = true;

@@ -23,7 +23,7 @@ class SolverSwitchTest : public ::testing::Test {
     c.variant = variant;
     std::string unused;
     ++built_;
-    return make_leg_solver(c, trial_, unused);
+    return make_leg_solver(c, trial_, nullptr, unused);
   }
 
   SwitchableSolver make() {
