@@ -101,7 +101,9 @@ void add_sim(CLI::App& app, int& exit_code) {
   sim->add_option("--first-frame", o->first_frame, "NatNet number of the first frame (default: the file's)")
       ->check(CLI::NonNegativeNumber);
   sim->add_option("--ready-file", o->ready_file, "write the bound ports here once listening");
-  sim->callback([o, version, multicast, &exit_code] {
+  // The flag's storage must outlive this function: CLI11 writes it while parsing (the callback
+  // keeps it alive; a local shared_ptr here was a use-after-free ASan caught).
+  sim->callback([o, version, multicast, unicast_flag, &exit_code] {
     o->version = version_option(*version, "--natnet-version");
     o->multicast_group = *multicast;
     exit_code = server::run_natnet_sim(*o);

@@ -14,6 +14,9 @@ ctest --preset dev -j "$(nproc)" "$@"
 # the test that triggered it (the e2e tests run the asan legikd/legik of build/asan).
 cmake --preset asan >/dev/null
 cmake --build --preset asan
-ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:check_initialization_order=1:strict_init_order=1" \
+# libstdc++'s std::regex recurses per character: -O0 + ASan frames overflow the default 8 MiB
+# stack on the report test's large HTML, so the sanitizer stage runs with an unlimited stack.
+ulimit -s unlimited
+LEGIK_E2E_REPLAY_SPEED=2 ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:check_initialization_order=1:strict_init_order=1" \
 UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1" \
   ctest --preset asan -j "$(nproc)" "$@"

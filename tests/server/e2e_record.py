@@ -27,6 +27,10 @@ import urllib.request
 
 import websockets
 
+# The determinism replay's speed: 10x by default; the sanitizer stage of tools/test.sh lowers it
+# (an -O0 ASan legikd solves lsq too slowly for 1000 frames/s and would skip frames by design).
+REPLAY_SPEED = os.environ.get("LEGIK_E2E_REPLAY_SPEED", "10")
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import c3d_check  # noqa: E402
 
@@ -129,7 +133,7 @@ def determinism(legikd, legik, scratch, trial, name, options):
     info = inspect(legik, trial)
     first, count = info["first_frame"], info["frames"]
     proc, port = start_legikd(legikd, os.path.join(scratch, f"{name}.log"),
-                              ["--replay", trial, "--speed", "10", "--no-loop", "--ws-queue", "1024",
+                              ["--replay", trial, "--speed", REPLAY_SPEED, "--no-loop", "--ws-queue", "1024",
                                "--record", rec] + options)
     try:
         # A replay that falls > 100 ms behind (this machine is shared) skips frames by design, and

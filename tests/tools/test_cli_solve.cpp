@@ -208,7 +208,9 @@ TEST(CliSolve, EveryOutputIsFsyncedBeforeItsRename) {
   if (std::system("strace -V >/dev/null 2>&1") != 0) GTEST_SKIP() << "strace is not installed";
   const auto dir = test::scratch_dir("cli_solve_fsync");
   const auto trace = dir / "trace.txt";
-  const std::string cmd = "strace -f -y -qq -e trace=fsync,rename -o '" + trace.string() + "' '" +
+  // LeakSanitizer cannot run under ptrace: an ASan build of legik traced by strace keeps ASan
+  // and UBSan but leaves the leak check to the other tests.
+  const std::string cmd = "ASAN_OPTIONS=\"${ASAN_OPTIONS:-}:detect_leaks=0\" strace -f -y -qq -e trace=fsync,rename -o '" + trace.string() + "' '" +
                           test::cli_path().string() + "' solve '" + kSample + "' '" + (dir / "out.c3d").string() +
                           "' '" + kLeft + "' '" + kRight + "' --results '" + (dir / "res").string() +
                           "' --report '" + (dir / "r.html").string() + "' --quiet >/dev/null 2>&1";
