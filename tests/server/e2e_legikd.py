@@ -21,13 +21,8 @@ import urllib.request
 
 import websockets
 
-FAILURES = []
+from legikd_harness import check, finish
 
-
-def check(cond, what):
-    if not cond:
-        FAILURES.append(what)
-        print("FAIL:", what, flush=True)
 
 
 def start_legikd(legikd, scratch, udp_port):
@@ -326,10 +321,7 @@ async def run(legikd, scratch):
 def main():
     asyncio.run(run(sys.argv[1], sys.argv[2]))
     command_line_checks(sys.argv[1], sys.argv[2])
-    if FAILURES:
-        print(f"{len(FAILURES)} check(s) failed", flush=True)
-        sys.exit(1)
-    print("all end-to-end checks passed", flush=True)
+    finish("end-to-end")
 
 
 if __name__ == "__main__":

@@ -30,15 +30,9 @@ import urllib.request
 
 import websockets
 
-FAILURES = []
+from legikd_harness import check, finish
+
 PROCS = []
-
-
-def check(cond, what):
-    if not cond:
-        FAILURES.append(what)
-        print("FAIL:", what, flush=True)
-    return cond
 
 
 def wait_for(pred, timeout, step=0.02):
@@ -348,12 +342,8 @@ def main():
         for p in PROCS:
             if p.poll() is None:
                 p.kill()
-    if FAILURES:
-        print(f"{len(FAILURES)} check(s) failed")
-        return 1
-    print("all checks passed")
-    return 0
+    finish(f"NatNet source ({mode})")
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

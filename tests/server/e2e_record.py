@@ -27,6 +27,8 @@ import urllib.request
 
 import websockets
 
+from legikd_harness import check, finish
+
 # The determinism replay's speed: 10x by default; the sanitizer stage of tools/test.sh lowers it
 # (an -O0 ASan legikd solves lsq too slowly for 1000 frames/s and would skip frames by design).
 REPLAY_SPEED = os.environ.get("LEGIK_E2E_REPLAY_SPEED", "10")
@@ -34,14 +36,6 @@ REPLAY_SPEED = os.environ.get("LEGIK_E2E_REPLAY_SPEED", "10")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import c3d_check  # noqa: E402
 
-FAILURES = []
-
-
-def check(cond, what):
-    if not cond:
-        FAILURES.append(what)
-        print("FAIL:", what, flush=True)
-    return cond
 
 
 def f32(x):
@@ -297,10 +291,7 @@ def main():
     sigkill(legikd, legik, scratch)
     bad_paths(legikd, scratch)
     disk_error(legikd, legik, scratch)
-    if FAILURES:
-        print(f"{len(FAILURES)} check(s) failed", flush=True)
-        sys.exit(1)
-    print("all recording and determinism checks passed", flush=True)
+    finish("recording and determinism")
 
 
 if __name__ == "__main__":

@@ -8,9 +8,11 @@ FAILURES = []
 
 
 def check(cond, what):
+    """Prints and records one check; returns `cond` so a caller can stop at a failed one."""
     print(("ok:   " if cond else "FAIL: ") + what, flush=True)
     if not cond:
         FAILURES.append(what)
+    return cond
 
 
 def start(cmd, stderr=subprocess.PIPE, env=None, seconds=60):
