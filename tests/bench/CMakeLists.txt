@@ -30,11 +30,10 @@ else()
 endif()
 
 # legikd's added latency with 1..64 WebSocket clients (a bench tool that starts legikd itself;
-# Boost.Beast is confined to latency_client.cpp).
+# its clients are a minimal RFC 6455 client of their own, one thread each).
 add_executable(bench_latency bench_latency.cpp latency_client.cpp legikd_process.cpp)
 target_include_directories(bench_latency PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench_latency PRIVATE Boost::headers CLI11::CLI11 fmt::fmt Threads::Threads)
-target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>"
-                                                 BOOST_ASIO_NO_DEPRECATED)
+target_link_libraries(bench_latency PRIVATE CLI11::CLI11 fmt::fmt Threads::Threads)
+target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>")
 add_dependencies(bench_latency legikd)
 legik_target(bench_latency)

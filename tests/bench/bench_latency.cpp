@@ -2,14 +2,17 @@
 // walk at that rate, then for each client count connects that many WebSocket clients, warms up
 // and measures. Prints one Markdown row per (rate, clients) cell:
 //   server  pub_ns - rx_ns   (solve + publish stage, from the frame's own timestamps)
-//   client  receive - pub_ns (serialization, queue, socket write, loopback, client wake-up)
-//   total   receive - rx_ns
+//   client  arrival - pub_ns (serialization, queue, socket write, loopback), arrival being the
+//           kernel receive timestamp of the client's socket
+//   total   arrival - rx_ns
+//   read    read - rx_ns: total plus the client thread's own wake-up (CLOCK_REALTIME after recvmsg)
 // p50/p99/max over every frame of every client, frames lost to seq gaps (per client; the worst
 // client shown), source frames the server skipped, legikd's CPU share and its memory from /proc.
 // Bounded: about (warmup + seconds + 1) per cell; stops by itself.
 //
 // Run: build/release/tests/bench/bench_latency [--rates 120,360,1000] [--clients 1,16,64]
-//                                              [--seconds 5] [--warmup 1] [--legikd PATH]
+//                                              [--seconds 5] [--warmup 1] [--legikd PATH] [--per-client]
+//                                              [--client-threads 1 (0: one per client)]
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -32,6 +35,8 @@ struct Options {
   std::vector<std::size_t> clients{1, 16, 64};
   double seconds = 5.0;
   double warmup = 1.0;
+  bool per_client = false;
+  std::size_t client_threads = 1;  // 0: one per client
 };
 
 struct Quantiles {
@@ -58,37 +63,53 @@ std::vector<std::int64_t> merged(const std::vector<ClientRecord>& records,
 std::string cell(const Quantiles& q) { return fmt::format("{:.0f} / {:.0f} / {:.0f}", q.p50, q.p99, q.max); }
 
 void print_header() {
-  std::printf("| rate Hz | clients | frames/client | server rx→pub µs p50/p99/max | client pub→recv µs "
-              "p50/p99/max | total rx→recv µs p50/p99/max | lost (sum / worst client) | "
-              "server skipped | CPU legikd / clients | legikd RSS / HWM MB |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| rate Hz | clients | frames/client | server rx→pub µs p50/p99/max | client pub→arrival µs "
+              "p50/p99/max | **total rx→arrival** µs p50/p99/max | rx→read by the client µs p50/p99/max | "
+              "lost (sum / worst client) | server skipped | CPU legikd / clients | legikd RSS / HWM MB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
 }
 
 void print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
                const legik::bench::ProcessSample& before, const legik::bench::ProcessSample& after,
-               double client_cpu) {
-  std::uint64_t frames = 0, lost = 0, worst = 0, skipped = 0;
+               double client_cpu, bool per_client) {
+  std::uint64_t frames = 0, lost = 0, worst = 0, skipped = 0, untimed = 0;
   std::size_t failed = 0;
   for (const auto& r : records) {
     frames += r.frames;
     lost += r.seq_gaps;
     worst = std::max(worst, r.seq_gaps);
     skipped = std::max(skipped, r.source_gaps);
+    untimed += r.no_timestamp;
     if (!r.error.empty()) {
       ++failed;
       std::fprintf(stderr, "bench_latency: client: %s\n", r.error.c_str());
     }
   }
+  if (per_client) {
+    // Each client's own arrival p50 / p99, sorted by p50: a slope across the clients is the
+    // server's serial per-client send cost.
+    std::vector<Quantiles> each;
+    for (auto& r : records) each.push_back(quantiles(r.total_ns));
+    std::sort(each.begin(), each.end(), [](const Quantiles& a, const Quantiles& b) { return a.p50 < b.p50; });
+    std::fprintf(stderr, "per-client rx→arrival p50/p99 µs at %.0f Hz, %zu clients:", rate, n);
+    for (const auto& q : each) std::fprintf(stderr, " %.0f/%.0f", q.p50, q.p99);
+    std::fprintf(stderr, "\n");
+  }
   auto server = merged(records, &ClientRecord::server_ns);
   auto client = merged(records, &ClientRecord::client_ns);
   auto total = merged(records, &ClientRecord::total_ns);
+  auto read = merged(records, &ClientRecord::read_total_ns);
+  if (untimed > 0) {
+    std::fprintf(stderr, "bench_latency: %llu frames had no kernel timestamp (their read time was used)\n",
+                 static_cast<unsigned long long>(untimed));
+  }
   const double cpu = legik::bench::cpu_share(before, after);
-  std::printf("| %.0f | %zu%s | %.0f | %s | %s | %s | %llu / %llu | %llu | %.0f %% / %.0f %% | %.1f / %.1f |\n", rate, n,
+  std::printf("| %.0f | %zu%s | %.0f | %s | %s | %s | %s | %llu / %llu | %llu | %.0f %% / %.0f %% | %.1f / %.1f |\n", rate, n,
               failed ? fmt::format(" ({} failed)", failed).c_str() : "",
               static_cast<double>(frames) / static_cast<double>(std::max<std::size_t>(1, n)),
               cell(quantiles(server)).c_str(), cell(quantiles(client)).c_str(),
-              cell(quantiles(total)).c_str(), static_cast<unsigned long long>(lost),
+              cell(quantiles(total)).c_str(), cell(quantiles(read)).c_str(), static_cast<unsigned long long>(lost),
               static_cast<unsigned long long>(worst), static_cast<unsigned long long>(skipped),
               100.0 * cpu, 100.0 * client_cpu, after.rss_kb / 1024.0, after.hwm_kb / 1024.0);
   std::fflush(stdout);
@@ -101,6 +122,7 @@ void run_rate(const Options& o, double rate) {
     run.host = server.host();
     run.port = server.port();
     run.clients = n;
+    run.threads = o.client_threads == 0 ? n : o.client_threads;
     run.warmup = std::chrono::milliseconds(static_cast<long>(o.warmup * 1000.0));
     run.measure = std::chrono::milliseconds(static_cast<long>(o.seconds * 1000.0));
     legik::bench::ProcessSample before, self_before;
@@ -110,7 +132,7 @@ void run_rate(const Options& o, double rate) {
     });
     const auto after = server.sample();
     const auto self_after = legik::bench::self_sample();
-    print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after));
+    print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after), o.per_client);
   }
 }
 
@@ -124,6 +146,10 @@ int main(int argc, char** argv) {
   cli.add_option("--clients", o.clients, "client counts")->delimiter(',')->capture_default_str();
   cli.add_option("--seconds", o.seconds, "measured seconds per cell")->check(CLI::Range(0.5, 60.0))->capture_default_str();
   cli.add_option("--warmup", o.warmup, "unmeasured seconds per cell after connecting")->check(CLI::Range(0.0, 10.0))->capture_default_str();
+  cli.add_option("--client-threads", o.client_threads,
+                 "client threads, each an epoll loop over its share of the clients (0: one per client)")
+      ->capture_default_str();
+  cli.add_flag("--per-client", o.per_client, "print each client's p50/p99 (sorted) to stderr");
   try {
     cli.parse(argc, argv);
     for (const double r : o.rates) {
