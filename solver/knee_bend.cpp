@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Cholesky>
 
@@ -92,6 +94,52 @@ BendRegression fit_bend_regression(std::span<const BendSample> samples, double r
   BendRegression m;
   m.weights = ata.ldlt().solve(atb).transpose();
   return m;
+}
+
+Vec2 OffsetRegression::predict(const Mat3& pelvis, const Mat3& foot, const Vec3& u,
+                               double flex) const noexcept {
+  const Vec2 off = weights * bend_features(pelvis, foot, u, flex);
+  return off.cwiseMax(lo).cwiseMin(hi);
+}
+
+OffsetRegression fit_offset_regression(std::span<const BendSample> samples,
+                                       std::span<const Vec2> offsets, double ridge) {
+  if (samples.size() != offsets.size()) {
+    throw std::invalid_argument("offset regression: " + std::to_string(samples.size()) +
+                                " samples but " + std::to_string(offsets.size()) + " offsets");
+  }
+  OffsetRegression m;
+  if (samples.empty()) return m;
+  Eigen::Matrix<double, kBendFeatures, kBendFeatures> ata;
+  ata.setZero();
+  Eigen::Matrix<double, kBendFeatures, 2> atb;
+  atb.setZero();
+  m.lo = offsets[0];
+  m.hi = offsets[0];
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const BendSample& s = samples[i];
+    const BendFeatures x = bend_features(s.pelvis, s.foot, s.axis, s.flex);
+    ata += x * x.transpose();
+    atb += x * offsets[i].transpose();
+    m.lo = m.lo.cwiseMin(offsets[i]);
+    m.hi = m.hi.cwiseMax(offsets[i]);
+  }
+  ata.diagonal().tail<kBendFeatures - 1>().array() += ridge * static_cast<double>(samples.size());
+  ata(0, 0) += 1e-12;
+  m.weights = ata.ldlt().solve(atb).transpose();
+  return m;
+}
+
+Vec2 apex_offset(const Chain& chain, const Vec3& hip, const Vec3& u, double dist,
+                 const Vec3& point) noexcept {
+  const double l1 = chain.lengths[0];
+  const double l2 = chain.lengths[1];
+  const double d = std::max(dist, 1e-9);
+  const double along = std::clamp((l1 * l1 - l2 * l2 + d * d) / (2.0 * d), -l1, l1);
+  const double radial = std::sqrt(std::max(l1 * l1 - along * along, 0.0));
+  const Vec3 v = point - hip;
+  const double a = v.dot(u);
+  return {a - along, (v - a * u).norm() - radial};
 }
 
 double extended_reach(const Chain& chain, double radial) noexcept {

@@ -50,6 +50,30 @@ struct BendRegression {
 //! Ridge least squares (penalty `ridge` per sample on every weight but the constant).
 [[nodiscard]] BendRegression fit_bend_regression(std::span<const BendSample> samples, double ridge);
 
+//! The knee marker's offset from the rigid chain's apex as (along the hip-ankle line, away from
+//! it), an affine map of BendRegression's features: the chain keeps the calibrated l1, l2, but
+//! the marker's distances to the hip and ankle centres do not stay fixed (skin over the condyle,
+//! a marker off the flexion axis); on osim/walking2 its distance to the ankle centre is 1-1.5 cm
+//! shorter in loaded stance than in swing at the same hip-ankle distance (docs/accuracy.md).
+//! predict() clamps each component to the range of the offsets it was fitted to.
+struct OffsetRegression {
+  Eigen::Matrix<double, 2, kBendFeatures> weights = Eigen::Matrix<double, 2, kBendFeatures>::Zero();
+  Vec2 lo = Vec2::Zero();  //!< smallest fitted offset, per component
+  Vec2 hi = Vec2::Zero();  //!< largest fitted offset, per component
+
+  [[nodiscard]] Vec2 predict(const Mat3& pelvis, const Mat3& foot, const Vec3& u,
+                             double flex) const noexcept;
+};
+//! Ridge least squares of `offsets[i]` on the features of `samples[i]` (penalty `ridge` per
+//! sample on every weight but the constant). Throws std::invalid_argument when the sizes differ.
+[[nodiscard]] OffsetRegression fit_offset_regression(std::span<const BendSample> samples,
+                                                     std::span<const Vec2> offsets, double ridge);
+
+//! The offset (along u, away from u) of `point` from the apex of the triangle with sides l1, l2
+//! (the chain's lengths) on the base hip -> hip + dist * u (u unit; dist > 0).
+[[nodiscard]] Vec2 apex_offset(const Chain& chain, const Vec3& hip, const Vec3& u, double dist,
+                               const Vec3& point) noexcept;
+
 //! The largest hip-ankle distance at which the knee marker stays `radial` from the hip-ankle
 //! line with the chain's lengths: sqrt(l1^2 - r^2) + sqrt(l2^2 - r^2).
 [[nodiscard]] double extended_reach(const Chain& chain, double radial) noexcept;

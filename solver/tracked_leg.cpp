@@ -1,7 +1,8 @@
 // The tracked model (three-tracker VR setting): pelvis and feet are rigid bodies fitted to their
 // marker clusters; hip and ankle centres come from calibrated offsets in those bodies; the knee
-// (the point on the knee axis where the knee marker sits) is solved between them and compared
-// with the measured knee marker.
+// (the point on the knee axis where the knee marker sits) is solved between them, and the knee
+// marker is predicted from it through a pose-dependent offset calibrated in the window, then
+// compared with the measured knee marker.
 
 #include <algorithm>
 #include <cmath>
@@ -36,6 +37,9 @@ constexpr double kBendRidge = 3e-4;
 //! Quantile of the window's knee-marker distances from the hip-ankle line taken as its distance
 //! at full extension (a low quantile rather than the minimum: robust to one bad frame).
 constexpr double kExtendedQuantile = 0.02;
+//! Ridge of the knee-marker offset regression (same features as the bend regression): the middle
+//! of the 1e-5-1e-4 plateau on the shared gait trials (docs/accuracy.md, "session 3").
+constexpr double kOffsetRidge = 3e-5;
 
 //! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
 Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
@@ -124,8 +128,8 @@ class TrackedModel final : public LegModelImpl {
       leg.solver->solve(leg.chain, t, leg.result);
       leg.copy_to(res);
       res.point_count = 2;
-      res.estimated[0] = leg.result.joints[1];
-      res.estimated[1] = knee_centre(leg, side);
+      res.estimated[0] = knee_marker(leg, pelvis, foot);
+      res.estimated[1] = knee_centre(leg, side, res.estimated[0]);
       if (res.status == SolveStatus::InvalidInput) mark_invalid(res, 3, 2);
     }
   }
@@ -144,6 +148,8 @@ class TrackedModel final : public LegModelImpl {
     BendLaw bend_foot;
     BendLaw bend_pelvis;
     BendRegression bend_regression;
+    //! The knee marker's (along, away from) the hip-ankle line offset from the chain's apex.
+    OffsetRegression marker_offset;
     Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
     //! Largest hip-ankle distance solved at: the knee marker (on the lateral epicondyle) stays
     //! off the hip-ankle line by its extended-pose distance instead of the leg going straight.
@@ -193,7 +199,10 @@ class TrackedModel final : public LegModelImpl {
   void calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
                      LegSide side);
   Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
-  Vec3 knee_centre(const Leg& leg, LegSide side) const noexcept;
+  //! The knee marker: the chain's apex moved by the calibrated offset along the hip-ankle line
+  //! and away from it (the chain's joints, and so its lengths, stay as solved).
+  static Vec3 knee_marker(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) noexcept;
+  Vec3 knee_centre(const Leg& leg, LegSide side, const Vec3& marker) const noexcept;
   static void seed_from_pole(Leg& leg) noexcept;
   //! Pulls the ankle target toward the hip onto leg.reach when it is farther (stance frames whose
   //! hip-ankle distance exceeds the extended leg are hip/ankle-centre error, not a straight knee).
@@ -291,6 +300,29 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   leg.bend_pelvis = fit_bend_law(samples, false);
   leg.bend_regression = fit_bend_regression(samples, kBendRidge);
   leg.reach = extended_reach(leg.chain, quantile(radial, kExtendedQuantile));
+  // The marker's offset from the apex the chain would have with the window's own hip-ankle
+  // distance (capped at the reach, as solve() caps it) and the marker's measured bend direction.
+  std::vector<Vec2> offsets;
+  for (std::size_t i = 0; i < knees.size(); ++i) {
+    const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
+    const Vec3 axis = ankle_point(leg, foot_poses[i], ankles[i]) - h;
+    const double dist = axis.norm();
+    offsets.push_back(apex_offset(leg.chain, h, axis / dist, std::min(dist, leg.reach), knees[i]));
+  }
+  leg.marker_offset = fit_offset_regression(samples, offsets, kOffsetRidge);
+}
+
+Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis,
+                               const RigidPose& foot) noexcept {
+  const Vec3& h = leg.result.joints[0];
+  const Vec3& k = leg.result.joints[1];
+  const Vec3 axis = leg.result.joints[2] - h;
+  const double dist = axis.norm();
+  if (!(dist > 1e-9)) return k;
+  const Vec3 u = axis / dist;
+  const double flex = std::clamp(flexion_measure(leg.chain, dist), leg.flex_min, leg.flex_max);
+  const Vec2 off = leg.marker_offset.predict(pelvis.rotation, foot.rotation, u, flex);
+  return k + off.x() * u + off.y() * perpendicular_unit(k - h, u);
 }
 
 Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
@@ -348,9 +380,9 @@ void TrackedModel::seed_from_pole(Leg& leg) noexcept {
   t.has_seed = true;
 }
 
-Vec3 TrackedModel::knee_centre(const Leg& leg, LegSide side) const noexcept {
+Vec3 TrackedModel::knee_centre(const Leg& leg, LegSide side, const Vec3& marker) const noexcept {
   const Vec3& h = leg.result.joints[0];
-  const Vec3& k = leg.result.joints[1];
+  const Vec3& k = marker;
   if (config_.tracked.knee_marker_offset == 0.0) return k;
   // The knee axis is taken as the pelvis's lateral axis made perpendicular to the thigh; medial
   // is toward the subject's right for the left leg (+lateral) and toward the left for the right.

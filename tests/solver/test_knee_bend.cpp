@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <random>
+#include <span>
+#include <stdexcept>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -69,6 +71,57 @@ TEST(KneeBend, RegressionRecoversAnAffineBendMap) {
   // A strong ridge shrinks every weight but the constant toward zero.
   const BendRegression damped = fit_bend_regression(samples, 1e3);
   EXPECT_LT(damped.weights.rightCols<kBendFeatures - 1>().norm(), 0.05 * truth.norm());
+}
+
+TEST(KneeBend, OffsetRegressionRecoversAnAffineMapAndClampsToTheFittedRange) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(-0.5, 0.5);
+  OffsetRegression exact;
+  for (int i = 0; i < exact.weights.size(); ++i) exact.weights.data()[i] = 0.02 * uni(rng);
+  exact.lo = Vec2::Constant(-1.0);
+  exact.hi = Vec2::Constant(1.0);
+  std::vector<BendSample> samples;
+  std::vector<Vec2> offsets;
+  for (int i = 0; i < 200; ++i) {
+    BendSample s;
+    s.pelvis = random_rotation(rng);
+    s.foot = random_rotation(rng);
+    s.axis = Vec3(uni(rng), uni(rng), -1.0).normalized();
+    s.flex = 0.1 + 0.2 * (uni(rng) + 0.5);
+    samples.push_back(s);
+    offsets.push_back(exact.predict(s.pelvis, s.foot, s.axis, s.flex));
+  }
+  const OffsetRegression fit = fit_offset_regression(samples, offsets, 1e-12);
+  EXPECT_LT((fit.weights - exact.weights).cwiseAbs().maxCoeff(), 1e-6);
+  for (int c = 0; c < 2; ++c) {
+    double lo = 1.0, hi = -1.0;
+    for (const Vec2& o : offsets) {
+      lo = std::min(lo, o(c));
+      hi = std::max(hi, o(c));
+    }
+    EXPECT_DOUBLE_EQ(fit.lo(c), lo);
+    EXPECT_DOUBLE_EQ(fit.hi(c), hi);
+  }
+  // Far outside the fitted poses (a flexion 10x the window's) the offset stays in that range.
+  const BendSample& s = samples.front();
+  const Vec2 far = fit.predict(s.pelvis, s.foot, s.axis, 3.0);
+  EXPECT_TRUE((far.array() >= fit.lo.array()).all() && (far.array() <= fit.hi.array()).all());
+  EXPECT_THROW((void)fit_offset_regression(samples, std::span(offsets).first(10), 0.0),
+               std::invalid_argument);
+}
+
+TEST(KneeBend, ApexOffsetIsZeroAtTheTriangleApexAndMeasuresAlongAndAway) {
+  const Chain c = two_segments(0.4, 0.38);
+  const Vec3 hip(0.1, 0.2, 1.0);
+  const Vec3 u = Vec3(0.1, 0.2, -1.0).normalized();
+  const Vec3 away = u.cross(Vec3::UnitX()).normalized();
+  const double d = 0.7;
+  const double a = (0.4 * 0.4 - 0.38 * 0.38 + d * d) / (2.0 * d);
+  const Vec3 apex = hip + a * u + std::sqrt(0.4 * 0.4 - a * a) * away;
+  EXPECT_LT(apex_offset(c, hip, u, d, apex).norm(), 1e-12);
+  const Vec2 off = apex_offset(c, hip, u, d, apex + 0.01 * u - 0.02 * away);
+  EXPECT_NEAR(off.x(), 0.01, 1e-12);
+  EXPECT_NEAR(off.y(), -0.02, 1e-12);
 }
 
 TEST(KneeBend, AngleLawFollowsAFlexionDependentTurn) {

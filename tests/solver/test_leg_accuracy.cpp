@@ -109,11 +109,10 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
     expect_no_garbage(run, what);
     std::printf("  %s knee_marker mean %.4f max %.4f m\n", what.c_str(),
                 run.metrics.mean_error("knee_marker"), run.metrics.max_error("knee_marker"));
-    // Issue target: mean <= 2 cm (met on every trial, 0.88-1.95 cm) and max <= 5 cm, which is
-    // NOT met on osim/walking2 (5.24 cm; every other trial 2.3-4.9 cm, see docs/accuracy.md): the
-    // max bound guards the measured level against regressions.
+    // Issue targets: mean <= 2 cm and max <= 5 cm (measured 0.83-1.51 cm mean, 2.16-4.83 cm max;
+    // osim/walking2 4.83 cm and pycgm/Movement_trial 4.82 cm are the closest, docs/accuracy.md).
     EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.02) << what;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.055) << what;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.05) << what;
   }
 }
 
@@ -133,7 +132,9 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     print_row(file, run);
     EXPECT_GT(run.metrics.frames_evaluated, 50u) << file;
     EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.02) << file;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.056) << file;  // measured 3.7-5.5 cm
+    // Measured 3.2-5.1 cm (codamotion_gaitwands_19970212 5.11 cm, the only one over the issue's
+    // 5 cm): a guard at the measured level, tightened from 5.6 cm with the knee-marker offset.
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.052) << file;
   }
 }
 
