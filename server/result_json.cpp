@@ -4,6 +4,7 @@
 #include <iterator>
 #include <limits>
 
+#include <fmt/compile.h>
 #include <nlohmann/json.hpp>
 
 namespace legik::server {
@@ -25,7 +26,7 @@ void append_vec(fmt::memory_buffer& out, const Vec3& v) {
     append(out, "null");
     return;
   }
-  fmt::format_to(fmt::appender(out), "[{},{},{}]", v.x(), v.y(), v.z());
+  fmt::format_to(fmt::appender(out), FMT_COMPILE("[{},{},{}]"), v.x(), v.y(), v.z());
 }
 
 void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t j,
@@ -56,7 +57,7 @@ void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
     append(out, ",\"quat_xyzw\":");
     const Quat& q = chain.quat[j];
     if (solved && q.coeffs().allFinite()) {
-      fmt::format_to(fmt::appender(out), "[{},{},{},{}]", q.x(), q.y(), q.z(), q.w());
+      fmt::format_to(fmt::appender(out), FMT_COMPILE("[{},{},{},{}]"), q.x(), q.y(), q.z(), q.w());
     } else {
       append(out, "null");
     }
@@ -73,7 +74,7 @@ void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
   append_json_string(out, info.algorithm);
   append(out, ",\"variant\":");
   append_json_string(out, info.variant);
-  fmt::format_to(fmt::appender(out), ",\"status\":\"{}\",\"iterations\":{},\"residual_m\":",
+  fmt::format_to(fmt::appender(out), FMT_COMPILE(",\"status\":\"{}\",\"iterations\":{},\"residual_m\":"),
                  chain.calibrating ? "calibrating" : chain_status(chain.status), chain.iterations);
   append_json_number(out, chain.status == SolveStatus::InvalidInput
                               ? std::numeric_limits<double>::quiet_NaN()
@@ -113,16 +114,16 @@ void append_json_number(fmt::memory_buffer& out, double v) {
     append(out, "null");
     return;
   }
-  fmt::format_to(fmt::appender(out), "{}", v);
+  fmt::format_to(fmt::appender(out), FMT_COMPILE("{}"), v);
 }
 
 std::string_view FrameWriter::write(const FrameRecord& frame, const StreamInfo& info,
                                     const Subscription& sub) {
   buf_.clear();
   fmt::format_to(fmt::appender(buf_),
-                 "{{\"op\":\"frame\",\"seq\":{},\"source_frame\":{},\"status\":\"{}\","
-                 "\"t\":{{\"capture_ns\":{},\"rx_ns\":{},\"solved_ns\":{},\"pub_ns\":{}}},"
-                 "\"lat_us\":{{\"solve\":",
+                 FMT_COMPILE("{{\"op\":\"frame\",\"seq\":{},\"source_frame\":{},\"status\":\"{}\","
+                             "\"t\":{{\"capture_ns\":{},\"rx_ns\":{},\"solved_ns\":{},\"pub_ns\":{}}},"
+                             "\"lat_us\":{{\"solve\":"),
                  frame.seq, frame.source_frame, to_string(frame.status), frame.t.capture_ns,
                  frame.t.rx_ns, frame.t.solved_ns, frame.t.pub_ns);
   append_json_number(buf_, frame.solve_us);

@@ -79,7 +79,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     ++ctx_.live_sessions;
     if (ctx_.options.send_buffer > 0) {
       boost::system::error_code ignored;
-      beast::get_lowest_layer(ws_).socket().set_option(
+      ws_.next_layer().set_option(
           asio::socket_base::send_buffer_size(static_cast<int>(ctx_.options.send_buffer)), ignored);
     }
   }
@@ -88,7 +88,6 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   WsSession& operator=(const WsSession&) = delete;
 
   void run(HttpRequest request, bool subprotocol) {
-    beast::get_lowest_layer(ws_).expires_never();
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.set_option(websocket::stream_base::decorator(
         [subprotocol, name = ctx_.server_name](websocket::response_type& res) {
@@ -231,7 +230,10 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     unregister();
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  // On the plain socket, not beast::tcp_stream: the websocket stream keeps its own timeouts
+  // (timeout::suggested), and tcp_stream's per-operation layer was 22 % of the user-space
+  // instructions of each client's frame send (callgrind: 2,467 -> 1,930; docs/benchmarks.md).
+  websocket::stream<tcp::socket> ws_;
   beast::flat_buffer rx_;
   ServerContext& ctx_;
   Subscription sub_;
