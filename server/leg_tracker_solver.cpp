@@ -81,9 +81,16 @@ void LegTrackerSolver::describe_chains(const LegModelConfig& config, std::span<c
       if (config.model == LegModelKind::Thesis && j < names.chain.size() && !(sacrum && j == 0)) {
         marker = names.chain[j];
       }
-      for (std::size_t p = 0; marker.empty() && p < layout.point_names.size(); ++p) {
-        if (layout.point_names[p] == role && p < layout.point_markers.size()) marker = layout.point_markers[p];
+      std::size_t point = kNoMarker;
+      for (std::size_t p = 0; p < layout.point_names.size(); ++p) {
+        if (layout.point_names[p] != role || p >= layout.point_markers.size()) continue;
+        if (marker.empty()) marker = layout.point_markers[p];
+        point = p;
+        break;
       }
+      // The thesis model's points are its joints; the tracked model's knee marker is an estimate
+      // of its own (the chain's knee moved by the calibrated marker offset).
+      estimate_index_[leg].push_back(config.model == LegModelKind::Tracked ? point : kNoMarker);
       const std::size_t idx = marker.empty() ? kNoMarker : find_label(labels, marker);
       info.joints.push_back(idx == kNoMarker ? info.name + "." + role : labels[idx]);
       measured_index_[leg].push_back(idx);
@@ -142,6 +149,7 @@ void LegTrackerSolver::publish_calibrating(std::span<const Marker> markers,
       const std::size_t idx = measured_index_[leg][j];
       c.measured[j] = idx < markers.size() ? to_vec(markers[idx])
                                            : Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      c.estimate[j] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     }
   }
 }
@@ -167,6 +175,9 @@ void LegTrackerSolver::solve(std::span<const Marker> markers, std::vector<ChainF
     c.solve_us = r.solve_us;
     for (std::size_t j = 0; j < c.joint_count; ++j) {
       c.pos[j] = r.joints[j];
+      const std::size_t p = estimate_index_[leg][j];
+      c.estimate[j] = p < r.point_count ? r.estimated[p]
+                                        : Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
       const std::size_t idx = measured_index_[leg][j];
       c.measured[j] = idx < markers.size() ? to_vec(markers[idx])
                                            : Vec3::Constant(std::numeric_limits<double>::quiet_NaN());

@@ -47,6 +47,7 @@ void rotate_positions(const Mat3& r, std::vector<ChainFrame>& chains) noexcept {
     for (std::size_t j = 0; j < c.joint_count; ++j) {
       c.pos[j] = r * c.pos[j];
       c.measured[j] = r * c.measured[j];
+      c.estimate[j] = r * c.estimate[j];
     }
   }
 }

@@ -50,7 +50,8 @@ void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
   }
   if (sub.has(JointField::ErrM)) {
     append(out, ",\"err_m\":");
-    append_json_number(out, solved && seen ? (chain.pos[j] - measured).norm()
+    const Vec3& estimate = chain.estimate[j].allFinite() ? chain.estimate[j] : chain.pos[j];
+    append_json_number(out, solved && seen ? (estimate - measured).norm()
                                            : std::numeric_limits<double>::quiet_NaN());
   }
   if (sub.has(JointField::QuatXyzw)) {

@@ -66,11 +66,23 @@ enum class FrameStatus { Ok, Degraded, Partial, Invalid };
   return q;
 }
 
+//! Every joint without a point (NaN).
+[[nodiscard]] inline JointArray<Vec3> no_points() noexcept {
+  JointArray<Vec3> p;
+  p.fill(Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
+  return p;
+}
+
 //! One chain's solve for one frame. NaN components in `measured` mean "marker not seen".
 struct ChainFrame {
   std::size_t joint_count = 0;  //!< == ChainInfo::joints.size()
   JointArray<Vec3> pos{};       //!< solved joint positions, metres, output axes
   JointArray<Vec3> measured{};  //!< measured marker of each joint; NaN = not visible / not a marker
+  //! The model's estimate of each joint's marker where it is not the joint itself (the tracked
+  //! model predicts the knee marker from the solved knee through a calibrated offset, and
+  //! `legik solve` measures its error from that estimate); NaN = the joint itself. err_m is
+  //! measured from this estimate when there is one, else from `pos`.
+  JointArray<Vec3> estimate = no_points();
   //! Orientation of the segment that starts at each joint (output_axes.hpp); NaN = none.
   JointArray<Quat> quat = no_quats();
   SolveStatus status = SolveStatus::InvalidInput;

@@ -94,6 +94,41 @@ TEST(LiveCalibration, CalibratingUntilTheWindowOfVisibleFramesThenSolved) {
   EXPECT_EQ(converged, trial.frame_count - fed);
 }
 
+TEST(LiveCalibration, TrackedModelPublishesItsKneeMarkerEstimateBesideTheKneeJoint) {
+  // The same tracked model calibrated on the same trial offline (LegTracker, what legik solve
+  // runs): the stream's knee-marker estimate is the offline estimate, its joint the chain's knee.
+  const Trial trial = walk();
+  ChainConfig config;
+  config.markerset = "plugin-gait";
+  config.model = "tracked";
+  const LegModelConfig model = setup_for(config, trial).model;
+  CalibrationWindow window;
+  LegTrackerSolver solver(model, trial.labels, trial, window);
+  LegTracker offline(model, trial.labels);
+  offline.calibrate(trial, window);
+  auto out = frames_for(solver);
+  FrameResult expected;
+  std::size_t compared = 0, apart = 0;
+  for (std::size_t f = trial.frame_count / 2; f < trial.frame_count; f += 7) {
+    solver.solve(trial.frame(f), out);
+    offline.solve(trial.frame(f), expected);
+    for (std::size_t leg = 0; leg < 2; ++leg) {
+      const LegResult& r = expected.legs[leg];
+      ASSERT_EQ(out[leg].status, r.status);
+      if (r.status == SolveStatus::InvalidInput) continue;
+      ASSERT_EQ(solver.chains()[leg].joints.size(), 3u);
+      EXPECT_EQ(out[leg].pos[1], r.joints[1]);          // the chain's knee joint
+      EXPECT_EQ(out[leg].estimate[1], r.estimated[0]);  // the knee-marker estimate
+      EXPECT_FALSE(out[leg].estimate[0].allFinite());   // hip and ankle are the joints themselves
+      EXPECT_FALSE(out[leg].estimate[2].allFinite());
+      apart += (r.estimated[0] - r.joints[1]).norm() > 1e-6 ? 1 : 0;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 20u);
+  EXPECT_GT(apart, 0u);  // the estimate is not just the joint again
+}
+
 TEST(LiveCalibration, BufferBoundsAreChecked) {
   const Trial trial = walk();
   const LegModelConfig model = plugin_gait_model(trial);

@@ -55,6 +55,21 @@ TEST(ResultJson, FrameHasTheProtocolSchema) {
   EXPECT_NEAR(knee["err_m"].get<double>(), 0.01, 1e-12);
 }
 
+TEST(ResultJson, ErrorIsMeasuredFromTheModelsMarkerEstimateWhenItHasOne) {
+  // The tracked model predicts the knee marker apart from the solved knee joint: err_m compares
+  // that estimate with the marker (as legik solve's metrics do), while pos stays the joint.
+  const StreamInfo info = test::two_chain_stream();
+  FrameRecord f = test::sample_frame(1);
+  f.chains[0].estimate[1] = f.chains[0].measured[1] + Vec3(0.003, 0.0, 0.004);
+  const json j = frame_json(f, info, default_subscription(info));
+  const json& knee = j["chains"][0]["joints"][1];
+  const Vec3& joint = f.chains[0].pos[1];
+  EXPECT_EQ(knee["pos"], json::array({joint.x(), joint.y(), joint.z()}));
+  EXPECT_NEAR(knee["err_m"].get<double>(), 0.005, 1e-12);
+  // Without an estimate (NaN) the joint itself is compared.
+  EXPECT_NEAR(j["chains"][1]["joints"][1]["err_m"].get<double>(), 0.01, 1e-12);
+}
+
 TEST(ResultJson, PositionsRoundTripExactly) {
   const StreamInfo info = test::two_chain_stream();
   FrameRecord f = test::sample_frame(1);
