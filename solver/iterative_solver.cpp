@@ -1,11 +1,24 @@
 #include "solver/iterative_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "solver/forward_kinematics.hpp"
 
 namespace legik {
+
+namespace {
+
+// Extrapolation (IterativeSolver::extrapolate): only when the last two iterations moved the
+// joints nearly the same way (cosine above kMinCosine) and the step shrank by a ratio in
+// (0, kMaxRatio); at most kMaxAhead last steps ahead.
+constexpr double kMinCosine = 0.99;
+constexpr double kMaxRatio = 0.999;
+constexpr double kMaxAhead = 100.0;
+constexpr double kTinyStepSq = 1e-30;  // squared metres
+
+}  // namespace
 
 SolveStatus IterativeSolver::solve(const Chain& chain, const ChainTargets& targets,
                                    ChainResult& out) noexcept {
@@ -46,10 +59,17 @@ bool IterativeSolver::run_from_directions(const Chain& chain, const ChainTargets
   double previous = (joints_[tip] - targets.tip).norm();
   keep_if_best(previous);
   int stalled = 0;
+  bool have_step = false;
   while (best_residual_ > options_.tolerance && iterations < options_.max_iterations) {
+    const JointArray<Vec3> before = joints_;
     iterate(chain, targets);
     ++iterations;
-    const double residual = (joints_[tip] - targets.tip).norm();
+    double residual = (joints_[tip] - targets.tip).norm();
+    if (options_.accelerate) {
+      // Extrapolate after two iterations that moved the joints the same way; the next
+      // extrapolation needs two fresh steps again.
+      have_step = !extrapolate(chain, targets, before, have_step, residual);
+    }
     keep_if_best(residual);
     // A stall is a pose that stops moving the tip (with constraints the residual is not
     // monotonic, so progress is judged against the previous iteration, not the best one).
@@ -57,6 +77,48 @@ bool IterativeSolver::run_from_directions(const Chain& chain, const ChainTargets
     previous = residual;
     if (stalled >= options_.stall_iterations) return true;
   }
+  return false;
+}
+
+bool IterativeSolver::extrapolate(const Chain& chain, const ChainTargets& targets,
+                                  const JointArray<Vec3>& before, bool has_step,
+                                  double& residual) noexcept {
+  const std::size_t tip = chain.joint_count - 1;
+  double dot = 0.0;
+  double previous_sq = 0.0;
+  double now_sq = 0.0;
+  for (std::size_t i = 1; i <= tip; ++i) {
+    const Vec3 now = joints_[i] - before[i];
+    dot += now.dot(step_[i]);
+    previous_sq += step_[i].squaredNorm();
+    now_sq += now.squaredNorm();
+    step_[i] = now;
+  }
+  if (!has_step) return false;
+  if (previous_sq < kTinyStepSq || now_sq < kTinyStepSq) return false;
+  const double ratio = dot / previous_sq;
+  if (!(ratio > 0.0 && ratio < kMaxRatio && dot > kMinCosine * std::sqrt(previous_sq * now_sq))) {
+    return false;
+  }
+  // Linear convergence with ratio q leaves q/(1-q) times the last step to go (geometric series).
+  const double ahead = std::min(ratio / (1.0 - ratio), kMaxAhead);
+  saved_joints_ = joints_;
+  saved_directions_ = directions_;
+  for (std::size_t i = 0; i < tip; ++i) {
+    const Vec3 from = joints_[i] + (i == 0 ? Vec3::Zero() : Vec3(ahead * step_[i]));
+    const Vec3 d = joints_[i + 1] + ahead * step_[i + 1] - from;
+    const double n = d.norm();
+    if (n > 1e-12) directions_[i] = d / n;
+  }
+  constrain_all(chain, targets.frame, directions_);
+  place_joints(chain, targets.root, directions_, joints_);
+  const double extrapolated = (joints_[tip] - targets.tip).norm();
+  if (extrapolated < residual) {
+    residual = extrapolated;
+    return true;
+  }
+  joints_ = saved_joints_;
+  directions_ = saved_directions_;
   return false;
 }
 

@@ -9,6 +9,8 @@ namespace legik {
 //! the unreachable shortcut (straight chain toward the target), seeding and warm start, then
 //! iterate() until the tolerance, the iteration cap or a stall, keeping the best pose. A stall
 //! above tolerance restarts from the straight pose toward the target, then from the rest pose.
+//! Between iterations the pose may be extrapolated along the iteration's own steps
+//! (SolverOptions::accelerate); every iteration is still one iterate() call.
 class IterativeSolver : public Solver {
  public:
   explicit IterativeSolver(const SolverOptions& options) noexcept : options_(options) {}
@@ -30,12 +32,23 @@ class IterativeSolver : public Solver {
   bool run_from_directions(const Chain& chain, const ChainTargets& targets,
                            int& iterations) noexcept;
   void keep_if_best(double residual) noexcept;
+  //! Sequence acceleration of the fixed-point iteration (SolverOptions::accelerate). When this
+  //! iteration's joint step (joints_ - before) and the previous one (step_, valid if has_step)
+  //! point the same way and shrink by a ratio q < 1, moves every joint q / (1 - q) steps further,
+  //! then re-applies the constraints and re-places the joints from the root (lengths exact). Keeps
+  //! the result only when it lowers `residual` (updated); true when kept. Always records this
+  //! step in step_.
+  bool extrapolate(const Chain& chain, const ChainTargets& targets, const JointArray<Vec3>& before,
+                   bool has_step, double& residual) noexcept;
 
   SolverOptions options_;
-  WarmStart warm_;
+  WarmStart warm_{WarmStart::Mode::Predicted};
   JointArray<Vec3> best_joints_{};
   JointArray<Vec3> best_directions_{};
   double best_residual_ = 0.0;
+  JointArray<Vec3> step_{};              //!< last iteration's joint step
+  JointArray<Vec3> saved_joints_{};      //!< the pose before an extrapolation, to undo it
+  JointArray<Vec3> saved_directions_{};
 };
 
 }  // namespace legik

@@ -14,6 +14,7 @@ namespace {
 
 constexpr double kRestBendRad = 10.0 * std::numbers::pi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kTinyLength = 1e-9;  // metres: no direction to re-aim from or at
 
 }  // namespace
 
@@ -111,22 +112,47 @@ double min_reach(const Chain& chain) noexcept {
 
 void WarmStart::store(const Chain& chain, const Mat3& frame, const JointArray<Vec3>& directions,
                       bool converged) noexcept {
-  for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
-    local_[i] = frame.transpose() * directions[i];
-  }
+  if (!converged || joint_count_ != chain.joint_count) history_ = 0;
   joint_count_ = chain.joint_count;
-  valid_ = converged;
+  if (!converged) return;
+  const std::size_t segments = chain.joint_count - 1;
+  if (mode_ == Mode::Predicted) std::copy_n(local_.begin(), segments, earlier_.begin());
+  for (std::size_t i = 0; i < segments; ++i) local_[i] = frame.transpose() * directions[i];
+  history_ = std::min(history_ + 1, 2);
 }
 
 bool WarmStart::load(const Chain& chain, const ChainTargets& targets, double reseed_distance,
                      JointArray<Vec3>& directions) const noexcept {
-  if (!valid_ || joint_count_ != chain.joint_count) return false;
+  if (history_ == 0 || joint_count_ != chain.joint_count) return false;
+  if (mode_ == Mode::Predicted && history_ >= 2) {
+    // Each segment turned from earlier_ to local_ in one frame; turning local_ once more by the
+    // same rotation (in their common plane) is the reflection of earlier_ about local_.
+    JointArray<Vec3> predicted;
+    for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
+      predicted[i] = (2.0 * earlier_[i].dot(local_[i]) * local_[i] - earlier_[i]).normalized();
+    }
+    if (place(chain, targets, reseed_distance, predicted, directions)) return true;
+  }
+  return place(chain, targets, reseed_distance, local_, directions);
+}
+
+bool WarmStart::place(const Chain& chain, const ChainTargets& targets, double reseed_distance,
+                      const JointArray<Vec3>& local, JointArray<Vec3>& directions) const noexcept {
   Vec3 tip = targets.root;
   for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
-    directions[i] = targets.frame * local_[i];
+    directions[i] = targets.frame * local[i];
     tip += directions[i] * chain.lengths[i];
   }
-  return (tip - targets.tip).norm() <= reseed_distance;
+  if ((tip - targets.tip).norm() > reseed_distance) return false;
+  const Vec3 reach = tip - targets.root;
+  const Vec3 wanted = targets.tip - targets.root;
+  if (mode_ == Mode::Predicted && reach.norm() > kTinyLength && wanted.norm() > kTinyLength) {
+    const Mat3 turn = Quat::FromTwoVectors(reach, wanted).toRotationMatrix();
+    for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
+      directions[i] = (turn * directions[i]).normalized();
+    }
+  }
+  return true;
 }
 
 SeedSource initial_directions(const Chain& chain, const ChainTargets& targets,

@@ -50,22 +50,42 @@ void constrain_all(const Chain& chain, const Mat3& frame, JointArray<Vec3>& dire
 //! Smallest distance from the root the tip can reach (0 when the chain can fold onto its root).
 [[nodiscard]] double min_reach(const Chain& chain) noexcept;
 
-//! The previous frame's pose, kept as directions in chain-frame coordinates so it turns with the
-//! frame (pelvis).
+//! The previous frames' poses, kept as directions in chain-frame coordinates so they turn with the
+//! frame (pelvis). Only converged solves are kept; a solve that did not converge clears the
+//! history.
 class WarmStart {
  public:
+  enum class Mode {
+    //! The last converged pose as it was.
+    Previous,
+    //! The iterative solvers' start: the last converged pose, extrapolated at constant angular
+    //! velocity per segment when the two previous solves both converged (each segment turned
+    //! again by its turn between those two frames), then rotated rigidly about the new root so
+    //! that its root -> tip line points at the new target.
+    Predicted,
+  };
+
+  explicit WarmStart(Mode mode = Mode::Previous) noexcept : mode_(mode) {}
   void store(const Chain& chain, const Mat3& frame, const JointArray<Vec3>& directions,
              bool converged) noexcept;
-  //! The stored pose in world directions, if there is one that converged and whose tip lands
-  //! within `reseed_distance` of the new target.
+  //! The start pose in world directions, if there is a kept pose whose tip, placed from the new
+  //! root, lands within `reseed_distance` of the new target (the prediction is dropped for the
+  //! plain last pose when it misses; false when that misses too).
   [[nodiscard]] bool load(const Chain& chain, const ChainTargets& targets, double reseed_distance,
                           JointArray<Vec3>& directions) const noexcept;
-  void reset() noexcept { valid_ = false; }
+  void reset() noexcept { history_ = 0; }
 
  private:
-  JointArray<Vec3> local_{};
+  //! directions = frame * local; true when the placed tip is within `reseed_distance` of the
+  //! target (Predicted: then re-aimed at the target).
+  bool place(const Chain& chain, const ChainTargets& targets, double reseed_distance,
+             const JointArray<Vec3>& local, JointArray<Vec3>& directions) const noexcept;
+
+  Mode mode_;
+  JointArray<Vec3> local_{};    //!< last converged pose
+  JointArray<Vec3> earlier_{};  //!< the converged pose before it (Predicted only)
   std::size_t joint_count_ = 0;
-  bool valid_ = false;
+  int history_ = 0;             //!< consecutive converged poses kept, 0..2
 };
 
 //! The start pose: targets.seed when given and usable, else the warm start (when enabled and not

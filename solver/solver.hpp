@@ -12,7 +12,15 @@ namespace legik {
 struct SolverOptions {
   double tolerance = 1e-4;     //!< metres: |tip - target| that counts as converged (0.1 mm)
   int max_iterations = 30;     //!< iteration cap (lsq: Levenberg-Marquardt steps)
-  bool warm_start = true;      //!< start from the previous frame's pose when no seed is given
+  //! Start from the previous frames' poses when no seed is given. fabrik and ccd extrapolate the
+  //! last two converged poses at constant angular velocity and re-aim the result at the new target
+  //! (WarmStart::Mode::Predicted); analytic and lsq use the last converged pose as it was.
+  bool warm_start = true;
+  //! fabrik, ccd: sequence acceleration of the iteration. Near full extension (the stance leg)
+  //! both converge linearly with a ratio close to 1 (two-bone FABRIK: about cos^2 of the knee
+  //! flexion per iteration), so after two iterations that moved the joints the same way the
+  //! remaining geometric series of steps is taken at once, kept only when it lowers the residual.
+  bool accelerate = true;
   //! Metres: the warm start is dropped (re-seeded from the rest pose) when the previous pose's tip,
   //! placed from the new root, misses the new target by more than this, or when the previous
   //! solve did not converge.

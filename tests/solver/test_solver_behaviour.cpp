@@ -1,12 +1,18 @@
 // Algorithm-specific behaviour beyond the typed conformance suite.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <numbers>
 #include <string_view>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "solver/forward_kinematics.hpp"
 #include "solver/solver.hpp"
+#include "tests/bench/gait.hpp"
 #include "tests/solver/conformance_support.hpp"
 #include "tests/support/test_chains.hpp"
 
@@ -31,6 +37,116 @@ TEST(WarmStart, AJumpBeyondTheReseedDistanceStartsFromTheRestPose) {
     for (std::size_t i = 0; i < chain.joint_count; ++i) {
       EXPECT_EQ(from_warm.joints[i], from_fresh.joints[i]) << name << " joint " << i;
     }
+  }
+}
+
+// The iterative solvers on bench_solvers' workload (tests/bench/gait.cpp: 1200 frames at 120 Hz,
+// both legs, knee 5..60 degrees, so the stance leg is within 0.1 % of full reach). Iteration
+// counts are deterministic, so the "FABRIK median iterations <= 3 at 0.1 mm on gait" is
+// asserted here; the times are bench_solvers' job.
+struct GaitRun {
+  int median = 0;
+  int p99 = 0;
+  int not_converged = 0;
+};
+
+GaitRun run_gait(std::string_view algorithm, const Chain& chain, const SolverOptions& options) {
+  const bench::Gait gait = bench::make_gait(chain, 1200);
+  std::array<std::unique_ptr<Solver>, 2> solvers{make_solver(algorithm, options),
+                                                 make_solver(algorithm, options)};
+  std::vector<int> iterations;
+  GaitRun run;
+  for (const auto& frame : gait.frames) {
+    for (std::size_t leg = 0; leg < 2; ++leg) {
+      ChainResult r;
+      solvers[leg]->solve(chain, frame[leg], r);
+      test::expect_pose_invariants(chain, frame[leg], r, options);
+      iterations.push_back(r.iterations);
+      run.not_converged += r.status == SolveStatus::Converged ? 0 : 1;
+    }
+  }
+  std::sort(iterations.begin(), iterations.end());
+  run.median = iterations[iterations.size() / 2];
+  run.p99 = iterations[iterations.size() * 99 / 100];
+  return run;
+}
+
+const std::array<Chain, 4>& gait_chains() {
+  static const std::array<Chain, 4> chains{test::thesis_chain(false),
+                                           test::hip_knee_ankle_chain(false),
+                                           test::thesis_chain(true),
+                                           test::hip_knee_ankle_chain(true)};
+  return chains;
+}
+
+TEST(GaitWorkload, FabrikConvergesEveryFrameInAtMostThreeIterationsMedian) {
+  for (const Chain& chain : gait_chains()) {
+    const GaitRun run = run_gait("fabrik", chain, SolverOptions{});
+    EXPECT_LE(run.median, 3) << chain.name;
+    EXPECT_LE(run.p99, 5) << chain.name;
+    EXPECT_EQ(run.not_converged, 0) << chain.name;
+  }
+}
+
+TEST(GaitWorkload, CcdConvergesEveryFrame) {
+  for (const Chain& chain : gait_chains()) {
+    const GaitRun run = run_gait("ccd", chain, SolverOptions{});
+    EXPECT_LE(run.median, 3) << chain.name;
+    EXPECT_LE(run.p99, 10) << chain.name;
+    EXPECT_EQ(run.not_converged, 0) << chain.name;
+  }
+}
+
+TEST(GaitWorkload, WithoutAccelerationTheNearlyStraightLegStallsAtTheCap) {
+  // Two-bone FABRIK and CCD converge by about cos^2(knee flexion) per iteration; at the stance
+  // leg's 5-10 degrees the 30-iteration cap is not enough from a seed 0.2 mm off. This is what
+  // SolverOptions::accelerate is for; the test shows the option is what makes the difference.
+  SolverOptions plain;
+  plain.accelerate = false;
+  for (std::string_view algorithm : {"fabrik", "ccd"}) {
+    const Chain chain = test::hip_knee_ankle_chain(false);
+    const GaitRun without = run_gait(algorithm, chain, plain);
+    const GaitRun with = run_gait(algorithm, chain, SolverOptions{});
+    EXPECT_GT(without.not_converged, 0) << algorithm;
+    EXPECT_EQ(without.p99, plain.max_iterations) << algorithm;
+    EXPECT_LT(with.p99, without.p99) << algorithm;
+  }
+}
+
+TEST(WarmStart, AConstantRateKneeFlexionIsPredicted) {
+  // The knee flexes at a constant 0.5 degrees per frame from 8 degrees with the hip still. The
+  // reach changes by more than twice the 0.1 mm tolerance every frame, so the previous pose
+  // (itself within 0.1 mm), even re-aimed at the new target, is never within tolerance; the
+  // constant angular-velocity prediction from the last two poses often is (no iteration at all),
+  // and never needs more than a few. (Not on every frame: a prediction kept without iterating
+  // carries its own error into the next one.)
+  const Chain chain = test::hip_knee_ankle_chain(false);
+  constexpr int kFrames = 40;
+  for (std::string_view algorithm : {"fabrik", "ccd"}) {
+    auto solver = make_solver(algorithm);
+    JointArray<Vec2> swings;
+    swings.fill(Vec2::Zero());
+    double previous_reach = 0.0;
+    int without_iterating = 0;
+    for (int k = 0; k < kFrames; ++k) {
+      swings[0] = Vec2(0.0, 0.1);
+      swings[1] = Vec2(0.0, -(8.0 + 0.5 * k) * std::numbers::pi / 180.0);
+      JointArray<Vec3> truth;
+      forward_kinematics(chain, Vec3(0, 0, 1), Mat3::Identity(), swings, truth);
+      const double reach = (truth[2] - truth[0]).norm();
+      if (k > 0) {
+        ASSERT_GT(previous_reach - reach, 2.0 * SolverOptions{}.tolerance);
+      }
+      previous_reach = reach;
+      ChainResult r;
+      solver->solve(chain, make_targets(Vec3(0, 0, 1), Mat3::Identity(), truth[2]), r);
+      EXPECT_EQ(r.status, SolveStatus::Converged) << algorithm << " frame " << k;
+      if (k >= 3) {
+        EXPECT_LE(r.iterations, 3) << algorithm << " frame " << k;
+        without_iterating += r.iterations == 0 ? 1 : 0;
+      }
+    }
+    EXPECT_GE(without_iterating, (kFrames - 3) / 3) << algorithm;
   }
 }
 
