@@ -32,7 +32,7 @@ SolveStatus AnalyticSolver::solve(const Chain& chain, const ChainTargets& target
     } else {
       // The tail (foot) may leave its cone relative to the new shank: clamp it and solve again.
       for (passes = 1; passes <= kMaxPasses; ++passes) {
-        const Vec3 sub = sub_target(chain, targets);
+        const Vec3 sub = chain.joint_count == 3 ? targets.tip : sub_target(chain, targets);
         solve_two_bone(chain, targets, sub, source == SeedSource::Rest);
         if (!constrain_tail(chain, targets.frame)) break;
       }

@@ -20,8 +20,23 @@ constexpr double kTinyLength = 1e-9;  // metres: no direction to re-aim from or 
 
 bool frame_valid(const Mat3& frame) noexcept {
   if (!frame.allFinite()) return false;
-  if (!(frame.transpose() * frame).isApprox(Mat3::Identity(), 1e-6)) return false;
-  return frame.determinant() > 0.0;
+  // M = frame^T frame must be the identity within 1e-6 in Eigen's isApprox sense
+  // (|M - I|^2 <= 1e-12 min(|M|^2, |I|^2), Frobenius), written out over M's six distinct entries.
+  const Vec3 x = frame.col(0);
+  const Vec3 y = frame.col(1);
+  const Vec3 z = frame.col(2);
+  const double xx = x.squaredNorm();
+  const double yy = y.squaredNorm();
+  const double zz = z.squaredNorm();
+  const double xy = x.dot(y);
+  const double xz = x.dot(z);
+  const double yz = y.dot(z);
+  const double off = 2.0 * (xy * xy + xz * xz + yz * yz);
+  const double error =
+      (xx - 1.0) * (xx - 1.0) + (yy - 1.0) * (yy - 1.0) + (zz - 1.0) * (zz - 1.0) + off;
+  const double size = std::min(xx * xx + yy * yy + zz * zz + off, 3.0);
+  if (!(error <= 1e-12 * size)) return false;
+  return x.dot(y.cross(z)) > 0.0;  // the determinant
 }
 
 bool inputs_valid(const Chain& chain, const ChainTargets& targets) noexcept {
@@ -97,6 +112,7 @@ double solve_straight(const Chain& chain, const ChainTargets& targets,
 
 void constrain_all(const Chain& chain, const Mat3& frame, JointArray<Vec3>& directions) noexcept {
   for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
+    if (chain.kinds[i] != JointKind::Hinge && !chain.limits[i].active) continue;  // free ball
     const Vec3 reference = segment_reference(directions, i, frame);
     directions[i] = constrain_direction(chain, i, directions[i], reference, frame);
   }
