@@ -46,7 +46,7 @@ class LsqSolver final : public Solver {
   int minimise(const Chain& chain, const ChainTargets& targets) noexcept;
 
   SolverOptions options_;
-  WarmStart warm_;
+  WarmStart warm_{WarmStart::Mode::Predicted};
   JointArray<Vec3> directions_{};
   JointArray<Vec3> joints_{};
   JointArray<int> offset_{};  //!< first parameter of each segment

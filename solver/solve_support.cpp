@@ -19,9 +19,9 @@ constexpr double kTinyLength = 1e-9;  // metres: no direction to re-aim from or 
 }  // namespace
 
 bool frame_valid(const Mat3& frame) noexcept {
-  if (!frame.allFinite()) return false;
   // M = frame^T frame must be the identity within 1e-6 in Eigen's isApprox sense
   // (|M - I|^2 <= 1e-12 min(|M|^2, |I|^2), Frobenius), written out over M's six distinct entries.
+  // A NaN or infinite entry makes `error` NaN or infinite, which fails the test.
   const Vec3 x = frame.col(0);
   const Vec3 y = frame.col(1);
   const Vec3 z = frame.col(2);
@@ -159,7 +159,7 @@ bool WarmStart::place(const Chain& chain, const ChainTargets& targets, double re
     directions[i] = targets.frame * local[i];
     tip += directions[i] * chain.lengths[i];
   }
-  if ((tip - targets.tip).norm() > reseed_distance) return false;
+  if (!((tip - targets.tip).norm() <= reseed_distance)) return false;  // also a NaN target
   const Vec3 reach = tip - targets.root;
   const Vec3 wanted = targets.tip - targets.root;
   if (mode_ == Mode::Predicted && reach.norm() > kTinyLength && wanted.norm() > kTinyLength) {

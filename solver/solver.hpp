@@ -12,9 +12,9 @@ namespace legik {
 struct SolverOptions {
   double tolerance = 1e-4;     //!< metres: |tip - target| that counts as converged (0.1 mm)
   int max_iterations = 30;     //!< iteration cap (lsq: Levenberg-Marquardt steps)
-  //! Start from the previous frames' poses when no seed is given. fabrik and ccd extrapolate the
-  //! last two converged poses at constant angular velocity and re-aim the result at the new target
-  //! (WarmStart::Mode::Predicted); analytic and lsq use the last converged pose as it was.
+  //! Start from the previous frames' poses when no seed is given. fabrik, ccd and lsq extrapolate
+  //! the last two converged poses at constant angular velocity and re-aim the result at the new
+  //! target (WarmStart::Mode::Predicted); analytic uses the last converged pose as it was.
   bool warm_start = true;
   //! fabrik, ccd: sequence acceleration of the iteration. Near full extension (the stance leg)
   //! both converge linearly with a ratio close to 1 (two-bone FABRIK: about cos^2 of the knee
