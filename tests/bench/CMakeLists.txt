@@ -17,6 +17,8 @@ target_compile_definitions(bench_natnet_parser PRIVATE
   LEGIK_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 legik_add_bench(bench_solvers SOURCES bench_solvers.cpp gait.cpp
                 ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)
+legik_add_bench(gait_solves SOURCES gait_solves.cpp gait.cpp
+                ${PROJECT_SOURCE_DIR}/tests/support/test_chains.cpp LIBS legik::solver)
 
 # Peer benchmark (benchmark-only dependency: Debian liborocos-kdl-dev).
 find_package(orocos_kdl QUIET)
