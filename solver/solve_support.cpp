@@ -1,9 +1,14 @@
 #include "solver/solve_support.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
+
+#if defined(__x86_64__)
+#include <cpuid.h>
+#endif
 
 #include "solver/constraints.hpp"
 #include "solver/forward_kinematics.hpp"
@@ -16,7 +21,55 @@ constexpr double kRestBendRad = 10.0 * std::numbers::pi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kTinyLength = 1e-9;  // metres: no direction to re-aim from or at
 
+std::int64_t steady_ns() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+TickRate measure_tick_rate() noexcept {
+  TickRate rate;
+#if defined(__x86_64__)
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (__get_cpuid(0x80000007, &eax, &ebx, &ecx, &edx) == 0 || (edx & (1U << 8)) == 0) return rate;
+  // One (steady ns, TSC) pair: the TSC read between two clock reads, from the tightest of five
+  // tries, so a preemption at either end does not skew the rate.
+  const auto sample = [](std::int64_t& ns, std::uint64_t& tsc) {
+    std::int64_t best = std::numeric_limits<std::int64_t>::max();
+    for (int i = 0; i < 5; ++i) {
+      const std::int64_t a = steady_ns();
+      const std::uint64_t t = __rdtsc();
+      const std::int64_t b = steady_ns();
+      if (b - a < best) {
+        best = b - a;
+        ns = a + (b - a) / 2;
+        tsc = t;
+      }
+    }
+  };
+  std::int64_t ns0 = 0, ns1 = 0;
+  std::uint64_t tsc0 = 0, tsc1 = 0;
+  sample(ns0, tsc0);
+  while (steady_ns() - ns0 < 1'000'000) {
+  }
+  sample(ns1, tsc1);
+  if (tsc1 > tsc0 && ns1 > ns0) {
+    rate.tsc = true;
+    rate.us_per_tick = static_cast<double>(ns1 - ns0) / 1000.0 / static_cast<double>(tsc1 - tsc0);
+  }
+#endif
+  return rate;
+}
+
+// Measured before main(), so no solve pays for it.
+[[maybe_unused]] const TickRate& kTickRateAtStartUp = tick_rate();
+
 }  // namespace
+
+const TickRate& tick_rate() noexcept {
+  static const TickRate rate = measure_tick_rate();
+  return rate;
+}
 
 bool frame_valid(const Mat3& frame) noexcept {
   // M = frame^T frame must be the identity within 1e-6 in Eigen's isApprox sense

@@ -1,6 +1,11 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
+
+#if defined(__x86_64__)
+#include <x86intrin.h>
+#endif
 
 #include "solver/chain.hpp"
 #include "solver/solver.hpp"
@@ -11,17 +16,38 @@ namespace legik {
 //! Helpers shared by the solvers: input checks, seeding, warm start, timing. All noexcept and
 //! allocation-free.
 
-//! Times one solve with the steady clock.
+//! What Stopwatch counts: the x86-64 time-stamp counter where the CPU says it is invariant (it
+//! ticks at a constant rate in every power state), else steady_clock nanoseconds.
+struct TickRate {
+  bool tsc = false;
+  double us_per_tick = 1e-3;
+};
+//! Measured once, at start-up (solve_support.cpp): TSC ticks against steady_clock over 1 ms.
+[[nodiscard]] const TickRate& tick_rate() noexcept;
+
+//! Times one solve (ChainResult::solve_us). Reading the TSC costs about 11 ns on this project's
+//! VM against 28 ns for steady_clock (kvm-clock through the vDSO); two reads per leg solve were a
+//! sixth of the analytic solver's time (docs/benchmarks.md).
 class Stopwatch {
  public:
-  Stopwatch() noexcept : start_(std::chrono::steady_clock::now()) {}
+  Stopwatch() noexcept : rate_(tick_rate()), start_(ticks(rate_)) {}
   [[nodiscard]] double elapsed_us() const noexcept {
-    return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start_)
-        .count();
+    const std::uint64_t now = ticks(rate_);
+    return now > start_ ? static_cast<double>(now - start_) * rate_.us_per_tick : 0.0;
   }
 
  private:
-  std::chrono::steady_clock::time_point start_;
+  [[nodiscard]] static std::uint64_t ticks(const TickRate& rate) noexcept {
+#if defined(__x86_64__)
+    if (rate.tsc) return __rdtsc();
+#endif
+    return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                          std::chrono::steady_clock::now().time_since_epoch())
+                                          .count());
+  }
+
+  const TickRate& rate_;
+  std::uint64_t start_;
 };
 
 //! A rotation within 1e-6 (finite, orthonormal, determinant +1).

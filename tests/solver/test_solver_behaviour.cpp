@@ -6,11 +6,13 @@
 #include <memory>
 #include <numbers>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "solver/forward_kinematics.hpp"
+#include "solver/solve_support.hpp"
 #include "solver/solver.hpp"
 #include "tests/bench/gait.hpp"
 #include "tests/solver/conformance_support.hpp"
@@ -20,6 +22,22 @@ namespace legik {
 namespace {
 
 using test::make_targets;
+
+TEST(Stopwatch, MeasuresTheSameDurationAsTheSteadyClock) {
+  // solve_us comes from the TSC where it is invariant: its rate, measured at start-up, must turn
+  // ticks into the steady clock's microseconds (both clocks see the same preemptions).
+  for (const auto wait : {std::chrono::milliseconds(5), std::chrono::milliseconds(30)}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch watch;
+    std::this_thread::sleep_for(wait);
+    const double us = watch.elapsed_us();
+    const double steady = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    const double slept = std::chrono::duration<double, std::micro>(wait).count();
+    EXPECT_GE(us, 0.98 * slept);
+    EXPECT_NEAR(us, steady, 0.02 * steady + 5.0) << (tick_rate().tsc ? "TSC" : "steady_clock");
+  }
+  EXPECT_GT(tick_rate().us_per_tick, 0.0);
+}
 
 TEST(WarmStart, AJumpBeyondTheReseedDistanceStartsFromTheRestPose) {
   const Chain chain = test::thesis_chain(false);
