@@ -39,3 +39,9 @@ target_link_libraries(bench_latency PRIVATE CLI11::CLI11 fmt::fmt Threads::Threa
 target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>")
 add_dependencies(bench_latency legikd)
 legik_target(bench_latency)
+
+# The platform floor under bench_latency: one message fanned out to N loopback TCP connections
+# by a bare sender (no legikd), kernel receive timestamps at the receiver.
+add_executable(bench_loopback bench_loopback.cpp)
+target_link_libraries(bench_loopback PRIVATE CLI11::CLI11 Threads::Threads)
+legik_target(bench_loopback)
