@@ -5,6 +5,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <string>
 #include <string_view>
 #include <thread>
 #include <vector>
@@ -25,16 +26,23 @@ using test::make_targets;
 
 TEST(Stopwatch, MeasuresTheSameDurationAsTheSteadyClock) {
   // solve_us comes from the TSC where it is invariant: its rate, measured at start-up, must turn
-  // ticks into the steady clock's microseconds (both clocks see the same preemptions).
+  // ticks into the steady clock's microseconds. Each end of the stopwatch's interval is bracketed
+  // by two steady-clock reads, so a preemption between reads widens the bounds instead of failing.
+  using Clock = std::chrono::steady_clock;
+  const auto us_between = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::micro>(b - a).count();
+  };
   for (const auto wait : {std::chrono::milliseconds(5), std::chrono::milliseconds(30)}) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto s0 = Clock::now();
     const Stopwatch watch;
+    const auto s1 = Clock::now();
     std::this_thread::sleep_for(wait);
+    const auto s2 = Clock::now();
     const double us = watch.elapsed_us();
-    const double steady = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    const double slept = std::chrono::duration<double, std::micro>(wait).count();
-    EXPECT_GE(us, 0.98 * slept);
-    EXPECT_NEAR(us, steady, 0.02 * steady + 5.0) << (tick_rate().tsc ? "TSC" : "steady_clock");
+    const auto s3 = Clock::now();
+    const std::string clock = tick_rate().tsc ? "TSC" : "steady_clock";
+    EXPECT_GE(us, 0.99 * us_between(s1, s2) - 1.0) << clock;
+    EXPECT_LE(us, 1.01 * us_between(s0, s3) + 1.0) << clock;
   }
   EXPECT_GT(tick_rate().us_per_tick, 0.0);
 }
