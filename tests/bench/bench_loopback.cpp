@@ -126,8 +126,8 @@ void run(std::size_t n, double rate, double seconds, std::size_t sender_threads)
     ::close(ep);
   });
 
-  // Sender threads: thread 0 is the ticking one; the others wait on the barrier each tick and
-  // send their share, as a multi-threaded fan-out would.
+  // Sender threads: thread 0 is the ticking one; the others wait on the barrier for each tick's
+  // start, send their share, and meet again when every share is sent.
   std::atomic<std::int64_t> tick_ns{0};
   const std::size_t threads = std::clamp<std::size_t>(sender_threads, 1, n);
   std::barrier tick(static_cast<std::ptrdiff_t>(threads));
@@ -144,9 +144,10 @@ void run(std::size_t n, double rate, double seconds, std::size_t sender_threads)
   for (std::size_t t = 1; t < threads; ++t) {
     helpers.emplace_back([&, t] {
       for (;;) {
-        tick.arrive_and_wait();
+        tick.arrive_and_wait();  // the tick starts
         if (done.load()) return;
         send_share(t);
+        tick.arrive_and_wait();  // every share sent
       }
     });
   }
@@ -160,8 +161,9 @@ void run(std::size_t n, double rate, double seconds, std::size_t sender_threads)
     tick_ns = realtime_ns();
     if (threads > 1) tick.arrive_and_wait();
     send_share(0);
+    if (threads > 1) tick.arrive_and_wait();
   }
-  done = true;
+  done = true;  // the helpers are all waiting for the next tick's start
   if (threads > 1) tick.arrive_and_wait();
   helpers.clear();
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
