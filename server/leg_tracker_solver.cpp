@@ -88,9 +88,9 @@ void LegTrackerSolver::describe_chains(const LegModelConfig& config, std::span<c
         point = p;
         break;
       }
-      // The thesis model's points are its joints; the tracked model's knee marker is an estimate
-      // of its own (the chain's knee moved by the calibrated marker offset).
-      estimate_index_[leg].push_back(config.model == LegModelKind::Tracked ? point : kNoMarker);
+      // The model's estimate of this joint's marker: the thesis model's points are its joints,
+      // the tracked model's knee marker is the chain's knee moved by the calibrated offset.
+      estimate_index_[leg].push_back(point);
       const std::size_t idx = marker.empty() ? kNoMarker : find_label(labels, marker);
       info.joints.push_back(idx == kNoMarker ? info.name + "." + role : labels[idx]);
       measured_index_[leg].push_back(idx);

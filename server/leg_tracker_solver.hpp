@@ -68,8 +68,8 @@ class LegTrackerSolver final : public FrameSolver {
   std::vector<ChainInfo> chains_;
   //! [leg][joint]: stream marker index measured against that joint, or npos.
   std::array<std::vector<std::size_t>, 2> measured_index_;
-  //! Per joint, the index of the model's point estimate of its marker when the model predicts
-  //! it apart from the joint (tracked model: the knee marker), else kNoPoint.
+  //! [leg][joint]: index of the model's point estimate of that joint's marker
+  //! (LegResult::estimated), or npos.
   std::array<std::vector<std::size_t>, 2> estimate_index_;
 };
 

@@ -78,10 +78,10 @@ struct ChainFrame {
   std::size_t joint_count = 0;  //!< == ChainInfo::joints.size()
   JointArray<Vec3> pos{};       //!< solved joint positions, metres, output axes
   JointArray<Vec3> measured{};  //!< measured marker of each joint; NaN = not visible / not a marker
-  //! The model's estimate of each joint's marker where it is not the joint itself (the tracked
-  //! model predicts the knee marker from the solved knee through a calibrated offset, and
-  //! `legik solve` measures its error from that estimate); NaN = the joint itself. err_m is
-  //! measured from this estimate when there is one, else from `pos`.
+  //! The model's estimate of each joint's marker, which `legik solve` measures its errors from:
+  //! the joint itself for the thesis model, the chain's knee moved by the calibrated offset for
+  //! the tracked model's knee marker; NaN where the model has none. err_m is measured from this
+  //! estimate when there is one, else from `pos`.
   JointArray<Vec3> estimate = no_points();
   //! Orientation of the segment that starts at each joint (output_axes.hpp); NaN = none.
   JointArray<Quat> quat = no_quats();

@@ -31,6 +31,27 @@ BendFeatures bend_features(const Mat3& pelvis, const Mat3& foot, const Vec3& u,
   return x;
 }
 
+// Ridge least squares of target(i) (Outputs values per sample) on the bend features of
+// samples[i]: the penalty `ridge` per sample on every weight but the constant; returns the
+// Outputs x kBendFeatures weights.
+template <int Outputs, typename Target>
+Eigen::Matrix<double, Outputs, kBendFeatures> ridge_fit(std::span<const BendSample> samples,
+                                                        double ridge, const Target& target) {
+  Eigen::Matrix<double, kBendFeatures, kBendFeatures> ata;
+  ata.setZero();
+  Eigen::Matrix<double, kBendFeatures, Outputs> atb;
+  atb.setZero();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const BendSample& s = samples[i];
+    const BendFeatures x = bend_features(s.pelvis, s.foot, s.axis, s.flex);
+    ata += x * x.transpose();
+    atb += x * target(i).transpose();
+  }
+  ata.diagonal().tail<kBendFeatures - 1>().array() += ridge * static_cast<double>(samples.size());
+  ata(0, 0) += 1e-12;
+  return ata.ldlt().solve(atb).transpose();
+}
+
 }  // namespace
 
 double flexion_measure(const Chain& chain, double dist) noexcept {
@@ -80,19 +101,10 @@ Vec3 BendRegression::predict(const Mat3& pelvis, const Mat3& foot, const Vec3& u
 }
 
 BendRegression fit_bend_regression(std::span<const BendSample> samples, double ridge) {
-  Eigen::Matrix<double, kBendFeatures, kBendFeatures> ata;
-  ata.setZero();
-  Eigen::Matrix<double, kBendFeatures, 3> atb;
-  atb.setZero();
-  for (const BendSample& s : samples) {
-    const BendFeatures x = bend_features(s.pelvis, s.foot, s.axis, s.flex);
-    ata += x * x.transpose();
-    atb += x * (s.pelvis.transpose() * s.direction).transpose();
-  }
-  ata.diagonal().tail<kBendFeatures - 1>().array() += ridge * static_cast<double>(samples.size());
-  ata(0, 0) += 1e-12;
   BendRegression m;
-  m.weights = ata.ldlt().solve(atb).transpose();
+  m.weights = ridge_fit<3>(samples, ridge, [&](std::size_t i) -> Vec3 {
+    return samples[i].pelvis.transpose() * samples[i].direction;
+  });
   return m;
 }
 
@@ -110,23 +122,13 @@ OffsetRegression fit_offset_regression(std::span<const BendSample> samples,
   }
   OffsetRegression m;
   if (samples.empty()) return m;
-  Eigen::Matrix<double, kBendFeatures, kBendFeatures> ata;
-  ata.setZero();
-  Eigen::Matrix<double, kBendFeatures, 2> atb;
-  atb.setZero();
   m.lo = offsets[0];
   m.hi = offsets[0];
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const BendSample& s = samples[i];
-    const BendFeatures x = bend_features(s.pelvis, s.foot, s.axis, s.flex);
-    ata += x * x.transpose();
-    atb += x * offsets[i].transpose();
-    m.lo = m.lo.cwiseMin(offsets[i]);
-    m.hi = m.hi.cwiseMax(offsets[i]);
+  for (const Vec2& o : offsets) {
+    m.lo = m.lo.cwiseMin(o);
+    m.hi = m.hi.cwiseMax(o);
   }
-  ata.diagonal().tail<kBendFeatures - 1>().array() += ridge * static_cast<double>(samples.size());
-  ata(0, 0) += 1e-12;
-  m.weights = ata.ldlt().solve(atb).transpose();
+  m.weights = ridge_fit<2>(samples, ridge, [&](std::size_t i) -> const Vec2& { return offsets[i]; });
   return m;
 }
 

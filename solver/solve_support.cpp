@@ -1,7 +1,6 @@
 #include "solver/solve_support.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -20,12 +19,6 @@ namespace {
 constexpr double kRestBendRad = 10.0 * std::numbers::pi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kTinyLength = 1e-9;  // metres: no direction to re-aim from or at
-
-std::int64_t steady_ns() noexcept {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 TickRate measure_tick_rate() noexcept {
   TickRate rate;

@@ -16,6 +16,13 @@ namespace legik {
 //! Helpers shared by the solvers: input checks, seeding, warm start, timing. All noexcept and
 //! allocation-free.
 
+//! steady_clock now, in nanoseconds.
+[[nodiscard]] inline std::int64_t steady_ns() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
 //! What Stopwatch counts: the x86-64 time-stamp counter where the CPU says it is invariant (it
 //! ticks at a constant rate in every power state), else steady_clock nanoseconds.
 struct TickRate {
@@ -41,9 +48,7 @@ class Stopwatch {
 #if defined(__x86_64__)
     if (rate.tsc) return __rdtsc();
 #endif
-    return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                          std::chrono::steady_clock::now().time_since_epoch())
-                                          .count());
+    return static_cast<std::uint64_t>(steady_ns());
   }
 
   const TickRate& rate_;

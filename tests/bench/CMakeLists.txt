@@ -43,5 +43,6 @@ legik_target(bench_latency)
 # The platform floor under bench_latency: one message fanned out to N loopback TCP connections
 # by a bare sender (no legikd), kernel receive timestamps at the receiver.
 add_executable(bench_loopback bench_loopback.cpp)
+target_include_directories(bench_loopback PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_loopback PRIVATE CLI11::CLI11 Threads::Threads)
 legik_target(bench_loopback)

@@ -32,15 +32,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include "tests/bench/timestamped_recv.hpp"
+
 namespace {
 
-constexpr std::size_t kMessage = 1100;  // about one default legikd frame
+using legik::bench::realtime_ns;
+using legik::bench::recv_timestamped;
+using legik::bench::TimestampedRead;
 
-std::int64_t realtime_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+constexpr std::size_t kMessage = 1100;  // about one default legikd frame
 
 int checked(int rc, const char* what) {
   if (rc < 0) throw std::runtime_error(std::string(what) + ": " + std::strerror(errno));
@@ -93,28 +93,14 @@ void run(std::size_t n, double rate, double seconds, std::size_t sender_threads)
     }
     std::array<epoll_event, 64> events{};
     std::array<char, 65536> buf{};
-    alignas(cmsghdr) std::array<char, 128> control{};
     while (!stop.load(std::memory_order_relaxed)) {
       const int k = ::epoll_wait(ep, events.data(), static_cast<int>(events.size()), 100);
       for (int e = 0; e < k; ++e) {
         Pair& p = pairs[events[static_cast<std::size_t>(e)].data.u64];
-        iovec iov{buf.data(), buf.size()};
-        msghdr msg{};
-        msg.msg_iov = &iov;
-        msg.msg_iovlen = 1;
-        msg.msg_control = control.data();
-        msg.msg_controllen = control.size();
-        const ssize_t got = ::recvmsg(p.client, &msg, MSG_DONTWAIT);
-        if (got <= 0) continue;
-        std::int64_t arrival = realtime_ns();
-        for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-            timespec ts{};
-            std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-            arrival = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-          }
-        }
-        p.pending.append(buf.data(), static_cast<std::size_t>(got));
+        const TimestampedRead r = recv_timestamped(p.client, buf.data(), buf.size(), MSG_DONTWAIT);
+        if (r.bytes <= 0) continue;
+        const std::int64_t arrival = r.kernel_ns != 0 ? r.kernel_ns : r.read_ns;
+        p.pending.append(buf.data(), static_cast<std::size_t>(r.bytes));
         while (p.pending.size() >= kMessage) {
           std::int64_t sent = 0;
           std::memcpy(&sent, p.pending.data(), sizeof sent);

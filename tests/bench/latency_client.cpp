@@ -19,6 +19,8 @@
 #include <memory>
 #include <thread>
 
+#include "tests/bench/timestamped_recv.hpp"
+
 namespace legik::bench {
 namespace {
 
@@ -28,12 +30,6 @@ constexpr auto kCloseGrace = std::chrono::seconds(2);
 constexpr long kReadPollUs = 100'000;
 constexpr int kReadPollMs = 100;
 constexpr std::size_t kMaxMessage = 1 << 20;
-
-std::int64_t realtime_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 template <typename T>
 bool number_after(std::string_view text, std::string_view key, T& out) noexcept {
@@ -173,14 +169,8 @@ class Client {
 
   // One recvmsg; false when the socket has nothing more now (EAGAIN) or is finished.
   bool read_once() {
-    iovec iov{chunk_.data(), chunk_.size()};
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control_.data();
-    msg.msg_controllen = control_.size();
-    const ssize_t n = ::recvmsg(sock_.fd(), &msg, 0);
-    const std::int64_t read_ns = realtime_ns();
+    const TimestampedRead r = recv_timestamped(sock_.fd(), chunk_.data(), chunk_.size(), 0);
+    const ssize_t n = r.bytes;
     if (n < 0 && errno == EINTR) return true;
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return false;
     if (n <= 0) {
@@ -188,16 +178,8 @@ class Client {
       open_ = false;
       return false;
     }
-    std::int64_t arrival_ns = 0;
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-        timespec ts{};
-        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-        arrival_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-      }
-    }
     buffer_.append(chunk_.data(), static_cast<std::size_t>(n));
-    if (!consume_frames(arrival_ns, read_ns)) open_ = false;
+    if (!consume_frames(r.kernel_ns, r.read_ns)) open_ = false;
     return open_;
   }
 
@@ -267,7 +249,6 @@ class Client {
   RunState& state_;
   Socket sock_;
   std::array<char, 65536> chunk_{};
-  alignas(cmsghdr) std::array<char, CMSG_SPACE(sizeof(timespec)) * 2> control_{};
   bool open_ = true;
   std::string buffer_;   // bytes read, not yet parsed into frames
   std::string message_;  // the text message being assembled from its fragments

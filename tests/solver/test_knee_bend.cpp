@@ -49,6 +49,16 @@ TEST(KneeBend, QuantileIsNearestRankAndNaNWhenEmpty) {
   EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
 }
 
+// Random orientations, a hip-ankle direction pointing down and a flexion measure in [0.1, 0.3].
+BendSample random_bend_sample(std::mt19937& rng, std::uniform_real_distribution<double>& uni) {
+  BendSample s;
+  s.pelvis = random_rotation(rng);
+  s.foot = random_rotation(rng);
+  s.axis = Vec3(uni(rng), uni(rng), -1.0).normalized();
+  s.flex = 0.1 + 0.2 * (uni(rng) + 0.5);
+  return s;
+}
+
 TEST(KneeBend, RegressionRecoversAnAffineBendMap) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> uni(-0.5, 0.5);
@@ -58,11 +68,7 @@ TEST(KneeBend, RegressionRecoversAnAffineBendMap) {
   exact.weights = truth;
   std::vector<BendSample> samples;
   for (int i = 0; i < 200; ++i) {
-    BendSample s;
-    s.pelvis = random_rotation(rng);
-    s.foot = random_rotation(rng);
-    s.axis = Vec3(uni(rng), uni(rng), -1.0).normalized();
-    s.flex = 0.1 + 0.2 * (uni(rng) + 0.5);
+    BendSample s = random_bend_sample(rng, uni);
     s.direction = exact.predict(s.pelvis, s.foot, s.axis, s.flex);
     samples.push_back(s);
   }
@@ -83,11 +89,7 @@ TEST(KneeBend, OffsetRegressionRecoversAnAffineMapAndClampsToTheFittedRange) {
   std::vector<BendSample> samples;
   std::vector<Vec2> offsets;
   for (int i = 0; i < 200; ++i) {
-    BendSample s;
-    s.pelvis = random_rotation(rng);
-    s.foot = random_rotation(rng);
-    s.axis = Vec3(uni(rng), uni(rng), -1.0).normalized();
-    s.flex = 0.1 + 0.2 * (uni(rng) + 0.5);
+    BendSample s = random_bend_sample(rng, uni);
     samples.push_back(s);
     offsets.push_back(exact.predict(s.pelvis, s.foot, s.axis, s.flex));
   }
