@@ -113,6 +113,7 @@ App::App(const ServerConfig& config) : config_(config) {
     auto replay = std::make_unique<ReplaySource>(
         io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
         [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
+    replay->set_ready([this] { return pipeline_->ready_for_next(); });
     replay_ = replay.get();
     source_ = std::move(replay);
   }
@@ -131,7 +132,8 @@ App::App(const ServerConfig& config) : config_(config) {
   if (!config_.outputs.record.empty()) {
     const double rate = info_.source.rate_hz;
     RecorderOptions options;
-    options.frames_per_second = rate * config_.source.speed;
+    // Speed max is sized as the fastest paced speed (the buffers hold ~2 s of frames at it).
+    options.frames_per_second = rate * std::min(config_.source.speed, kMaxSpeedFactor);
     options.marker_rotation = up_rotation(source_up, output_up);
     recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate, options);
     pipeline_->add_publisher(*recorder_);

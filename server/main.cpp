@@ -13,6 +13,7 @@
 #include "config/thesis_syntax.hpp"
 #include "legik/version.hpp"
 #include "server/app.hpp"
+#include "server/replay_speed.hpp"
 #include "server/server_config.hpp"
 
 namespace {
@@ -27,7 +28,8 @@ struct Flags {
   std::string natnet_up, calibration_trial;
   double calibration_seconds = 0.0;
   std::size_t calibration_frames = 0;
-  double speed = 0.0, budget_us = 0.0, status_interval = -1.0;
+  std::string speed;
+  double budget_us = 0.0, status_interval = -1.0;
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
   std::vector<std::string> udp, origins;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
@@ -38,7 +40,8 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_flag("--print-config", f.print_config, "print the effective config as JSON and exit");
   app.add_option("--replay", f.replay, "replay a C3D or TRC file in real time");
   app.add_flag("--synthetic", f.synthetic, "serve the bundled synthetic trial (the default)");
-  app.add_option("--speed", f.speed, "replay speed factor (0, 100]");
+  app.add_option("--speed", f.speed,
+                 "replay speed factor (0, 100], or max: as fast as solved and published, no frame skipped");
   app.add_flag("--loop", f.loop, "replay: start again after the last frame");
   app.add_flag("--no-loop", f.no_loop, "replay: stop after the last frame");
   app.add_option("--natnet", f.natnet, "NatNet server address (live source)");
@@ -108,7 +111,7 @@ ServerConfig make_config(const Flags& f) {
   if (!f.local.empty()) c.source.natnet_local = f.local;
   if (f.unicast) c.source.natnet_unicast = true;
   if (!f.natnet_up.empty()) c.source.natnet_up = f.natnet_up;
-  if (f.speed != 0.0) c.source.speed = f.speed;
+  if (!f.speed.empty()) c.source.speed = legik::server::parse_speed(f.speed, "--speed");
   if (f.loop) c.source.loop = true;
   if (f.no_loop) c.source.loop = false;
   if (!f.listen.empty()) c.outputs.listen = f.listen;

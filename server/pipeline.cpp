@@ -1,5 +1,6 @@
 #include "server/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include <boost/asio/post.hpp>
@@ -41,6 +42,12 @@ void Pipeline::on_frame(const SourceFrame& frame) {
   if (has_pending_) return;  // the handler already posted will take the newest
   has_pending_ = true;
   asio::post(io_, [this] { run_pending(); });
+}
+
+bool Pipeline::ready_for_next() const noexcept {
+  if (has_pending_) return false;
+  return std::all_of(publishers_.begin(), publishers_.end(),
+                     [](const FramePublisher* p) { return p->ready_for_next(); });
 }
 
 void Pipeline::run_pending() {

@@ -31,6 +31,10 @@ class Pipeline {
   //! Solves and publishes `frame` now (what the posted handler runs; tests call it directly).
   void process(const SourceFrame& frame);
   [[nodiscard]] const FrameRecord& last() const noexcept { return record_; }
+  //! No frame waits to be solved and every publisher would take the next one without dropping
+  //! it for a consumer that keeps up (FramePublisher::ready_for_next): what a replay at speed max
+  //! waits for before it hands over its next frame.
+  [[nodiscard]] bool ready_for_next() const noexcept;
 
  private:
   void run_pending();

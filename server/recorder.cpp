@@ -102,6 +102,12 @@ void Recorder::publish(const FrameRecord& frame) {
   }
 }
 
+bool Recorder::ready_for_next() const noexcept {
+  if (finished_ || front_.size() + points_ <= front_.capacity()) return true;
+  const std::lock_guard lock(mutex_);
+  return !busy_ && back_.empty();
+}
+
 bool Recorder::hand_over() {
   if (front_.empty()) return true;
   {

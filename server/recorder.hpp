@@ -61,6 +61,8 @@ class Recorder final : public FramePublisher {
 
   //! Copies the frame into the buffer (no allocation, no I/O).
   void publish(const FrameRecord& frame) override;
+  //! The buffer has room for a frame, or the writer is idle (the full buffer can be handed over).
+  [[nodiscard]] bool ready_for_next() const noexcept override;
   //! Hands the buffered frames to the writer (flush) and copies its figures into `metrics`.
   void on_tick(Metrics& metrics);
   //! Writes everything buffered, finalises and closes the file, stops the thread. Idempotent;

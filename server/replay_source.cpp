@@ -11,6 +11,8 @@ namespace legik::server {
 namespace {
 
 constexpr auto kMaxLag = std::chrono::milliseconds(100);
+// Speed max: how soon a replay whose outputs are not ready looks again.
+constexpr auto kMaxSpeedPoll = std::chrono::microseconds(200);
 
 double number(const nlohmann::json& msg, const char* key) {
   const auto it = msg.find(key);
@@ -28,8 +30,8 @@ ReplaySource::ReplaySource(asio::io_context& io, Trial trial, ReplayOptions opti
       metrics_(metrics) {
   if (trial_.frame_count == 0) throw std::invalid_argument(trial_.source + ": no frames to replay");
   if (!(trial_.rate > 0.0)) throw std::invalid_argument(trial_.source + ": frame rate must be > 0");
-  if (!(options_.speed > 0.0 && options_.speed <= 100.0)) {
-    throw std::invalid_argument(fmt::format("speed must be in (0, 100], got {}", options_.speed));
+  if (!valid_speed(options_.speed)) {
+    throw std::invalid_argument(fmt::format("speed must be in (0, 100] or max, got {}", options_.speed));
   }
 }
 
@@ -64,13 +66,31 @@ ReplaySource::Clock::time_point ReplaySource::due_time(std::size_t frame) const 
 
 void ReplaySource::schedule() {
   if (!running_ || paused_ || ended_) return;
-  timer_.expires_at(due_time(next_));
+  if (is_max_speed(options_.speed)) {
+    // A timer that is already due (not a post), so that pause, seek and stop cancel a pending
+    // hand-over. It completes after the pipeline's posted solve of the frame just delivered:
+    // that handler is queued before the timer's expiry is seen.
+    timer_.expires_at(Clock::time_point::min());
+  } else {
+    timer_.expires_at(due_time(next_));
+  }
+  wait();
+}
+
+void ReplaySource::wait() {
   timer_.async_wait([this](boost::system::error_code ec) {
     if (!ec) on_tick();
   });
 }
 
 void ReplaySource::on_tick() {
+  if (is_max_speed(options_.speed)) {
+    if (ready_ && !ready_()) {  // an output is still busy with earlier frames: look again shortly
+      timer_.expires_after(kMaxSpeedPoll);
+      return wait();
+    }
+    return deliver(next_);
+  }
   // A late wake-up delivers the frames it missed one by one (the next timer is already due);
   // only when the replay fell more than kMaxLag behind does the newest due frame win, and the
   // skipped ones are counted as dropped.
@@ -82,6 +102,10 @@ void ReplaySource::on_tick() {
     k = std::min(std::max(next_, due), trial_.frame_count - 1);
     metrics_.counters.frames_dropped += k - next_;
   }
+  deliver(k);
+}
+
+void ReplaySource::deliver(std::size_t k) {
   SourceFrame f;
   f.markers = trial_.frame(k);
   f.source_frame = trial_.first_frame + static_cast<std::int64_t>(k);
@@ -138,9 +162,16 @@ std::optional<std::string> ReplaySource::control(std::string_view op, const nloh
     anchor(next_);
     schedule();
   } else if (op == "speed") {
-    const double speed = number(msg, "speed");
-    if (!(speed > 0.0 && speed <= 100.0)) {
-      throw std::invalid_argument(fmt::format("'speed' must be in (0, 100], got {}", speed));
+    const auto it = msg.find("speed");
+    double speed = 0.0;
+    if (it != msg.end() && it->is_string() && it->get_ref<const std::string&>() == "max") {
+      speed = kMaxSpeed;
+    } else {
+      if (it == msg.end() || !it->is_number()) throw std::invalid_argument("'speed' must be a number or \"max\"");
+      speed = it->get<double>();
+      if (!(speed > 0.0 && speed <= 100.0)) {
+        throw std::invalid_argument(fmt::format("'speed' must be in (0, 100] or \"max\", got {}", speed));
+      }
     }
     options_.speed = speed;
     timer_.cancel();
@@ -165,7 +196,7 @@ std::string ReplaySource::state_message() const {
                             {"frames", trial_.frame_count},
                             {"first_frame", trial_.first_frame},
                             {"rate_hz", trial_.rate},
-                            {"speed", options_.speed},
+                            {"speed", speed_json(options_.speed)},
                             {"loop", options_.loop}};
   return j.dump();
 }

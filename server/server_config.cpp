@@ -13,6 +13,7 @@
 
 #include "config/config_error.hpp"
 #include "config/load_config.hpp"
+#include "server/replay_speed.hpp"
 
 namespace legik::server {
 namespace {
@@ -97,7 +98,15 @@ void read_source(const json& j, SourceConfig& s) {
   object_at(j, "/source", {"kind", "file", "speed", "loop", "synthetic", "natnet"});
   if (j.contains("kind")) s.kind = get_string(j["kind"], "/source/kind", {"synthetic", "replay", "natnet"});
   if (j.contains("file")) s.file = get_string(j["file"], "/source/file");
-  if (j.contains("speed")) s.speed = get_number(j["speed"], "/source/speed", 0.01, 100.0);
+  if (j.contains("speed")) {
+    const json& v = j["speed"];
+    if (v.is_string()) {
+      if (v.get_ref<const std::string&>() != "max") throw ConfigError("/source/speed", "expected a number or \"max\"");
+      s.speed = kMaxSpeed;
+    } else {
+      s.speed = get_number(v, "/source/speed", kMinSpeedFactor, kMaxSpeedFactor);
+    }
+  }
   if (j.contains("loop")) s.loop = get_bool(j["loop"], "/source/loop");
   if (j.contains("synthetic")) read_synthetic(j["synthetic"], s.synthetic);
   if (j.contains("natnet")) {
@@ -228,7 +237,7 @@ json to_json(const ServerConfig& c) {
   const SyntheticSourceConfig& s = c.source.synthetic;
   j["source"] = {{"kind", c.source.kind},
                  {"file", c.source.file},
-                 {"speed", c.source.speed},
+                 {"speed", speed_json(c.source.speed)},
                  {"loop", c.source.loop},
                  {"synthetic",
                   {{"rate_hz", s.rate_hz}, {"seconds", s.seconds}, {"motion", s.motion},

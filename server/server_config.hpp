@@ -28,7 +28,7 @@ struct SyntheticSourceConfig {
 struct SourceConfig {
   std::string kind = "synthetic";  //!< synthetic | replay | natnet
   std::string file;                //!< replay: C3D or TRC file
-  double speed = 1.0;              //!< replay and synthetic: playback speed, (0, 100]
+  double speed = 1.0;              //!< replay and synthetic: playback speed, (0, 100] or kMaxSpeed
   bool loop = true;                //!< replay and synthetic: start again after the last frame
   SyntheticSourceConfig synthetic;
   std::string natnet_server = "127.0.0.1";  //!< HOST or HOST:COMMAND_PORT (default port 1510)

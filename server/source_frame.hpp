@@ -28,6 +28,10 @@ class FramePublisher {
  public:
   virtual ~FramePublisher() = default;
   virtual void publish(const FrameRecord& frame) = 0;
+  //! Whether publish() would now take one more frame without dropping one for a consumer that is
+  //! keeping up (a replay at speed max hands over its next frame only then). Lossy outputs (UDP)
+  //! never hold back.
+  [[nodiscard]] virtual bool ready_for_next() const noexcept { return true; }
 };
 
 //! Nanoseconds of CLOCK_REALTIME (the protocol's *_ns clock).

@@ -52,6 +52,12 @@ void WsPublisher::publish(const FrameRecord& frame) {
   groups_.clear();
 }
 
+bool WsPublisher::ready_for_next() const noexcept {
+  const auto now = std::chrono::steady_clock::now();
+  return std::none_of(clients_.begin(), clients_.end(),
+                      [now](const auto& c) { return c->holds_back(now); });
+}
+
 void WsPublisher::send_stats() {
   for (std::size_t i = 0; i < clients_.size(); ++i) {
     const std::shared_ptr<WsClient> client = clients_[i];

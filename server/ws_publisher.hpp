@@ -3,6 +3,7 @@
 // The registry of WebSocket clients: serializes each frame once per distinct subscription and
 // hands the same immutable text to every client that wants it. io_context thread only.
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -21,6 +22,11 @@ namespace legik::server {
 
 using SharedText = std::shared_ptr<const std::string>;
 
+//! A replay at speed max (replay_source.hpp) waits for a client whose frame queue is full while
+//! its write in flight is younger than this; a write older than this means the client stopped
+//! reading, and it drops frames (as in real time) instead of holding the replay back.
+inline constexpr std::chrono::steady_clock::duration kReplayStallTimeout = std::chrono::seconds(2);
+
 //! One connected client as the publisher sees it (ws_session.cpp implements it).
 class WsClient {
  public:
@@ -32,6 +38,12 @@ class WsClient {
   virtual void close_going_away() = 0;
   [[nodiscard]] virtual const Subscription& subscription() const noexcept = 0;
   [[nodiscard]] virtual ClientStats stats() const noexcept = 0;
+  //! True when one more frame now would drop one for a client that is still reading: its frame
+  //! queue is full and its write in flight started less than kReplayStallTimeout before `now`.
+  [[nodiscard]] virtual bool holds_back(std::chrono::steady_clock::time_point now) const noexcept {
+    (void)now;
+    return false;
+  }
 };
 
 //! Reuses message strings whose every holder has let go, so steady-state publishing does not
@@ -53,6 +65,8 @@ class WsPublisher final : public FramePublisher {
   void remove(const WsClient* client) noexcept;
   //! Sends `frame` to every client whose subscription wants its seq.
   void publish(const FrameRecord& frame) override;
+  //! No client holds back (WsClient::holds_back).
+  [[nodiscard]] bool ready_for_next() const noexcept override;
   //! The once-a-second `stats` message to the clients that asked for it.
   void send_stats();
   //! Closes every client with 1001 and forgets them.

@@ -1,6 +1,8 @@
 #include "server/ws_session.hpp"
 
+#include <chrono>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include <boost/beast/core.hpp>
@@ -40,23 +42,33 @@ class SendQueue {
   [[nodiscard]] std::size_t size() const noexcept { return size_; }
   [[nodiscard]] bool empty() const noexcept { return size_ == 0; }
   [[nodiscard]] bool full() const noexcept { return size_ == items_.size(); }
+  //! Items that are frames (kept up to date by every operation below).
+  [[nodiscard]] std::size_t frames() const noexcept { return frames_; }
+  [[nodiscard]] const Item& operator[](std::size_t i) const noexcept {
+    return items_[(head_ + i) % items_.size()];
+  }
   [[nodiscard]] Item& operator[](std::size_t i) noexcept { return items_[(head_ + i) % items_.size()]; }
   [[nodiscard]] Item& front() noexcept { return (*this)[0]; }
+  [[nodiscard]] const Item& front() const noexcept { return (*this)[0]; }
   void push_back(Item item) noexcept {
+    frames_ += item.frame ? 1 : 0;
     (*this)[size_] = std::move(item);
     ++size_;
   }
   void pop_front() noexcept {
+    frames_ -= front().frame ? 1 : 0;
     front() = {};
     head_ = (head_ + 1) % items_.size();
     --size_;
   }
   void pop_back() noexcept {
     --size_;
+    frames_ -= (*this)[size_].frame ? 1 : 0;
     (*this)[size_] = {};
   }
   void erase(std::size_t i) noexcept {
-    for (; i + 1 < size_; ++i) (*this)[i] = std::move((*this)[i + 1]);
+    // Rotate item i to the back, then drop it there (pop_back counts what it removes).
+    for (; i + 1 < size_; ++i) std::swap((*this)[i], (*this)[i + 1]);
     pop_back();
   }
   void clear() noexcept {
@@ -67,6 +79,7 @@ class SendQueue {
   std::vector<Item> items_;
   std::size_t head_ = 0;
   std::size_t size_ = 0;
+  std::size_t frames_ = 0;
 };
 
 class WsSession final : public WsClient, public std::enable_shared_from_this<WsSession> {
@@ -125,11 +138,19 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   [[nodiscard]] const Subscription& subscription() const noexcept override { return sub_; }
   [[nodiscard]] ClientStats stats() const noexcept override { return stats_; }
 
+  [[nodiscard]] bool holds_back(std::chrono::steady_clock::time_point now) const noexcept override {
+    if (!open_ || closing_ || queued_frames() < ctx_.options.queue_limit) return false;
+    return writing_ && now - write_started_ < kReplayStallTimeout;
+  }
+
  private:
+  //! Frames waiting behind the write in flight (what the drop-oldest limit counts).
+  [[nodiscard]] std::size_t queued_frames() const noexcept {
+    return queue_.frames() - (writing_ && !queue_.empty() && queue_.front().frame ? 1 : 0);
+  }
+
   void drop_oldest_frame_if_full() {
-    std::size_t frames = 0;
-    for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) frames += queue_[i].frame ? 1 : 0;
-    if (frames < ctx_.options.queue_limit) return;
+    if (queued_frames() < ctx_.options.queue_limit) return;
     for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
       if (queue_[i].frame) {
         queue_.erase(i);
@@ -186,6 +207,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
 
   void do_write() {
     writing_ = true;
+    write_started_ = std::chrono::steady_clock::now();
     ws_.text(true);
     ws_.async_write(asio::buffer(*queue_.front().text),
                     [self = shared_from_this()](beast::error_code ec, std::size_t) {
@@ -240,6 +262,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   ClientStats stats_;
   SendQueue queue_;
   bool writing_ = false;
+  std::chrono::steady_clock::time_point write_started_{};  //!< of the write in flight
   bool closing_ = false;
   bool open_ = false;
   bool registered_ = false;

@@ -153,11 +153,13 @@ class Dashboard {
     $("seek").max = String(Math.max(0, r.frames - 1));
     if (!this.seeking && r.state !== "running") $("seek").value = String(r.frame);
     $("loop").checked = !!r.loop;
+    // A number, or "max" (as fast as the server solves and publishes, no frame skipped).
     const speed = $("speed");
-    if (![...speed.options].some((o) => Number(o.value) === r.speed)) {
-      speed.append(new Option(`${r.speed}×`, String(r.speed)));
+    const wanted = String(r.speed);
+    if (![...speed.options].some((o) => o.value === wanted)) {
+      speed.append(new Option(r.speed === "max" ? "max" : `${r.speed}×`, wanted));
     }
-    speed.value = [...speed.options].find((o) => Number(o.value) === r.speed).value;
+    speed.value = wanted;
   }
 
   onError(e) {
@@ -205,7 +207,10 @@ class Dashboard {
       const running = this.replay && this.replay.state === "running";
       this.conn.send({ op: running ? "pause" : "resume" });
     });
-    $("speed").addEventListener("change", (e) => this.conn.send({ op: "speed", speed: Number(e.target.value) }));
+    $("speed").addEventListener("change", (e) => {
+      const v = e.target.value;
+      this.conn.send({ op: "speed", speed: v === "max" ? "max" : Number(v) });
+    });
     $("loop").addEventListener("change", (e) => this.conn.send({ op: "loop", loop: e.target.checked }));
     const seek = $("seek");
     seek.addEventListener("pointerdown", () => { this.seeking = true; });

@@ -1,8 +1,11 @@
 // The --record publisher: what it writes per frame (markers under the stream's labels, joints as
 // "<label>_<algorithm>", invalid where not solved), its metrics, and that every frame handed to
 // it is either in the file or counted as dropped.
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -93,6 +96,31 @@ TEST(Recorder, EveryFrameIsWrittenOrCountedWhenTheBufferFills) {
   EXPECT_EQ(s.frames_written + s.frames_dropped, kFrames);
   EXPECT_GE(s.frames_written, 256U) << "the first full buffer goes to the idle writer";
   EXPECT_EQ(read_c3d(path).frame_count, s.frames_written);
+}
+
+// What a replay at speed max relies on: a producer that publishes only when ready_for_next()
+// says so loses no frame, however far ahead of the disk it is.
+TEST(Recorder, AProducerThatWaitsForReadyLosesNoFrame) {
+  const auto path = test::scratch_dir("recorder_ready") / "rec.c3d";
+  const std::vector<std::string> labels = {"A", "B"};
+  std::vector<Marker> markers;
+  Recorder rec(path.string(), labels, two_chains(), 100.0, RecorderOptions{1.0, 1 << 20, 60.0});
+  constexpr std::size_t kFrames = 3000;  // > 10 buffers of 256 frames, no tick
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::size_t waits = 0;
+  for (std::size_t k = 0; k < kFrames && std::chrono::steady_clock::now() < end; ++k) {
+    while (!rec.ready_for_next() && std::chrono::steady_clock::now() < end) {
+      ++waits;
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    rec.publish(frame(k, markers));
+  }
+  rec.finish();
+  const RecorderStats s = rec.stats();
+  EXPECT_EQ(s.frames_dropped, 0u);
+  EXPECT_EQ(s.frames_written, kFrames);
+  EXPECT_EQ(read_c3d(path).frame_count, kFrames);
+  std::printf("waited %zu times for the writer\n", waits);
 }
 
 TEST(Recorder, MarkersShareTheJointsOutputAxes) {

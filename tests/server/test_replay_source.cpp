@@ -1,7 +1,12 @@
 #include "server/replay_source.hpp"
 
+#include <deque>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "server/pipeline.hpp"
+#include "tests/support/recording_publisher.hpp"
 
 namespace legik::server {
 namespace {
@@ -109,8 +114,125 @@ TEST(ReplaySource, BadControlValuesAreRejectedWithTheirName) {
   };
   EXPECT_EQ(message("seek", {{"frame", 10}}), "seek target 10 is outside the trial (0 .. 9 frames)");
   EXPECT_EQ(message("seek", {{"frame", "x"}}), "'frame' must be a number");
-  EXPECT_EQ(message("speed", {{"speed", 0}}), "'speed' must be in (0, 100], got 0");
+  EXPECT_EQ(message("speed", {{"speed", 0}}), "'speed' must be in (0, 100] or \"max\", got 0");
+  EXPECT_EQ(message("speed", {{"speed", "fast"}}), "'speed' must be a number or \"max\"");
   EXPECT_EQ(message("loop", {{"loop", 1}}), "'loop' must be true or false");
+}
+
+// Speed max: each frame waits for the ready predicate; none is skipped however long that takes,
+// and the file's rate does not pace it (1 Hz here: paced, 200 frames would take 200 s).
+TEST(ReplaySource, MaxSpeedWaitsUntilReadyAndSkipsNothing) {
+  asio::io_context io;
+  Metrics metrics;
+  Seen seen;
+  ReplaySource src(io, ramp_trial(200, 1.0), {kMaxSpeed, false}, recorder(seen), metrics);
+  int checks = 0;
+  src.set_ready([&checks] { return ++checks % 3 == 0; });  // busy two checks out of three
+  src.start();
+  io.run_for(std::chrono::seconds(60));  // returns as soon as the replay has ended
+  EXPECT_EQ(src.state(), "ended");
+  ASSERT_EQ(seen.frames.size(), 200u);
+  for (std::size_t i = 0; i < seen.frames.size(); ++i) EXPECT_EQ(seen.frames[i], static_cast<std::int64_t>(i + 1));
+  EXPECT_EQ(metrics.counters.frames_dropped, 0u);
+  EXPECT_GE(checks, 3 * 200 - 2) << "every frame was handed over only after a ready check";
+  const auto reply = nlohmann::json::parse(*src.control("replay", nlohmann::json::object()));
+  EXPECT_EQ(reply["speed"], "max");
+}
+
+TEST(ReplaySource, MaxSpeedIsAControlAndPauseStopsIt) {
+  asio::io_context io;
+  Metrics metrics;
+  Seen seen;
+  ReplaySource src(io, ramp_trial(1000, 100.0), {}, recorder(seen), metrics);
+  src.start();
+  auto reply = nlohmann::json::parse(*src.control("speed", {{"speed", "max"}}));
+  EXPECT_EQ(reply["speed"], "max");
+  (void)src.control("pause", nlohmann::json::object());
+  io.run_for(std::chrono::milliseconds(20));
+  EXPECT_TRUE(seen.frames.empty()) << "paused before the first frame";
+  reply = nlohmann::json::parse(*src.control("resume", nlohmann::json::object()));
+  io.restart();
+  io.run_for(std::chrono::seconds(60));
+  EXPECT_EQ(src.state(), "ended");
+  EXPECT_EQ(seen.frames.size(), 1000u);
+  reply = nlohmann::json::parse(*src.control("speed", {{"speed", 2}}));
+  EXPECT_DOUBLE_EQ(reply["speed"].get<double>(), 2.0);
+}
+
+// A consumer that takes a frame every 50 us from a queue of 4 (as a WebSocket client that reads
+// slower than the server solves): a frame published into a full queue is lost.
+class SlowConsumer final : public FramePublisher {
+ public:
+  explicit SlowConsumer(asio::io_context& io) : timer_(io) { drain(); }
+  void publish(const FrameRecord& frame) override {
+    if (queue_.size() == kCapacity) {
+      ++lost;
+      return;
+    }
+    queue_.push_back(frame.source_frame);
+  }
+  [[nodiscard]] bool ready_for_next() const noexcept override { return queue_.size() < kCapacity; }
+  void stop() { stopped_ = true; }
+  std::vector<std::int64_t> taken;
+  int lost = 0;
+
+ private:
+  static constexpr std::size_t kCapacity = 4;
+  void drain() {
+    if (stopped_) return;
+    timer_.expires_after(std::chrono::microseconds(50));
+    timer_.async_wait([this](boost::system::error_code ec) {
+      if (ec) return;
+      if (!queue_.empty()) {
+        taken.push_back(queue_.front());
+        queue_.pop_front();
+      }
+      drain();
+    });
+  }
+  asio::steady_timer timer_;
+  std::deque<std::int64_t> queue_;
+  bool stopped_ = false;
+};
+
+TEST(ReplaySource, MaxSpeedThroughThePipelineDeliversEveryFrameToASlowConsumer) {
+  asio::io_context io;
+  Metrics metrics;
+  test::CopyingSolver solver{1, 1};
+  Pipeline pipeline{io, solver, metrics, PipelineOptions{1e6}};
+  SlowConsumer consumer(io);
+  pipeline.add_publisher(consumer);
+  ReplaySource src(io, ramp_trial(300, 100.0), {kMaxSpeed, false},
+                   [&pipeline](const SourceFrame& f) { pipeline.on_frame(f); }, metrics);
+  src.set_ready([&pipeline] { return pipeline.ready_for_next(); });
+  src.start();
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (consumer.taken.size() < 300 && std::chrono::steady_clock::now() < end) {
+    io.run_for(std::chrono::milliseconds(10));
+  }
+  consumer.stop();
+  EXPECT_EQ(src.state(), "ended");
+  EXPECT_EQ(consumer.lost, 0);
+  ASSERT_EQ(consumer.taken.size(), 300u);
+  for (std::size_t i = 0; i < 300; ++i) EXPECT_EQ(consumer.taken[i], static_cast<std::int64_t>(i + 1));
+  EXPECT_EQ(metrics.counters.frames_dropped, 0u);
+  EXPECT_EQ(metrics.counters.frames_published, 300u);
+}
+
+TEST(ReplaySpeed, ParsesFactorsAndMaxAndNamesWhatIsWrong) {
+  EXPECT_EQ(parse_speed("max", "--speed"), kMaxSpeed);
+  EXPECT_DOUBLE_EQ(parse_speed("2.5", "--speed"), 2.5);
+  for (const char* bad : {"0", "101", "fast", "2x", "", "-1"}) {
+    try {
+      (void)parse_speed(bad, "--speed");
+      ADD_FAILURE() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()),
+                std::string("--speed: speed must be a number in (0, 100] or max, got '") + bad + "'");
+    }
+  }
+  EXPECT_EQ(speed_json(kMaxSpeed), "max");
+  EXPECT_EQ(speed_json(4.0), 4.0);
 }
 
 TEST(ReplaySource, RejectsAnEmptyTrial) {

@@ -1,4 +1,5 @@
 #include "server/server_config.hpp"
+#include "server/replay_speed.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -56,6 +57,15 @@ TEST(ServerConfig, PrintedConfigParsesBackToTheSame) {
   const ServerConfig back = parse_server_config(printed);
   EXPECT_EQ(to_json(back).dump(), printed);
   EXPECT_DOUBLE_EQ(back.source.synthetic.rate_hz, 360.0);
+}
+
+TEST(ServerConfig, SpeedMaxParsesAndPrintsAsMax) {
+  const ServerConfig c = parse_server_config(R"({"source": {"kind": "synthetic", "speed": "max"}})");
+  EXPECT_TRUE(is_max_speed(c.source.speed));
+  EXPECT_EQ(to_json(c)["source"]["speed"], "max");
+  EXPECT_TRUE(is_max_speed(parse_server_config(to_json(c).dump()).source.speed));
+  EXPECT_EQ(error_of(R"({"source": {"speed": "fast"}})"), "/source/speed: expected a number or \"max\"");
+  EXPECT_EQ(error_of(R"({"source": {"speed": 0}})"), "/source/speed: must be within [0.01, 100], got 0");
 }
 
 TEST(ServerConfig, BadInputNamesItsJsonPath) {
