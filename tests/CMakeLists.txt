@@ -106,7 +106,7 @@ legik_add_test(test_replay_source SOURCES server/test_replay_source.cpp LIBS leg
 add_test(NAME e2e_legikd
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
-set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90)
+set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90 LABELS e2e)
 # WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
 add_test(NAME e2e_ws_faults
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
@@ -114,7 +114,7 @@ add_test(NAME e2e_ws_faults
 add_test(NAME e2e_legikd_startup
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd_startup.py $<TARGET_FILE:legikd>
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd_startup)
-set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300)
+set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300 LABELS e2e)
 add_test(NAME security_no_shell_outs
          COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/security/no_shell_outs.sh ${PROJECT_SOURCE_DIR})
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
@@ -130,7 +130,7 @@ legik_add_test(test_web_assets SOURCES server/test_web_assets.cpp LIBS legik::se
 add_test(NAME dashboard_browser
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run.sh $<TARGET_FILE:legikd>
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
-set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77 LABELS e2e)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
 legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
 legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp
@@ -142,7 +142,7 @@ foreach(mode stream garbage restart)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet.py
                    $<TARGET_FILE:legik> $<TARGET_FILE:legikd>
                    ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
-  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90)
+  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90 LABELS e2e)
 endforeach()
 legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
 # End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against
@@ -151,4 +151,4 @@ add_test(NAME e2e_record
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_record.py
                  $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_record
                  ${PROJECT_SOURCE_DIR}/../shared/data)
-set_tests_properties(e2e_record PROPERTIES TIMEOUT 120)
+set_tests_properties(e2e_record PROPERTIES TIMEOUT 240 LABELS e2e)

@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """End-to-end checks of legikd --record and of determinism, on loopback:
 
-* determinism: a replayed file at 10x speed, every frame collected by a fast WebSocket client
-  (Debian's python3-websockets), equals what `legik solve` writes for the same file and options
-  (joint by joint, frame by frame, after the same float32 rounding the C3D output applies);
+* determinism: a file replayed at `--speed max` while two CPU hogs keep both cores busy: every
+  source frame reaches a reading WebSocket client (Debian's python3-websockets) exactly once, none
+  is dropped, and the published joints equal what `legik solve` writes for the same file and
+  options (joint by joint, frame by frame, after the same float32 rounding the C3D output applies),
+  for the default solve and for the slowest ones (lsq; the thesis constrained variant);
 * SIGTERM during recording: the C3D reads back (legik inspect --json and the independent reader in
   c3d_check.py) with the stream's labels plus the solved joints and every published frame;
 * SIGKILL after > 2 s: the file reads back up to the last flush, header and parameters consistent;
@@ -29,9 +31,8 @@ import websockets
 
 from legikd_harness import check, finish
 
-# The determinism replay's speed: 10x by default; the sanitizer stage of tools/test.sh lowers it
-# (an -O0 ASan legikd solves lsq too slowly for 1000 frames/s and would skip frames by design).
-REPLAY_SPEED = os.environ.get("LEGIK_E2E_REPLAY_SPEED", "10")
+# Busy processes beside the determinism replays (the machine this suite runs on may be busy).
+HOGS = 2
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import c3d_check  # noqa: E402
@@ -83,24 +84,44 @@ def stop(proc, sig=signal.SIGTERM):
 
 async def collect_pass(port, first, count):
     """Seeks to frame 0 and collects the replay's whole pass (frames first .. first+count-1)."""
-    frames = []
+    frames, replay = [], {}
     async with websockets.connect(f"ws://127.0.0.1:{port}/stream", subprotocols=["legik.v1"],
                                   max_queue=None) as ws:
         hello = json.loads(await asyncio.wait_for(ws.recv(), 5))
         await ws.send(json.dumps({"op": "seek", "frame": 0}))
         seeked = False
-        end = time.monotonic() + 60
+        end = time.monotonic() + 90
         while time.monotonic() < end:
             msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
             if msg["op"] == "replay":
-                seeked = True
+                seeked, replay = True, msg
             elif msg["op"] == "frame" and seeked:
                 if not frames and msg["source_frame"] != first:
                     continue  # solved before the seek took effect
                 frames.append(msg)
                 if msg["source_frame"] == first + count - 1:
                     break
-    return hello, frames
+    return hello, replay, frames
+
+
+class CpuHogs:
+    """`n` busy-looping processes for the duration of a with-block (killed on exit, bounded by
+    their own 300 s timeout should this script die first)."""
+
+    def __init__(self, n):
+        self.n, self.procs = n, []
+
+    def __enter__(self):
+        code = "import time\nend = time.monotonic() + 300\nwhile time.monotonic() < end: pass\n"
+        self.procs = [subprocess.Popen([sys.executable, "-c", code]) for _ in range(self.n)]
+        return self
+
+    def __exit__(self, *exc):
+        for p in self.procs:
+            p.kill()
+        for p in self.procs:
+            p.wait()
+        return False
 
 
 def solved_points(path):
@@ -127,27 +148,26 @@ def determinism(legikd, legik, scratch, trial, name, options):
     info = inspect(legik, trial)
     first, count = info["first_frame"], info["frames"]
     proc, port = start_legikd(legikd, os.path.join(scratch, f"{name}.log"),
-                              ["--replay", trial, "--speed", REPLAY_SPEED, "--no-loop", "--ws-queue", "1024",
-                               "--record", rec] + options)
+                              ["--replay", trial, "--speed", "max", "--no-loop", "--record", rec] + options)
     try:
-        # A replay that falls > 100 ms behind (this machine is shared) skips frames by design, and
-        # a skipped frame changes the warm starts after it: such a pass is retried from frame 0.
-        for attempt in range(1, 4):
-            dropped = metrics(port)["legik_frames_dropped_total"]
-            hello, frames = asyncio.run(asyncio.wait_for(collect_pass(port, first, count), 90))
+        # Speed max hands a frame over only once the previous one is published and the client's
+        # queue has room: with both cores busy, none may be skipped or dropped.
+        with CpuHogs(HOGS):
+            before = metrics(port)
+            hello, replay, frames = asyncio.run(asyncio.wait_for(collect_pass(port, first, count), 100))
             m = metrics(port)
-            if len(frames) == count and m["legik_frames_dropped_total"] == dropped:
-                break
-            print(f"{name}: pass {attempt} incomplete ({len(frames)} frames, "
-                  f"{m['legik_frames_dropped_total'] - dropped} dropped): again", flush=True)
     finally:
         rc, took = stop(proc)
+    dropped = m["legik_frames_dropped_total"] - before["legik_frames_dropped_total"]
+    client_drops = m["legik_client_drops_total"] - before["legik_client_drops_total"]
     check(rc == 0 and took < 1.0, f"{name}: SIGTERM -> exit 0 within 1 s (rc {rc}, {took:.2f} s)")
     check(len(frames) == count, f"{name}: the client collected the whole pass ({len(frames)} of {count})")
     seqs = [f["seq"] for f in frames]
     check(all(b - a == 1 for a, b in zip(seqs, seqs[1:])), f"{name}: seq without gaps")
     check([f["source_frame"] for f in frames] == list(range(first, first + len(frames))), f"{name}: every source frame once")
-    check(m["legik_frames_dropped_total"] == dropped, f"{name}: no frame dropped in the compared pass")
+    check(dropped == 0 and client_drops == 0,
+          f"{name}: no frame dropped in the compared pass ({dropped:.0f} by the source, {client_drops:.0f} for clients)")
+    check(replay.get("speed") == "max", f"{name}: the replay reports speed max ({replay.get('speed')})")
     _, ref = solved_points(solved)
     scale = 1000.0 if info["units"] == "mm" else 1.0
     labels = inspect(legik, rec)["labels"][len(info["labels"]):]
@@ -281,6 +301,8 @@ def main():
                    check=True, capture_output=True, timeout=60)
     determinism(legikd, legik, scratch, synth, "synthetic", [])
     determinism(legikd, legik, scratch, synth, "synthetic_tracked_lsq", ["--model", "tracked", "--algorithm", "lsq"])
+    determinism(legikd, legik, scratch, synth, "synthetic_constrained_lsq",
+                ["--model", "thesis", "--variant", "constrained", "--algorithm", "lsq"])
     real = os.path.join(data, "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d")
     if data and os.path.exists(real):
         determinism(legikd, legik, scratch, real, "real_mm", [])

@@ -4,7 +4,8 @@ the 64 KiB message limit (exactly 64 KiB is answered, one byte more closes with 
 JSON (an error naming line and column, the connection stays usable), a request flood from a
 client that does not read (every reply arrives once it reads), 200 connect/disconnect cycles of
 four kinds (sessions back to 0, RSS before/after), a client that never reads (its frames are
-dropped for it alone, another client's seq stays gap-free, RSS stays flat) and the client limit
+dropped for it alone, another client's seq stays gap-free, RSS stays flat), the same at speed max
+(it holds the replay back only until it has stalled for 2 s) and the client limit
 (HTTP 503, a freed slot is reused). Prints the figures (RSS, drops, cycle counts).
 
 usage: e2e_ws_faults.py LEGIKD SCRATCH_DIR [--sanitized]
@@ -258,6 +259,48 @@ async def never_reader(port, proc):
     check(h["clients"] == 0, "the never-reading client is gone once its socket closes")
 
 
+async def never_reader_at_max(port):
+    """Speed max waits for clients that read; one that stops reading holds it back only until its
+    write in flight is 2 s old (kReplayStallTimeout), then drops frames for itself alone."""
+    stalled = raw_upgrade(port, rcvbuf=4096)
+    try:
+        async with websockets.connect(URI.format(port), max_queue=None) as ws:
+            await next_of(ws, "hello")
+            await ws.send('{"op":"subscribe","stats":true}')
+            await next_of(ws, "subscribed")
+            await ws.send('{"op":"speed","speed":"max"}')
+            reply = await next_of(ws, "replay")
+            check(reply["speed"] == "max", f"speed max is accepted as a control ({reply['speed']})")
+            seqs, sources, me = [], [], None
+            t0 = time.monotonic()
+            while time.monotonic() < t0 + 6.0:
+                msg = await recv_json(ws)
+                if msg["op"] == "frame":
+                    seqs.append(msg["seq"])
+                    sources.append((time.monotonic(), msg["source_frame"]))
+                elif msg["op"] == "stats":
+                    me = msg["client"]["id"]
+            await ws.send('{"op":"speed","speed":1}')
+            await next_of(ws, "replay")
+            gaps = [b - a for a, b in zip(seqs, seqs[1:]) if b - a != 1]
+            check(seqs and not gaps, f"at max the reading client's seq is gap-free ({len(seqs)} frames, gaps {gaps[:5]})")
+            dropped = client_dropped(port)
+            others = {k: v for k, v in dropped.items() if k != me}
+            check(me is not None and dropped.get(me) == 0, "at max the reading client lost no frame")
+            check(any(v > 0 for v in others.values()),
+                  f"the never-reading client drops once it stalled ({sorted(others.values())})")
+            # Past the stall timeout the replay runs at the reading client's pace, not the file's 120 Hz.
+            late = [f for t, f in sources if t > t0 + 3.0]
+            per_s = len(late) / 3.0
+            print(f"figures: at max, the reading client took {per_s:.0f} frames/s after the stall timeout; "
+                  f"never-reading client dropped {sorted(others.values())}", flush=True)
+            check(per_s > 240, f"past the stall timeout the replay is not held at the file rate ({per_s:.0f} frames/s)")
+    finally:
+        stalled.close()
+    h = await wait_for_clients(port, 0)
+    check(h["clients"] == 0, "the never-reading client is gone once its socket closes")
+
+
 async def client_limit(port):
     clients = []
     try:
@@ -287,7 +330,9 @@ async def run(legikd, scratch):
     try:
         for name, test in (("oversize", oversize(port)), ("malformed", malformed(port)),
                            ("flood", flood(port)), ("churn", churn(port, proc)),
-                           ("never_reader", never_reader(port, proc)), ("client_limit", client_limit(port))):
+                           ("never_reader", never_reader(port, proc)),
+                           ("never_reader_at_max", never_reader_at_max(port)),
+                           ("client_limit", client_limit(port))):
             try:
                 await asyncio.wait_for(test, 90)
             except (asyncio.TimeoutError, OSError, websockets.WebSocketException) as e:

@@ -149,7 +149,17 @@ async function replayControls(page, frames) {
   // process's scheduling delays do not enter.
   const rate = sourceRate(f0, frames.last);
   check(rate > 160 && rate < 320, `at 2× the 120 Hz source plays ${rate.toFixed(0)} frames/s`);
+  // max: not paced by the file's rate (published frames per second of the server's clock, by
+  // seq: the synthetic trial loops more than once a second at max).
+  await page.selectOption("#speed", "max");
+  await waitReplay(frames, (r) => r.speed === "max", "the server reports speed max");
+  check((await page.locator("#speed").inputValue()) === "max", "the speed picker shows max");
+  const m0 = frames.last;
+  await sleep(1000);
+  const published = (frames.last.seq - m0.seq) / ((frames.last.t.pub_ns - m0.t.pub_ns) / 1e9);
+  check(published > 240, `at max the server publishes ${published.toFixed(0)} frames/s (> 2× the file rate)`);
   await page.selectOption("#speed", "1");
+  await waitReplay(frames, (r) => r.speed === 1, "the server reports speed 1 again");
 }
 
 // A page opened after the switch is told the new algorithm in its hello.
