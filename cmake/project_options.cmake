@@ -19,6 +19,8 @@ function(legik_enable_sanitizers target)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=all
                                              -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+    # Lets a test scale its work to a -O0 sanitizer build (e.g. the real-trial matrix's subset).
+    target_compile_definitions(${target} PRIVATE LEGIK_SANITIZED_BUILD=1)
   endif()
 endfunction()
 

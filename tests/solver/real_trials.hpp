@@ -25,6 +25,18 @@ inline const std::vector<std::string>& real_gait_trials() {
   return trials;
 }
 
+//! The trials the real-trial suites (every algorithm x variant) run on in this build: all of them,
+//! or under the sanitizers (-O0 + ASan, 50-100x slower) two of them from different labs and
+//! marker sets (Plug-in Gait, BTK; the Zoo's gait lab): every code path, a third of the time.
+//! The dev build runs them all.
+inline std::vector<std::string> real_gait_trials_for_this_build() {
+#ifdef LEGIK_SANITIZED_BUILD
+  return {"btk/PiG/PiG_Motion3_FF.c3d", "bzoo/HC002D06.c3d"};
+#else
+  return real_gait_trials();
+#endif
+}
+
 inline Trial load_c3d_trial(const std::filesystem::path& path) { return to_trial(read_c3d(path)); }
 
 }  // namespace legik::test

@@ -144,7 +144,7 @@ std::string trial_test_name(const ::testing::TestParamInfo<std::string>& param_i
   return name;
 }
 
-INSTANTIATE_TEST_SUITE_P(Gait, RealTrials, ::testing::ValuesIn(test::real_gait_trials()),
+INSTANTIATE_TEST_SUITE_P(Gait, RealTrials, ::testing::ValuesIn(test::real_gait_trials_for_this_build()),
                          trial_test_name);
 
 }  // namespace
