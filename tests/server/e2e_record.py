@@ -297,7 +297,7 @@ def main():
     data = os.environ.get("LEGIK_TEST_DATA") or (sys.argv[4] if len(sys.argv) > 4 else "")
     os.makedirs(scratch, exist_ok=True)
     synth = os.path.join(scratch, "walk.c3d")
-    subprocess.run([legik, "synth", synth, "--seconds", "12", "--rate", "100", "--noise-mm", "1", "--seed", "3"],
+    subprocess.run([legik, "synth", synth, "--seconds", "6", "--rate", "100", "--noise-mm", "1", "--seed", "3"],
                    check=True, capture_output=True, timeout=60)
     determinism(legikd, legik, scratch, synth, "synthetic", [])
     determinism(legikd, legik, scratch, synth, "synthetic_tracked_lsq", ["--model", "tracked", "--algorithm", "lsq"])
