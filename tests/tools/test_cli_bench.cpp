@@ -57,9 +57,13 @@ TEST(CliBench, JsonHasExactlyTheDocumentedShapeInRunOrder) {
   }
 }
 
+// Two files on the two cores, every thesis variant: a 5-s walk is as good a witness as the 20-s
+// sample (a quarter of the work, which matters under the sanitizers).
 TEST(CliBench, ParallelRunsGiveTheSameResultsEveryTime) {
-  const std::vector<std::string> args{"bench", kSample, kSample, "--models", "thesis", "--algorithms", "fabrik",
-                                      "--json"};
+  const std::string walk = (test::scratch_dir("cli_bench_parallel") / "walk5s.c3d").string();
+  const auto synth = test::run_cli({"synth", walk, "--seconds", "5", "--noise-mm", "1", "--seed", "7"});
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  const std::vector<std::string> args{"bench", walk, walk, "--models", "thesis", "--algorithms", "fabrik", "--json"};
   const auto a = test::run_cli(args);
   const auto b = test::run_cli(args);
   ASSERT_EQ(a.exit_code, 0) << a.err;
