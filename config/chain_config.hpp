@@ -58,6 +58,9 @@ struct CalibrationSpec {
 struct SolverSettings {
   double tolerance_m = 1e-4;  //!< metres: tip residual that counts as converged
   int max_iterations = 30;
+  //! Wall-time budget of one leg solve in microseconds (SolverOptions::deadline_us); 0 = none.
+  //! Not a config key: legikd sets it from budget_us (server/leg_solver_setup.hpp).
+  double deadline_us = 0.0;
 };
 
 struct ChainConfig {

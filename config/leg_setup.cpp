@@ -109,6 +109,7 @@ std::optional<LegSetup> make_leg_setup(const ChainConfig& config, const Trial& t
   s.model.algorithm = config.algorithm;
   s.model.solver.tolerance = config.solver.tolerance_m;
   s.model.solver.max_iterations = config.solver.max_iterations;
+  s.model.solver.deadline_us = config.solver.deadline_us;
   s.options.window = calibration_window(config.calibration);
   s.options.calibration_trial = calibration_trial;
   const bool explicit_chains = has_joints(config.left) && has_joints(config.right);

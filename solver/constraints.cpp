@@ -10,28 +10,26 @@ namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kParallelSin = 1e-6;  // |sin| below which two unit directions count as parallel
-constexpr int kMaxBisection = 96;
+constexpr int kMaxNewton = 64;  // never reached in practice (quadratic convergence)
 
-//! Root of the ellipse-distance equation by bisection (distance from a point outside an ellipse
-//! with semi-axes e0 >= e1 > 0 to the ellipse, first quadrant; the classic parametrisation by t).
-double ellipse_root(double r0, double z0, double z1, double g) noexcept {
+//! Root s of F(s) = (n0 / (s + r0))^2 + (z1 / (s + 1))^2 - 1, n0 = r0 * z0, for a point outside
+//! the ellipse with semi-axes e0 >= e1 > 0 (first quadrant; z = point / semi-axes, r0 = (e0/e1)^2,
+//! the classic parametrisation of the distance to an ellipse). F is convex and decreasing for
+//! s > -1, and F >= 0 at both lower bounds z1 - 1 and n0 - r0 (one term is 1 there), so Newton's
+//! method from the larger of them rises monotonically to the root: a few steps instead of a
+//! bisection to full precision.
+double ellipse_root(double r0, double z0, double z1) noexcept {
   const double n0 = r0 * z0;
-  double s0 = z1 - 1.0;
-  double s1 = g < 0.0 ? 0.0 : std::hypot(n0, z1) - 1.0;
-  double s = 0.0;
-  for (int i = 0; i < kMaxBisection; ++i) {
-    s = 0.5 * (s0 + s1);
-    if (s == s0 || s == s1) break;
+  double s = std::max(z1 - 1.0, n0 - r0);
+  for (int i = 0; i < kMaxNewton; ++i) {
     const double a = n0 / (s + r0);
     const double b = z1 / (s + 1.0);
-    const double v = a * a + b * b - 1.0;
-    if (v > 0.0) {
-      s0 = s;
-    } else if (v < 0.0) {
-      s1 = s;
-    } else {
-      break;
-    }
+    const double f = a * a + b * b - 1.0;
+    if (!(f > 0.0)) break;  // at the root (to rounding)
+    const double slope = 2.0 * (a * a / (s + r0) + b * b / (s + 1.0));
+    const double next = s + f / slope;
+    if (!(next > s)) break;  // no representable progress
+    s = next;
   }
   return s;
 }
@@ -43,9 +41,8 @@ Vec2 nearest_on_quarter(double e0, double e1, double y0, double y1) noexcept {
     if (y0 > 0.0) {
       const double z0 = y0 / e0;
       const double z1 = y1 / e1;
-      const double g = z0 * z0 + z1 * z1 - 1.0;
       const double r0 = (e0 / e1) * (e0 / e1);
-      const double s = ellipse_root(r0, z0, z1, g);
+      const double s = ellipse_root(r0, z0, z1);
       return {r0 * y0 / (s + r0), y1 / (s + 1.0)};
     }
     return {0.0, e1};
@@ -138,16 +135,18 @@ Vec3 project_hinge(const Vec3& direction, const Vec3& reference, const SwingBasi
                    double min_rad, double max_rad) noexcept {
   const double c = direction.dot(reference);
   const double s = -direction.dot(basis.up);
+  const double h = std::hypot(c, s);
   // A direction along the hinge axis has no in-plane part: take the straight pose (psi = 0).
-  double psi = std::hypot(c, s) < 1e-12 ? 0.0 : std::atan2(s, c);
-  if (psi < min_rad || psi > max_rad) {
-    const auto wrapped_distance = [psi](double bound) {
-      const double d = std::remainder(psi - bound, 2.0 * std::numbers::pi);
-      return std::abs(d);
-    };
-    psi = wrapped_distance(min_rad) <= wrapped_distance(max_rad) ? min_rad : max_rad;
-  }
-  return hinge_direction(psi, reference, basis);
+  if (h < 1e-12) return hinge_direction(std::clamp(0.0, min_rad, max_rad), reference, basis);
+  const double psi = std::atan2(s, c);
+  // Inside the range the projection onto the hinge plane is the answer: no sin/cos round trip.
+  if (psi >= min_rad && psi <= max_rad) return (c * reference - s * basis.up) / h;
+  const auto wrapped_distance = [psi](double bound) {
+    const double d = std::remainder(psi - bound, 2.0 * std::numbers::pi);
+    return std::abs(d);
+  };
+  const double bound = wrapped_distance(min_rad) <= wrapped_distance(max_rad) ? min_rad : max_rad;
+  return hinge_direction(bound, reference, basis);
 }
 
 HingeRange hinge_range(const JointLimit& limit) noexcept {
@@ -169,6 +168,13 @@ Vec3 constrain_direction(const Chain& chain, std::size_t segment, const Vec3& di
   const Vec2 clamped = clamp_swing_to_cone(swing, limit);
   if (clamped == swing) return direction;
   return direction_from_swing(clamped, reference, basis);
+}
+
+bool has_constraints(const Chain& chain) noexcept {
+  for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
+    if (chain.limits[i].active || chain.kinds[i] == JointKind::Hinge) return true;
+  }
+  return false;
 }
 
 double constraint_violation(const Chain& chain, std::size_t segment, const Vec3& direction,

@@ -57,6 +57,8 @@ struct HingeRange {
 [[nodiscard]] Vec3 reverse_constrain_direction(const Chain& chain, std::size_t segment,
                                                const Vec3& direction, const Vec3& child,
                                                const Mat3& frame) noexcept;
+//! Some segment of the chain is constrained: an active limit or a hinge joint.
+[[nodiscard]] bool has_constraints(const Chain& chain) noexcept;
 //! Angle (radians) by which segment i violates its constraint (0 when satisfied).
 [[nodiscard]] double constraint_violation(const Chain& chain, std::size_t segment,
                                           const Vec3& direction, const Vec3& reference,

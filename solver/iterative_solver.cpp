@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "solver/constraints.hpp"
 #include "solver/forward_kinematics.hpp"
 
 namespace legik {
@@ -17,6 +18,10 @@ constexpr double kMinCosine = 0.99;
 constexpr double kMaxRatio = 0.999;
 constexpr double kMaxAhead = 100.0;
 constexpr double kTinyStepSq = 1e-30;  // squared metres
+// Constrained chains: a run ends as stalled when its best residual has not fallen by this
+// fraction of itself in SolverOptions::stall_iterations iterations.
+constexpr double kMinProgress = 0.01;
+constexpr double kFarFromTarget = 100.0;  // tolerances
 
 }  // namespace
 
@@ -32,16 +37,17 @@ SolveStatus IterativeSolver::solve(const Chain& chain, const ChainTargets& targe
   } else {
     const SeedSource source = initial_directions(chain, targets, options_, warm_, directions_);
     best_residual_ = std::numeric_limits<double>::infinity();
-    bool stalled = run_from_directions(chain, targets, iterations);
+    constrained_ = has_constraints(chain);
+    RunEnd end = run_from_directions(chain, targets, clock, iterations);
     // Constrained chains can deadlock (a fixed point away from the target): restart from the
     // straight pose toward the target, then from the rest pose, sharing the iteration cap.
-    if (stalled && best_residual_ > options_.tolerance) {
+    if (end == RunEnd::Stalled && best_residual_ > options_.tolerance) {
       straight_toward(chain, targets, directions_);
-      stalled = run_from_directions(chain, targets, iterations);
+      end = run_from_directions(chain, targets, clock, iterations);
     }
-    if (stalled && best_residual_ > options_.tolerance && source != SeedSource::Rest) {
+    if (end == RunEnd::Stalled && best_residual_ > options_.tolerance && source != SeedSource::Rest) {
       rest_directions(chain, targets.frame, directions_);
-      run_from_directions(chain, targets, iterations);
+      run_from_directions(chain, targets, clock, iterations);
     }
     residual = best_residual_;
   }
@@ -51,8 +57,10 @@ SolveStatus IterativeSolver::solve(const Chain& chain, const ChainTargets& targe
                 iterations, residual, clock, out);
 }
 
-bool IterativeSolver::run_from_directions(const Chain& chain, const ChainTargets& targets,
-                                          int& iterations) noexcept {
+IterativeSolver::RunEnd IterativeSolver::run_from_directions(const Chain& chain,
+                                                             const ChainTargets& targets,
+                                                             const Stopwatch& clock,
+                                                             int& iterations) noexcept {
   const std::size_t tip = chain.joint_count - 1;
   constrain_all(chain, targets.frame, directions_);
   place_joints(chain, targets.root, directions_, joints_);
@@ -60,6 +68,10 @@ bool IterativeSolver::run_from_directions(const Chain& chain, const ChainTargets
   keep_if_best(previous);
   int stalled = 0;
   bool have_step = false;
+  // Constrained chains: the best residual of this run when it last made progress, and the
+  // iterations since then.
+  double mark = best_residual_;
+  int idle = 0;
   while (best_residual_ > options_.tolerance && iterations < options_.max_iterations) {
     const JointArray<Vec3> before = joints_;
     iterate(chain, targets);
@@ -71,13 +83,27 @@ bool IterativeSolver::run_from_directions(const Chain& chain, const ChainTargets
       have_step = !extrapolate(chain, targets, before, have_step, residual);
     }
     keep_if_best(residual);
+    if (deadline_passed(options_, clock)) return RunEnd::Deadline;
     // A stall is a pose that stops moving the tip (with constraints the residual is not
     // monotonic, so progress is judged against the previous iteration, not the best one).
     stalled = std::abs(previous - residual) < options_.stall_improvement ? stalled + 1 : 0;
     previous = residual;
-    if (stalled >= options_.stall_iterations) return true;
+    if (stalled >= options_.stall_iterations) return RunEnd::Stalled;
+    if (constrained_) {
+      // With limits the iteration can circle or creep toward a pose the limits never let reach
+      // the target: stop when the best residual, still kFarFromTarget tolerances away, has not
+      // fallen by kMinProgress of itself for stall_iterations iterations (the best pose is kept).
+      // Close to the target a slow run is left to converge.
+      if (best_residual_ < (1.0 - kMinProgress) * mark ||
+          best_residual_ < kFarFromTarget * options_.tolerance) {
+        mark = best_residual_;
+        idle = 0;
+      } else if (++idle >= options_.stall_iterations) {
+        return RunEnd::Stalled;
+      }
+    }
   }
-  return false;
+  return RunEnd::Done;
 }
 
 bool IterativeSolver::extrapolate(const Chain& chain, const ChainTargets& targets,

@@ -27,10 +27,15 @@ class IterativeSolver : public Solver {
   JointArray<Vec3> directions_{};
 
  private:
-  //! Constrains and places directions_, then runs iterate() until the tolerance, the cap or a
-  //! stall (returns true on a stall); counts into `iterations` and keeps the best pose.
-  bool run_from_directions(const Chain& chain, const ChainTargets& targets,
-                           int& iterations) noexcept;
+  //! How run_from_directions ended: tolerance or iteration cap, a stall, the deadline.
+  enum class RunEnd { Done, Stalled, Deadline };
+  //! Constrains and places directions_, then runs iterate() until the tolerance, the cap, a
+  //! stall or SolverOptions::deadline_us on `clock`; counts into `iterations` and keeps the best
+  //! pose. On a constrained chain a run whose best residual stops falling (by 1 % of itself in
+  //! stall_iterations iterations) while still 100 tolerances from the target has stalled too:
+  //! the target is outside what the limits reach.
+  RunEnd run_from_directions(const Chain& chain, const ChainTargets& targets,
+                             const Stopwatch& clock, int& iterations) noexcept;
   void keep_if_best(double residual) noexcept;
   //! Sequence acceleration of the fixed-point iteration (SolverOptions::accelerate). When this
   //! iteration's joint step (joints_ - before) and the previous one (step_, valid if has_step)
@@ -46,6 +51,7 @@ class IterativeSolver : public Solver {
   JointArray<Vec3> best_joints_{};
   JointArray<Vec3> best_directions_{};
   double best_residual_ = 0.0;
+  bool constrained_ = false;             //!< this solve's chain has an active limit or a hinge
   JointArray<Vec3> step_{};              //!< last iteration's joint step
   JointArray<Vec3> saved_joints_{};      //!< the pose before an extrapolation, to undo it
   JointArray<Vec3> saved_directions_{};

@@ -4,36 +4,46 @@
 
 #include <Eigen/Cholesky>
 
+#include "solver/fabrik_solver.hpp"
 #include "solver/solve_support.hpp"
 #include "solver/solver.hpp"
 
 namespace legik {
 
 //! Weighted least squares over joint angles (Levenberg-Marquardt, fixed-size Eigen, numeric
-//! central-difference Jacobian). Parameters: the swing of each Ball segment (2) and the flexion
+//! forward-difference Jacobian). Parameters: the swing of each Ball segment (2) and the flexion
 //! of each Hinge segment (1), relative to the parent segment (chain.hpp), so lengths are exact by
 //! construction. Cost, all terms squared:
 //! - lsq_tip_weight * |tip - targets.tip| (when the tip target is finite),
 //! - weight[j] * |joint j - observed[j]| for every visible observed joint j >= 1,
 //! - lsq_limit_weight * (radians outside the cone or hinge range) per segment (soft limits),
-//! - lsq_prior_weight * |q - q_previous| (temporal prior, after a converged previous frame).
-//! The result is then clamped to the hard limits. With a missing (NaN) tip target the chain is
-//! solved from the visible observed joints (Degraded, residual NaN); with neither, InvalidInput.
-//! An unreachable target without visible observed joints gives the straight chain (Degraded).
+//! - lsq_seed_weight * |q - q_seed| when a seed is given (ChainTargets::seed), else
+//!   lsq_prior_weight * |q - q_previous| (temporal prior, after a converged previous frame).
+//! With a tip target (lsq_fabrik_start) Levenberg-Marquardt starts from FABRIK's solve from the
+//! start pose (seed, warm start or rest); when that solve ends away from the target on a chain
+//! with limits, its pose (the best feasible one) is the result. The result is clamped to the
+//! hard limits (the start pose is kept when it scores better), and when the regularisation left
+//! the tip outside the tolerance FABRIK closes the gap from there. The reported iterations are
+//! FABRIK's iterations plus Levenberg-Marquardt's steps. With a missing (NaN) tip target the
+//! chain is solved from the visible observed joints (Degraded, residual NaN); with neither,
+//! InvalidInput. An unreachable target without visible observed joints gives the straight chain
+//! (Degraded).
 class LsqSolver final : public Solver {
  public:
   static constexpr int kMaxParams = 2 * static_cast<int>(kMaxChainJoints - 1);
   static constexpr int kMaxResiduals = 3 + 3 * static_cast<int>(kMaxChainJoints - 1) +
-                                       static_cast<int>(kMaxChainJoints - 1) + kMaxParams;
+                                       static_cast<int>(kMaxChainJoints - 1) + 2 * kMaxParams;
   using Params = Eigen::Matrix<double, kMaxParams, 1>;
   using Residuals = Eigen::Matrix<double, kMaxResiduals, 1>;
 
-  explicit LsqSolver(const SolverOptions& options) noexcept : options_(options) {}
+  explicit LsqSolver(const SolverOptions& options) noexcept
+      : options_(options), fabrik_(fabrik_options(options)) {}
   [[nodiscard]] std::string_view name() const noexcept override { return "lsq"; }
   SolveStatus solve(const Chain& chain, const ChainTargets& targets,
                     ChainResult& out) noexcept override;
   void reset() noexcept override {
     warm_.reset();
+    fabrik_.reset();
     has_previous_ = false;
   }
 
@@ -43,7 +53,12 @@ class LsqSolver final : public Solver {
   //! Fills r(q) (first `count` rows used); returns the squared norm.
   double residuals(const Chain& chain, const ChainTargets& targets, const Params& q,
                    Residuals& r) noexcept;
-  int minimise(const Chain& chain, const ChainTargets& targets) noexcept;
+  int minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock) noexcept;
+  //! The start solve's options: lsq's own, without a warm start (lsq passes its start pose).
+  static SolverOptions fabrik_options(SolverOptions options) noexcept {
+    options.warm_start = false;
+    return options;
+  }
 
   SolverOptions options_;
   WarmStart warm_{WarmStart::Mode::Predicted};
@@ -58,10 +73,17 @@ class LsqSolver final : public Solver {
   bool has_previous_ = false;
   Residuals r_ = Residuals::Zero();
   Residuals r_plus_ = Residuals::Zero();
-  Residuals r_minus_ = Residuals::Zero();
+  Params seed_ = Params::Zero();
+  Params start_ = Params::Zero();  //!< where Levenberg-Marquardt started
+  bool has_seed_ = false;  //!< this solve has the seed term (lsq_seed_weight)
+  FabrikSolver fabrik_;
+  ChainTargets fabrik_targets_{};
+  ChainResult fabrik_result_{};
   Eigen::Matrix<double, kMaxResiduals, kMaxParams> jacobian_ =
       Eigen::Matrix<double, kMaxResiduals, kMaxParams>::Zero();
-  Eigen::Matrix<double, kMaxParams, kMaxParams> normal_ =
+  Eigen::Matrix<double, kMaxParams, kMaxParams> hessian_ =  //!< J^T J at q_
+      Eigen::Matrix<double, kMaxParams, kMaxParams>::Zero();
+  Eigen::Matrix<double, kMaxParams, kMaxParams> normal_ =  //!< damped J^T J
       Eigen::Matrix<double, kMaxParams, kMaxParams>::Zero();
   Params gradient_ = Params::Zero();
   Params step_ = Params::Zero();

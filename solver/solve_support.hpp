@@ -55,6 +55,12 @@ class Stopwatch {
   std::uint64_t start_;
 };
 
+//! SolverOptions::deadline_us has passed on a solve's stopwatch (never when deadline_us <= 0).
+[[nodiscard]] inline bool deadline_passed(const SolverOptions& options,
+                                          const Stopwatch& clock) noexcept {
+  return options.deadline_us > 0.0 && clock.elapsed_us() >= options.deadline_us;
+}
+
 //! A rotation within 1e-6 (finite, orthonormal, determinant +1).
 [[nodiscard]] bool frame_valid(const Mat3& frame) noexcept;
 //! The chain is valid, root, tip and frame are usable.

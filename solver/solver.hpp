@@ -34,8 +34,22 @@ struct SolverOptions {
   double lsq_tip_weight = 1e2;
   //! lsq: weight per squared radian of a soft joint-limit violation.
   double lsq_limit_weight = 1e2;
-  //! lsq: weight per squared radian of a change from the previous solution (temporal prior).
+  //! lsq: weight per squared radian of a change from the previous solution (temporal prior);
+  //! used only when there is no seed term (no seed given, or lsq_seed_weight 0).
   double lsq_prior_weight = 1e-4;
+  //! lsq: weight per squared radian of a change from the given seed pose (ChainTargets::seed,
+  //! e.g. the pose prior's pose for this frame); 0 = no such term. It replaces the temporal prior,
+  //! which pulled the null space of a tip-only solve toward the previous frame (a lag that cost
+  //! the prior variant 1-2 cm at the knee, docs/accuracy.md) and, being 1e6 times weaker than the
+  //! tip, left Levenberg-Marquardt crawling along a curved valley to its step cap.
+  double lsq_seed_weight = 1e-1;
+  //! lsq: start Levenberg-Marquardt from FABRIK's solve of the tip target from the same start pose
+  //! (when the tip target is given), so that it only has to refine.
+  bool lsq_fabrik_start = true;
+  //! fabrik, ccd, lsq: wall-time budget of one solve in microseconds, from its start; when it
+  //! passes the solve returns its best pose so far (Degraded unless within tolerance). 0 = none
+  //! (offline). legikd derives it from budget_us.
+  double deadline_us = 0.0;
 };
 
 //! One IK algorithm instance for one chain. It owns its scratch space and warm-start state, both
