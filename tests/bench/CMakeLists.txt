@@ -46,3 +46,10 @@ add_executable(bench_loopback bench_loopback.cpp)
 target_include_directories(bench_loopback PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_loopback PRIVATE CLI11::CLI11 Threads::Threads)
 legik_target(bench_loopback)
+
+# Solve time and iterations of every model x variant x algorithm on real trials, chains built as
+# `legik bench` builds them (docs/benchmarks.md, "Real trials").
+add_executable(bench_real_trials bench_real_trials.cpp)
+target_include_directories(bench_real_trials PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_real_trials PRIVATE legik::config legik::protocol CLI11::CLI11 fmt::fmt)
+legik_target(bench_real_trials)
