@@ -85,6 +85,16 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
       if (config.variant == ThesisVariant::Unconstrained && alg == "fabrik") {
         plain_knee = run.metrics.mean_error("knee");
       }
+      // Bounded work (issue 13): the iteration cap (30; lsq counts FABRIK's iterations and its
+      // Levenberg-Marquardt steps) is not reached at the median on any row; measured medians
+      // 2-13 (constrained fabrik/ccd about 10, before: 30).
+      EXPECT_LT(run.metrics.iterations.median, 15.0) << what;
+      if (config.variant == ThesisVariant::Prior && alg == "lsq") {
+        // The regression of docs/accuracy.md fixed: lsq with the prior at least as accurate as
+        // the FABRIK targets (measured knee 1.6-2.4 cm, heel 1.8-3.1 cm; before 3.4-5.0 / 3.4-4.6).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.026) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.034) << what;
+      }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
         // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm.
         EXPECT_LE(run.metrics.mean_error("knee"), 0.04) << what;
