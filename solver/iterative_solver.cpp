@@ -40,7 +40,8 @@ SolveStatus IterativeSolver::solve(const Chain& chain, const ChainTargets& targe
     constrained_ = has_constraints(chain);
     RunEnd end = run_from_directions(chain, targets, clock, iterations);
     // Constrained chains can deadlock (a fixed point away from the target): restart from the
-    // straight pose toward the target, then from the rest pose, sharing the iteration cap.
+    // straight pose toward the target, then from the rest pose, sharing the iteration cap. A run
+    // that ended out of reach of the limits is not restarted; the straight pose is compared.
     if (end == RunEnd::Stalled && best_residual_ > options_.tolerance) {
       straight_toward(chain, targets, directions_);
       end = run_from_directions(chain, targets, clock, iterations);
@@ -48,6 +49,15 @@ SolveStatus IterativeSolver::solve(const Chain& chain, const ChainTargets& targe
     if (end == RunEnd::Stalled && best_residual_ > options_.tolerance && source != SeedSource::Rest) {
       rest_directions(chain, targets.frame, directions_);
       run_from_directions(chain, targets, clock, iterations);
+    }
+    if (end == RunEnd::OutOfReach) {
+      // Out of the limits' reach, the straight chain toward the target (constrained) can still
+      // be closer than where the run ended: placed, not iterated.
+      const std::size_t tip = chain.joint_count - 1;
+      straight_toward(chain, targets, directions_);
+      constrain_all(chain, targets.frame, directions_);
+      place_joints(chain, targets.root, directions_, joints_);
+      keep_if_best((joints_[tip] - targets.tip).norm());
     }
     residual = best_residual_;
   }
@@ -99,7 +109,7 @@ IterativeSolver::RunEnd IterativeSolver::run_from_directions(const Chain& chain,
         mark = best_residual_;
         idle = 0;
       } else if (++idle >= options_.stall_iterations) {
-        return RunEnd::Stalled;
+        return RunEnd::OutOfReach;
       }
     }
   }

@@ -28,12 +28,12 @@ class IterativeSolver : public Solver {
 
  private:
   //! How run_from_directions ended: tolerance or iteration cap, a stall, the deadline.
-  enum class RunEnd { Done, Stalled, Deadline };
+  enum class RunEnd { Done, Stalled, OutOfReach, Deadline };
   //! Constrains and places directions_, then runs iterate() until the tolerance, the cap, a
   //! stall or SolverOptions::deadline_us on `clock`; counts into `iterations` and keeps the best
   //! pose. On a constrained chain a run whose best residual stops falling (by 1 % of itself in
-  //! stall_iterations iterations) while still 100 tolerances from the target has stalled too:
-  //! the target is outside what the limits reach.
+  //! stall_iterations iterations) while still 100 tolerances from the target ends OutOfReach:
+  //! the target is outside what the limits reach (no restart).
   RunEnd run_from_directions(const Chain& chain, const ChainTargets& targets,
                              const Stopwatch& clock, int& iterations) noexcept;
   void keep_if_best(double residual) noexcept;
