@@ -59,6 +59,7 @@ Trial App::open_source() {
 }
 
 App::App(const ServerConfig& config) : config_(config) {
+  config_.chains.solver.deadline_us = leg_solve_deadline_us(config_.budget_us);
   Trial trial = open_source();
   live_.seconds = kDefaultLiveCalibrationSeconds;
   live_.rate_hz = trial.rate;

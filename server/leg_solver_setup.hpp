@@ -19,6 +19,12 @@ namespace legik::server {
 //! stream's first fully visible frames (`calibration.seconds` / `frames` override live's).
 //! Throws ConfigError / std::invalid_argument / FileError naming the bad option, the missing
 //! label or the file. `description` receives the marker set used and why.
+//! The deadline of one leg solve for a per-frame budget (receive -> solved) of `budget_us`: the two
+//! leg solves share half of it, the rest is left to the marker fits, the prior and publishing.
+[[nodiscard]] constexpr double leg_solve_deadline_us(double budget_us) noexcept {
+  return budget_us > 0.0 ? budget_us / 4.0 : 0.0;
+}
+
 [[nodiscard]] std::unique_ptr<FrameSolver> make_leg_solver(const ChainConfig& chains,
                                                            const Trial& stream,
                                                            const LiveCalibration* live,
