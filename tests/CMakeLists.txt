@@ -26,6 +26,7 @@ legik_add_test(test_natnet_stream SOURCES protocol/test_natnet_stream.cpp LIBS l
 legik_add_test(test_natnet_roundtrip SOURCES protocol/test_natnet_roundtrip.cpp LIBS legik::protocol)
 legik_add_test(test_natnet_errors SOURCES protocol/test_natnet_errors.cpp LIBS legik::protocol)
 legik_add_test(test_byte_reader SOURCES protocol/test_byte_reader.cpp LIBS legik::protocol)
+legik_add_test(test_osc_writer SOURCES protocol/test_osc_writer.cpp LIBS legik::protocol)
 legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_c3d_roundtrip SOURCES protocol/test_c3d_roundtrip.cpp LIBS legik::protocol)
