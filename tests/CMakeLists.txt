@@ -63,6 +63,7 @@ legik_add_test(test_marker_sets SOURCES solver/test_marker_sets.cpp LIBS legik::
 legik_add_test(test_metrics SOURCES solver/test_metrics.cpp LIBS legik::solver)
 legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp LIBS legik::solver)
 legik_add_test(test_knee_bend SOURCES solver/test_knee_bend.cpp LIBS legik::solver)
+legik_add_test(test_bone_model SOURCES solver/test_bone_model.cpp support/alloc_guard.cpp LIBS legik::solver)
 legik_add_test(test_leg_accuracy SOURCES solver/test_leg_accuracy.cpp LIBS legik::solver legik::protocol)
 
 add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
