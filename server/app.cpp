@@ -108,6 +108,16 @@ App::App(const ServerConfig& config) : config_(config) {
     udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
     pipeline_->add_publisher(*udp_);
   }
+  if (!config_.outputs.vmc.empty()) {
+    vmc_ = std::make_unique<VmcPublisher>(io_, metrics_, info_.chains, up_rotation(output_up, UpAxis::Y),
+                                          vmc_targets(config_.outputs.vmc, info_.source.rate_hz));
+    pipeline_->add_publisher(*vmc_);
+    for (const VmcTargetConfig& t : config_.outputs.vmc) {
+      spdlog::info("VMC output to {} ({}, {}, scale {})", vmc_target(t.target, "vmc"),
+                   t.bundle ? "bundles" : "plain messages",
+                   t.rate_hz > 0.0 ? fmt::format("{} Hz", t.rate_hz) : std::string("every frame"), t.scale);
+    }
+  }
   const std::vector<std::string> labels = trial.labels;
   if (!source_) {
     auto replay = std::make_unique<ReplaySource>(

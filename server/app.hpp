@@ -1,6 +1,6 @@
 #pragma once
 
-// legikd assembled: source -> pipeline -> WebSocket/UDP publishers, HTTP, metrics, signals and
+// legikd assembled: source -> pipeline -> WebSocket/UDP/VMC publishers, HTTP, metrics, signals and
 // the once-a-second tick, all on one io_context thread.
 
 #include <csignal>
@@ -23,6 +23,7 @@
 #include "server/server_config.hpp"
 #include "server/server_context.hpp"
 #include "server/udp_publisher.hpp"
+#include "server/vmc_publisher.hpp"
 #include "server/ws_listener.hpp"
 #include "server/ws_publisher.hpp"
 
@@ -63,6 +64,7 @@ class App {
   std::unique_ptr<FrameSolver> solver_;
   WsPublisher ws_{info_, metrics_};
   std::unique_ptr<UdpPublisher> udp_;
+  std::unique_ptr<VmcPublisher> vmc_;
   std::unique_ptr<Recorder> recorder_;  //!< --record; created last (its file exists only if legikd starts)
   std::unique_ptr<Pipeline> pipeline_;
   std::unique_ptr<FrameSource> source_;

@@ -93,6 +93,7 @@ void LegTrackerSolver::describe_chains(const LegModelConfig& config, std::span<c
       estimate_index_[leg].push_back(point);
       const std::size_t idx = marker.empty() ? kNoMarker : find_label(labels, marker);
       info.joints.push_back(idx == kNoMarker ? info.name + "." + role : labels[idx]);
+      info.roles.push_back(role);
       measured_index_[leg].push_back(idx);
     }
     if (!info.joints.empty()) info.inputs = {info.joints.front(), info.joints.back()};

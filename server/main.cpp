@@ -29,7 +29,8 @@ struct Flags {
   std::size_t calibration_frames = 0;
   double speed = 0.0, budget_us = 0.0, status_interval = -1.0;
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
-  std::vector<std::string> udp, origins;
+  std::vector<std::string> udp, origins, vmc;
+  bool vmc_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
 };
 
@@ -51,6 +52,8 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--calibration-trial", f.calibration_trial, "calibrate from this C3D/TRC file");
   app.add_option("--listen", f.listen, "HTTP/WebSocket HOST:PORT (default 127.0.0.1:8080; port 0 = any free)");
   app.add_option("--udp", f.udp, "UDP JSON destination HOST:PORT (repeatable)");
+  app.add_option("--vmc", f.vmc, "VMC (OSC) target HOST[:PORT], default port 39539 (repeatable)");
+  app.add_flag("--vmc-allow-remote", f.vmc_allow_remote, "allow --vmc targets that are not on loopback");
   app.add_option("--record", f.record, "record markers and joints to a C3D file");
   app.add_option("--budget-us", f.budget_us, "per-frame budget in microseconds (default 1000)");
   app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
@@ -114,6 +117,15 @@ ServerConfig make_config(const Flags& f) {
   if (!f.listen.empty()) c.outputs.listen = f.listen;
   if (!f.udp.empty()) c.outputs.udp = f.udp;
   if (!f.origins.empty()) c.outputs.allowed_origins = f.origins;
+  if (!f.vmc.empty()) {
+    c.outputs.vmc.clear();
+    for (const std::string& t : f.vmc) {
+      legik::server::VmcTargetConfig v;
+      v.target = legik::server::vmc_target(t, "--vmc");
+      v.allow_remote = f.vmc_allow_remote;
+      c.outputs.vmc.push_back(v);
+    }
+  }
   if (!f.up.empty()) c.outputs.up = f.up;
   if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
   if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
@@ -143,7 +155,7 @@ int serve(const ServerConfig& config) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON out)"};
+  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON and VMC out)"};
   cli.set_version_flag("--version,-V", std::string("legikd ") + legik::kVersion);
   Flags flags;
   add_flags(cli, flags);

@@ -121,6 +121,9 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "Frames dropped from slow clients' queues.", c.client_drops);
   counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);
   counter_text(out, "legik_udp_errors_total", "counter", "UDP sends that failed.", c.udp_errors);
+  counter_text(out, "legik_vmc_packets_total", "counter", "VMC (OSC) packets sent.", c.vmc_packets);
+  counter_text(out, "legik_vmc_errors_total", "counter",
+               "VMC sends that failed (target refused, socket buffer full).", c.vmc_errors);
   counter_text(out, "legik_natnet_malformed_total", "counter",
                "NatNet datagrams that did not parse or came from another host.", c.natnet_malformed);
   counter_text(out, "legik_natnet_handshakes_total", "counter",

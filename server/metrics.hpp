@@ -51,6 +51,8 @@ struct Counters {
   std::uint64_t client_drops = 0;      //!< frames dropped from slow clients' queues (all clients)
   std::uint64_t udp_datagrams = 0;     //!< datagrams sent
   std::uint64_t udp_errors = 0;        //!< datagram sends that failed
+  std::uint64_t vmc_packets = 0;       //!< VMC (OSC) packets sent: bundles, or plain messages
+  std::uint64_t vmc_errors = 0;        //!< VMC sends that failed (refused, would block)
   std::uint64_t natnet_malformed = 0;  //!< NatNet datagrams unparsable or from another host
   std::uint64_t natnet_handshakes = 0; //!< NatNet SERVERINFO answers (connects and reconnects)
   std::uint64_t natnet_model_defs = 0; //!< NatNet model definitions received

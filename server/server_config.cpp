@@ -113,9 +113,32 @@ void read_source(const json& j, SourceConfig& s) {
   }
 }
 
+// `outputs.vmc`: a list of targets, each "HOST:PORT" or an object.
+void read_vmc(const json& j, std::vector<VmcTargetConfig>& out) {
+  if (!j.is_array()) throw ConfigError("/outputs/vmc", "expected an array of targets");
+  out.clear();
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string p = "/outputs/vmc/" + std::to_string(i);
+    VmcTargetConfig t;
+    if (j[i].is_string()) {
+      t.target = j[i].get<std::string>();
+      out.push_back(t);
+      continue;
+    }
+    const json& v = object_at(j[i], p, {"target", "bundle", "rate_hz", "scale", "allow_remote"});
+    if (!v.contains("target")) throw ConfigError(p + "/target", "missing (HOST:PORT of the VMC receiver)");
+    t.target = get_string(v["target"], p + "/target");
+    if (v.contains("bundle")) t.bundle = get_bool(v["bundle"], p + "/bundle");
+    if (v.contains("rate_hz")) t.rate_hz = get_number(v["rate_hz"], p + "/rate_hz", 0.0, 10000.0);
+    if (v.contains("scale")) t.scale = get_number(v["scale"], p + "/scale", 0.01, 100.0);
+    if (v.contains("allow_remote")) t.allow_remote = get_bool(v["allow_remote"], p + "/allow_remote");
+    out.push_back(t);
+  }
+}
+
 void read_outputs(const json& j, OutputsConfig& o) {
   object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
-                           "record"});
+                           "record", "vmc"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -124,6 +147,7 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
   if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
+  if (j.contains("vmc")) read_vmc(j["vmc"], o.vmc);
 }
 
 void read_logging(const json& j, LoggingConfig& l) {
@@ -158,6 +182,17 @@ void split_host_port(const std::string& text, const std::string& path, std::stri
     throw ConfigError(path, "\"" + text + "\": port must be 0..65535");
   }
   port = static_cast<unsigned short>(value);
+}
+
+std::string vmc_target(const std::string& text, const std::string& path) {
+  std::string host = text;
+  unsigned short port = kVmcDefaultPort;
+  if (text.find(':') != std::string::npos) {
+    split_host_port(text, path, host, port);
+    if (port == 0) throw ConfigError(path, "\"" + text + "\": port must be 1..65535");
+  }
+  if (host == "localhost") host = "127.0.0.1";
+  return host + ":" + std::to_string(port);
 }
 
 ServerConfig parse_server_config(std::string_view text) {
@@ -209,6 +244,21 @@ void validate(const ServerConfig& c) {
       throw ConfigError(path, "\"" + host + "\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
     }
   }
+  for (std::size_t i = 0; i < c.outputs.vmc.size(); ++i) {
+    const std::string path = "/outputs/vmc/" + std::to_string(i) + "/target";
+    const VmcTargetConfig& t = c.outputs.vmc[i];
+    split_host_port(vmc_target(t.target, path), path, host, port);
+    in_addr addr{};
+    if (inet_pton(AF_INET, host.c_str(), &addr) != 1) {
+      throw ConfigError(path, "\"" + host + "\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
+    }
+    const bool loopback = (ntohl(addr.s_addr) >> 24) == 127;
+    if (!loopback && !t.allow_remote) {
+      throw ConfigError(path, "\"" + host + "\" is not a loopback address; set \"allow_remote\": true "
+                              "(--vmc-allow-remote) to send the stream to another host");
+    }
+    if (!(t.scale > 0.0)) throw ConfigError("/outputs/vmc/" + std::to_string(i) + "/scale", "must be > 0");
+  }
   if (c.source.kind == "natnet") {
     // HOST or HOST:PORT; the addresses themselves are checked when the sockets open.
     const std::string& server = c.source.natnet_server;
@@ -246,7 +296,12 @@ json to_json(const ServerConfig& c) {
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
                   {"allowed_origins", c.outputs.allowed_origins},
                   {"up", c.outputs.up},
-                  {"record", c.outputs.record}};
+                  {"record", c.outputs.record},
+                  {"vmc", json::array()}};
+  for (const VmcTargetConfig& t : c.outputs.vmc) {
+    j["outputs"]["vmc"].push_back({{"target", t.target}, {"bundle", t.bundle}, {"rate_hz", t.rate_hz},
+                                   {"scale", t.scale}, {"allow_remote", t.allow_remote}});
+  }
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
   return j;
 }

@@ -39,6 +39,18 @@ struct SourceConfig {
   std::string natnet_up = "y";             //!< the stream's up axis (Motive's setting): y | z
 };
 
+//! Default UDP port of VMC receivers ("Marionettes": VSeeFace, EVMC4U, VirtualMotionCapture).
+inline constexpr unsigned short kVmcDefaultPort = 39539;
+
+//! One VMC (OSC over UDP) target: `outputs.vmc[i]` (docs/avatar-outputs.md).
+struct VmcTargetConfig {
+  std::string target;         //!< HOST:PORT, an IPv4 literal or localhost
+  bool bundle = true;         //!< one OSC bundle per frame; false: plain messages
+  double rate_hz = 0.0;       //!< 0 = every frame; else an integer divisor of the source rate
+  double scale = 1.0;         //!< avatar scale on top of the subject's own offsets
+  bool allow_remote = false;  //!< a target that is not on loopback must say so
+};
+
 struct OutputsConfig {
   std::string listen = "127.0.0.1:8080";    //!< HOST:PORT of HTTP + WebSocket; port 0 = any free
   std::vector<std::string> udp;             //!< HOST:PORT destinations of UDP JSON
@@ -48,6 +60,7 @@ struct OutputsConfig {
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
   std::string up = "source";                //!< "source" (keep the source's axes), "+y" or "+z"
   std::string record;                       //!< C3D file to record markers + joints to; "" = off
+  std::vector<VmcTargetConfig> vmc;         //!< VMC (OSC) targets
 };
 
 struct LoggingConfig {
@@ -71,6 +84,10 @@ struct ServerConfig {
 [[nodiscard]] nlohmann::json to_json(const ServerConfig& config);
 //! Range and cross-field checks; throws ConfigError with the path of the bad value.
 void validate(const ServerConfig& config);
+
+//! A VMC target's "HOST" or "HOST:PORT" (default port 39539) as "HOST:PORT"; localhost is
+//! 127.0.0.1. Throws ConfigError at `path` for a bad port.
+[[nodiscard]] std::string vmc_target(const std::string& text, const std::string& path);
 
 //! "HOST:PORT" with a numeric port 0..65535; throws ConfigError at `path` otherwise.
 void split_host_port(const std::string& text, const std::string& path, std::string& host,

@@ -29,6 +29,9 @@ struct ChainInfo {
   std::string variant;              //!< "unconstrained", ...
   std::vector<std::string> joints;  //!< published joint names, root -> tip (<= kMaxChainJoints)
   std::vector<std::string> inputs;  //!< markers the solve takes as inputs
+  //! The leg model's role of each joint ("origin", "knee", "heel", "toe", "hip", ...): what the
+  //! bone model (solver/bone_model.hpp) maps onto bones. Not published.
+  std::vector<std::string> roles;
 };
 
 //! Where frames come from.

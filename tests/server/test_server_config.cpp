@@ -148,5 +148,37 @@ TEST(ServerConfigNatNet, BadNatNetValuesNameTheirPath) {
   EXPECT_EQ(error_at(R"({"source": {"natnet": {"group": "x"}}})").rfind("/source/natnet/group: unknown key", 0), 0U);
 }
 
+TEST(ServerConfigVmc, TargetsAsStringsOrObjects) {
+  const ServerConfig c = parse_server_config(R"({"outputs": {"vmc": ["localhost",
+      {"target": "127.0.0.2:39540", "bundle": false, "rate_hz": 60, "scale": 1.25},
+      {"target": "192.0.2.7:39539", "allow_remote": true}]}})");
+  ASSERT_EQ(c.outputs.vmc.size(), 3u);
+  EXPECT_EQ(vmc_target(c.outputs.vmc[0].target, "t"), "127.0.0.1:39539");
+  EXPECT_TRUE(c.outputs.vmc[0].bundle);
+  EXPECT_FALSE(c.outputs.vmc[1].bundle);
+  EXPECT_DOUBLE_EQ(c.outputs.vmc[1].rate_hz, 60.0);
+  EXPECT_DOUBLE_EQ(c.outputs.vmc[1].scale, 1.25);
+  EXPECT_TRUE(c.outputs.vmc[2].allow_remote);
+  const std::string printed = to_json(c).dump();
+  EXPECT_EQ(to_json(parse_server_config(printed)).dump(), printed);
+}
+
+TEST(ServerConfigVmc, BadTargetsNameTheirPath) {
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": [{"target": "127.0.0.1:1", "bundel": true}]}})"),
+            "/outputs/vmc/0/bundel: unknown key (expected one of: target, bundle, rate_hz, scale, allow_remote)");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": [{"bundle": true}]}})"),
+            "/outputs/vmc/0/target: missing (HOST:PORT of the VMC receiver)");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": ["127.0.0.1:1", "192.168.1.20:39539"]}})"),
+            "/outputs/vmc/1/target: \"192.168.1.20\" is not a loopback address; set \"allow_remote\": true "
+            "(--vmc-allow-remote) to send the stream to another host");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": ["mocap-pc:39539"]}})"),
+            "/outputs/vmc/0/target: \"mocap-pc\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": ["127.0.0.1:0"]}})"),
+            "/outputs/vmc/0/target: \"127.0.0.1:0\": port must be 1..65535");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": [{"target": "127.0.0.1:1", "scale": 0}]}})"),
+            "/outputs/vmc/0/scale: must be within [0.01, 100], got 0");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": "127.0.0.1:1"}})"), "/outputs/vmc: expected an array of targets");
+}
+
 }  // namespace
 }  // namespace legik::server

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/server/stream_fixture.hpp"
+#include "tests/server/udp_receive.hpp"
 
 namespace legik::server {
 namespace {
@@ -13,18 +14,7 @@ struct UdpTest : ::testing::Test {
   Metrics metrics;
   udp::socket rx{io, udp::endpoint(asio::ip::make_address_v4("127.0.0.1"), 0)};
 
-  std::vector<std::string> receive_all() {
-    std::vector<std::string> out;
-    rx.non_blocking(true);
-    std::array<char, 65536> buf{};
-    for (;;) {
-      boost::system::error_code ec;
-      const std::size_t n = rx.receive(asio::buffer(buf), 0, ec);
-      if (ec) break;
-      out.emplace_back(buf.data(), n);
-    }
-    return out;
-  }
+  std::vector<std::string> receive_all() { return test::receive_all(rx); }
 };
 
 TEST_F(UdpTest, OneCompactDatagramPerFramePerDestination) {

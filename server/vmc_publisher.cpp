@@ -1,0 +1,139 @@
+#include "server/vmc_publisher.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "server/udp_publisher.hpp"
+
+namespace legik::server {
+namespace {
+
+BoneModel bone_model(const std::vector<ChainInfo>& chains) {
+  if (chains.size() != 2) {
+    throw std::invalid_argument(fmt::format("VMC output: needs the two leg chains, the stream has {}", chains.size()));
+  }
+  return BoneModel({leg_bone_joints(chains[0].roles), leg_bone_joints(chains[1].roles)});
+}
+
+}  // namespace
+
+Vec3 to_unity(const Vec3& p) noexcept { return {-p.x(), p.y(), p.z()}; }
+
+Quat to_unity(const Quat& q) noexcept { return {q.w(), q.x(), -q.y(), -q.z()}; }
+
+std::vector<VmcTarget> vmc_targets(const std::vector<VmcTargetConfig>& config, double source_rate_hz) {
+  std::vector<VmcTarget> out;
+  for (std::size_t i = 0; i < config.size(); ++i) {
+    const VmcTargetConfig& c = config[i];
+    VmcTarget t;
+    t.to = parse_udp_destination(vmc_target(c.target, "/outputs/vmc/" + std::to_string(i) + "/target"));
+    t.bundle = c.bundle;
+    t.scale = c.scale;
+    if (c.rate_hz > 0.0) {
+      const double ratio = source_rate_hz / c.rate_hz;
+      const double every = std::round(ratio);
+      if (!(every >= 1.0) || std::abs(ratio - every) > 1e-6 * ratio) {
+        throw std::invalid_argument(fmt::format(
+            "/outputs/vmc/{}/rate_hz: {} Hz does not divide the source rate {} Hz into an integer", i,
+            c.rate_hz, source_rate_hz));
+      }
+      t.every = static_cast<std::uint64_t>(every);
+    }
+    out.push_back(t);
+  }
+  return out;
+}
+
+VmcPublisher::VmcPublisher(asio::io_context& io, Metrics& metrics, const std::vector<ChainInfo>& chains,
+                           const Mat3& to_bone_frame, std::vector<VmcTarget> targets)
+    : metrics_(metrics), model_(bone_model(chains)), to_bone_frame_(to_bone_frame),
+      targets_(std::move(targets)), start_ns_(realtime_ns()) {
+  for (const VmcTarget& t : targets_) {
+    auto s = std::make_unique<udp::socket>(io, udp::v4());
+    s->non_blocking(true);
+    // Bound to loopback for a loopback target (an unbound socket would take 0.0.0.0).
+    if (t.to.address().is_loopback()) s->bind({asio::ip::address_v4::loopback(), 0});
+    s->connect(t.to);
+    sockets_.push_back(std::move(s));
+  }
+}
+
+void VmcPublisher::publish(const FrameRecord& frame) {
+  bool due = false;
+  for (const VmcTarget& t : targets_) due = due || frame.seq % t.every == 0;
+  if (!due || frame.chains.size() < 2) return;
+  std::array<LegChainPose, 2> legs;
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    const ChainFrame& c = frame.chains[leg];
+    const std::size_t n = std::min(c.joint_count, kMaxChainJoints);
+    for (std::size_t j = 0; j < n; ++j) joints_[leg][j] = to_bone_frame_ * c.pos[j];
+    legs[leg] = {std::span<const Vec3>(joints_[leg].data(), n), c.status != SolveStatus::InvalidInput};
+  }
+  model_.pose(legs, bones_);
+  const auto time_s = static_cast<float>(static_cast<double>(frame.t.pub_ns - start_ns_) * 1e-9);
+  for (std::size_t i = 0; i < targets_.size(); ++i) {
+    if (frame.seq % targets_[i].every == 0) send_frame(i, time_s);
+  }
+}
+
+void VmcPublisher::write_bone(std::string_view address, std::string_view name, const Vec3& pos,
+                              const Quat& rot, double scale) noexcept {
+  const Vec3 p = to_unity(pos) * scale;
+  const Quat q = to_unity(rot);
+  osc_.begin_message(address, "sfffffff");
+  osc_.add_string(name);
+  for (double v : {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()}) osc_.add_float(static_cast<float>(v));
+  osc_.end_message();
+}
+
+// Bundled: the whole frame in one packet. Plain: each message is sent as it is written.
+void VmcPublisher::send_frame(std::size_t target, float time_s) {
+  const VmcTarget& t = targets_[target];
+  const auto next = [this, &t, target] {
+    if (!t.bundle) {
+      flush(target);
+      osc_.clear();
+    }
+  };
+  if (t.bundle) {
+    osc_.begin_bundle();
+  } else {
+    osc_.clear();
+  }
+  write_bone("/VMC/Ext/Root/Pos", "root", Vec3::Zero(), Quat::Identity(), 1.0);
+  next();
+  for (Bone b : all_bones()) {
+    const BonePose& p = bones_[static_cast<std::size_t>(b)];
+    if (!p.local_tracked) continue;
+    write_bone("/VMC/Ext/Bone/Pos", bone_name(b), p.local_pos, p.local_rot, t.scale);
+    next();
+  }
+  osc_.begin_message("/VMC/Ext/OK", "i");
+  osc_.add_int(1);
+  osc_.end_message();
+  next();
+  osc_.begin_message("/VMC/Ext/T", "f");
+  osc_.add_float(time_s);
+  osc_.end_message();
+  if (t.bundle || osc_.size() > 0) flush(target);
+}
+
+void VmcPublisher::flush(std::size_t target) {
+  const auto bytes = osc_.bytes();
+  if (bytes.empty()) {
+    ++metrics_.counters.vmc_errors;  // cannot happen within kVmcMaxPacket; counted if it does
+    return;
+  }
+  boost::system::error_code ec;
+  sockets_[target]->send(asio::buffer(bytes.data(), bytes.size()), 0, ec);
+  if (ec) {
+    ++metrics_.counters.vmc_errors;
+  } else {
+    ++metrics_.counters.vmc_packets;
+  }
+}
+
+}  // namespace legik::server
