@@ -17,11 +17,10 @@ import subprocess
 import sys
 import threading
 import time
-import urllib.request
 
 import websockets
 
-from legikd_harness import check, finish
+from legikd_harness import check, finish, http_get, metric
 
 
 
@@ -45,18 +44,6 @@ def start_legikd(legikd, scratch, udp_port):
         raise SystemExit(f"unexpected first line: {line!r}")
     host_port = line.split()[-1]
     return proc, int(host_port.rsplit(":", 1)[1])
-
-
-def http_get(port, path):
-    with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=5) as r:
-        return r.status, r.headers.get("Content-Type", ""), r.read().decode()
-
-
-def metric(text, name):
-    for line in text.splitlines():
-        if line.startswith(name + " "):
-            return float(line.split()[1])
-    return None
 
 
 def check_frame_schema(frame, chains):

@@ -1,8 +1,9 @@
 """What the legikd process tests share: bounded start-up (the listen line), checks that print
-as they go, and the exit status of a test script."""
+as they go, HTTP GET and /metrics values, and the exit status of a test script."""
 import select
 import subprocess
 import sys
+import urllib.request
 
 FAILURES = []
 
@@ -34,3 +35,17 @@ def finish(what):
         print(f"{len(FAILURES)} check(s) failed", flush=True)
         sys.exit(1)
     print(f"all {what} checks passed", flush=True)
+
+
+def http_get(port, path):
+    """GET http://127.0.0.1:port/path -> (status, content type, body text); 5 s timeout."""
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=5) as r:
+        return r.status, r.headers.get("Content-Type", ""), r.read().decode()
+
+
+def metric(text, name):
+    """The value of an unlabelled Prometheus sample `name` in /metrics text, or None."""
+    for line in text.splitlines():
+        if line.startswith(name + " "):
+            return float(line.split()[1])
+    return None
