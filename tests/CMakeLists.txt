@@ -109,6 +109,11 @@ add_test(NAME e2e_legikd
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
 set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90)
+# VMC output decoded by liblo (Debian's python3-liblo), chain rebuilt from the Hips vs the WebSocket joints.
+add_test(NAME e2e_vmc
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_vmc.py
+                 $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_vmc)
+set_tests_properties(e2e_vmc PROPERTIES TIMEOUT 60 LABELS e2e)
 # WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
 add_test(NAME e2e_ws_faults
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
