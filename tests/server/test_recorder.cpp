@@ -15,8 +15,8 @@ namespace legik::server {
 namespace {
 
 std::vector<ChainInfo> two_chains() {
-  ChainInfo left{"left", "thesis", "fabrik", "constrained", {"LASI", "LKNE", "left.hip"}, {}};
-  ChainInfo right{"right", "thesis", "fabrik", "constrained", {"LASI", "RKNE"}, {}};
+  ChainInfo left{"left", "thesis", "fabrik", "constrained", {"LASI", "LKNE", "left.hip"}, {}, {}};
+  ChainInfo right{"right", "thesis", "fabrik", "constrained", {"LASI", "RKNE"}, {}, {}};
   return {left, right};
 }
 
