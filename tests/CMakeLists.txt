@@ -26,6 +26,7 @@ legik_add_test(test_natnet_stream SOURCES protocol/test_natnet_stream.cpp LIBS l
 legik_add_test(test_natnet_roundtrip SOURCES protocol/test_natnet_roundtrip.cpp LIBS legik::protocol)
 legik_add_test(test_natnet_errors SOURCES protocol/test_natnet_errors.cpp LIBS legik::protocol)
 legik_add_test(test_byte_reader SOURCES protocol/test_byte_reader.cpp LIBS legik::protocol)
+legik_add_test(test_osc_writer SOURCES protocol/test_osc_writer.cpp LIBS legik::protocol)
 legik_add_test(test_c3d_conformance SOURCES protocol/test_c3d_conformance.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_c3d_roundtrip SOURCES protocol/test_c3d_roundtrip.cpp LIBS legik::protocol)
@@ -62,6 +63,7 @@ legik_add_test(test_marker_sets SOURCES solver/test_marker_sets.cpp LIBS legik::
 legik_add_test(test_metrics SOURCES solver/test_metrics.cpp LIBS legik::solver)
 legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp LIBS legik::solver)
 legik_add_test(test_knee_bend SOURCES solver/test_knee_bend.cpp LIBS legik::solver)
+legik_add_test(test_bone_model SOURCES solver/test_bone_model.cpp support/alloc_guard.cpp LIBS legik::solver)
 legik_add_test(test_leg_accuracy SOURCES solver/test_leg_accuracy.cpp LIBS legik::solver legik::protocol)
 
 add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
@@ -107,6 +109,11 @@ add_test(NAME e2e_legikd
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd)
 set_tests_properties(e2e_legikd PROPERTIES TIMEOUT 90 LABELS e2e)
+# VMC output decoded by liblo (Debian's python3-liblo), chain rebuilt from the Hips vs the WebSocket joints.
+add_test(NAME e2e_vmc
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_vmc.py
+                 $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_vmc)
+set_tests_properties(e2e_vmc PROPERTIES TIMEOUT 60 LABELS e2e)
 # WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
 add_test(NAME e2e_ws_faults
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
@@ -118,6 +125,7 @@ set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300 LAB
 add_test(NAME security_no_shell_outs
          COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/security/no_shell_outs.sh ${PROJECT_SOURCE_DIR})
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
+legik_add_test(test_vmc_publisher SOURCES server/test_vmc_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
 legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)
 legik_add_test(test_ws_publisher SOURCES server/test_ws_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
