@@ -59,7 +59,10 @@ Trial App::open_source() {
 }
 
 App::App(const ServerConfig& config) : config_(config) {
-  config_.chains.solver.deadline_us = leg_solve_deadline_us(config_.budget_us);
+  // A replay started at speed max is not real time: it solves without a deadline, as `legik
+  // solve` does, so its joints equal the offline ones whatever the machine's load.
+  const bool max_replay = config_.source.kind != "natnet" && is_max_speed(config_.source.speed);
+  config_.chains.solver.deadline_us = max_replay ? 0.0 : leg_solve_deadline_us(config_.budget_us);
   Trial trial = open_source();
   live_.seconds = kDefaultLiveCalibrationSeconds;
   live_.rate_hz = trial.rate;

@@ -171,8 +171,11 @@ def check_stream(bundles, loose):
 async def ws_pause_and_last_frame(port):
     async with websockets.connect(f"ws://127.0.0.1:{port}/stream", max_size=None) as ws:
         hello = json.loads(await asyncio.wait_for(ws.recv(), 5))
-        await ws.send(json.dumps({"op": "pause"}))
         last, paused = None, False
+        while last is None:  # a frame first: a pause that lands before any frame leaves none to compare
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 5))
+            last = msg if msg["op"] == "frame" else None
+        await ws.send(json.dumps({"op": "pause"}))
         end = time.monotonic() + 3
         while time.monotonic() < end:
             try:
