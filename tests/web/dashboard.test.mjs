@@ -149,15 +149,23 @@ async function replayControls(page, frames) {
   // process's scheduling delays do not enter.
   const rate = sourceRate(f0, frames.last);
   check(rate > 160 && rate < 320, `at 2× the 120 Hz source plays ${rate.toFixed(0)} frames/s`);
-  // max: not paced by the file's rate (published frames per second of the server's clock, by
-  // seq: the synthetic trial loops more than once a second at max).
+  // max: no source frame is skipped, whatever this machine's load (each frame the page gets is as
+  // many source frames on as it is seqs on; the synthetic trial may loop back to frame 0). The
+  // rate is printed, not asserted: it is the machine's, not a guarantee.
   await page.selectOption("#speed", "max");
   await waitReplay(frames, (r) => r.speed === "max", "the server reports speed max");
   check((await page.locator("#speed").inputValue()) === "max", "the speed picker shows max");
+  await sleep(200);  // frames published before the switch may still arrive
   const m0 = frames.last;
+  frames.log = [];
   await sleep(1000);
+  const log = frames.log;
+  frames.log = null;
+  const skipped = log.slice(1).filter(([seq, sf], i) => sf > log[i][1] && sf - log[i][1] !== seq - log[i][0]);
+  check(log.length > 10 && skipped.length === 0,
+        `at max no source frame is skipped (${log.length} frames, ${skipped.length} skips ${JSON.stringify(skipped.slice(0, 3))})`);
   const published = (frames.last.seq - m0.seq) / ((frames.last.t.pub_ns - m0.t.pub_ns) / 1e9);
-  check(published > 240, `at max the server publishes ${published.toFixed(0)} frames/s (> 2× the file rate)`);
+  console.log(`figures: at max the server published ${published.toFixed(0)} frames/s`);
   await page.selectOption("#speed", "1");
   await waitReplay(frames, (r) => r.speed === 1, "the server reports speed 1 again");
 }
@@ -262,6 +270,7 @@ async function main() {
       if (msg.op === "replay") frames.replay = msg;
       if (msg.op !== "frame") return;
       frames.count += 1;
+      if (frames.log) frames.log.push([msg.seq, msg.source_frame]);
       frames.last = msg;
     }));
     server = await run(page, server, frames);
