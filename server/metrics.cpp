@@ -126,6 +126,9 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "VMC sends that failed (target refused, socket buffer full).", c.vmc_errors);
   counter_text(out, "legik_natnet_malformed_total", "counter",
                "NatNet datagrams that did not parse or came from another host.", c.natnet_malformed);
+  counter_text(out, "legik_natnet_kernel_drops_total", "counter",
+               "NatNet datagrams the kernel dropped before legikd read them (socket receive buffer full).",
+               c.natnet_kernel_drops);
   counter_text(out, "legik_natnet_handshakes_total", "counter",
                "NatNet server info answers (connects and reconnects).", c.natnet_handshakes);
   counter_text(out, "legik_natnet_model_defs_total", "counter", "NatNet model definitions received.",

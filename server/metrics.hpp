@@ -54,6 +54,7 @@ struct Counters {
   std::uint64_t vmc_packets = 0;       //!< VMC (OSC) packets sent: bundles, or plain messages
   std::uint64_t vmc_errors = 0;        //!< VMC sends that failed (refused, would block)
   std::uint64_t natnet_malformed = 0;  //!< NatNet datagrams unparsable or from another host
+  std::uint64_t natnet_kernel_drops = 0; //!< NatNet datagrams the kernel dropped (socket buffer full)
   std::uint64_t natnet_handshakes = 0; //!< NatNet SERVERINFO answers (connects and reconnects)
   std::uint64_t natnet_model_defs = 0; //!< NatNet model definitions received
   std::uint64_t record_frames = 0;     //!< frames in the recording (last completed flush)

@@ -5,6 +5,11 @@
 
 #include <boost/asio/ip/multicast.hpp>
 
+#if defined(__linux__)
+#include <linux/sock_diag.h>
+#include <sys/socket.h>
+#endif
+
 #include "protocol/natnet_encoder.hpp"
 
 namespace legik::server {
@@ -48,7 +53,30 @@ void open_and_bind(udp::socket& socket, const udp::endpoint& at, bool reuse, con
   socket.set_option(asio::socket_base::receive_buffer_size(1 << 20), ec);
 }
 
+// The kernel's count of datagrams dropped on this socket (receive buffer full).
+std::uint64_t socket_drops(udp::socket& socket) noexcept {
+#if defined(__linux__) && defined(SO_MEMINFO)
+  if (!socket.is_open()) return 0;
+  std::uint32_t info[SK_MEMINFO_VARS] = {};
+  socklen_t size = sizeof info;
+  if (::getsockopt(socket.native_handle(), SOL_SOCKET, SO_MEMINFO, info, &size) != 0 ||
+      size <= SK_MEMINFO_DROPS * sizeof(std::uint32_t)) {
+    return 0;
+  }
+  return info[SK_MEMINFO_DROPS];
+#else
+  (void)socket;
+  return 0;
+#endif
+}
+
 }  // namespace
+
+std::uint64_t NatNetClient::kernel_drops() const noexcept {
+  // getsockopt does not modify the socket; native_handle() is not const in Asio.
+  auto& self = const_cast<NatNetClient&>(*this);
+  return socket_drops(self.command_socket_) + socket_drops(self.data_socket_);
+}
 
 NatNetClient::NatNetClient(asio::io_context& io, NatNetClientOptions options,
                            FrameHandler on_frame)

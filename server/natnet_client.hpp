@@ -79,6 +79,10 @@ class NatNetClient {
     return stats_.parse_errors + stats_.foreign_packets;
   }
   [[nodiscard]] const NatNetClientStats& stats() const noexcept { return stats_; }
+  //! Datagrams the kernel dropped on legikd's two NatNet sockets because their receive buffers
+  //! were full (Linux SO_MEMINFO; 0 where the platform does not report it). These never reached
+  //! legikd, so they are neither frames nor counted in bad_packets().
+  [[nodiscard]] std::uint64_t kernel_drops() const noexcept;
   [[nodiscard]] std::uint16_t command_local_port() const;
   [[nodiscard]] std::uint16_t data_local_port() const;
 

@@ -1,5 +1,6 @@
 #include "server/natnet_source.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -211,6 +212,8 @@ void NatNetSource::sync_metrics() {
   const std::uint64_t bad = client_.bad_packets();
   metrics_.counters.malformed_input += bad - counted_bad_;
   metrics_.counters.natnet_malformed = bad;
+  // The sockets are closed on stop; keep the last figure rather than dropping to 0.
+  metrics_.counters.natnet_kernel_drops = std::max(metrics_.counters.natnet_kernel_drops, client_.kernel_drops());
   metrics_.counters.natnet_handshakes = st.server_infos;
   metrics_.counters.natnet_model_defs = st.model_defs;
   counted_bad_ = bad;

@@ -250,6 +250,26 @@ TEST(NatNetClient, CountsGapsDuplicatesBadPacketsAndRerequestsModelsOnFlag) {
   client.stop();
 }
 
+// A client that is not read from (its io_context never runs) fills its socket buffer; what the
+// kernel drops beyond it is reported by kernel_drops(), so a flood's losses are visible in /metrics.
+TEST(NatNetClient, ReportsDatagramsTheKernelDroppedWhenItsBufferIsFull) {
+  asio::io_context io;
+  NatNetClientOptions o = client_options(9);  // never contacted: the client is not started
+  NatNetClient client(io, o, {});
+  EXPECT_EQ(client.kernel_drops(), 0u);
+  asio::io_context send_io;
+  udp::socket out(send_io, udp::endpoint(udp::v4(), 0));
+  const udp::endpoint to(asio::ip::make_address("127.0.0.1"), client.data_local_port());
+  const std::vector<std::byte> datagram(1400, std::byte{0x5A});
+  // The buffer is at most a few MiB (rmem_max): 20,000 datagrams of 1.4 kB overflow it.
+  for (int i = 0; i < 20000 && client.kernel_drops() == 0; ++i) {
+    boost::system::error_code ec;
+    out.send_to(asio::buffer(datagram), to, 0, ec);
+  }
+  EXPECT_GT(client.kernel_drops(), 0u);
+  EXPECT_EQ(client.bad_packets(), 0u) << "nothing was read, so nothing was parsed";
+}
+
 TEST(NatNetClient, RejectsBadAddresses) {
   asio::io_context io;
   NatNetClientOptions o;
