@@ -11,7 +11,8 @@
 // Δ = R(t) · R(rest)⁻¹, its local rotation under the parent Δ_p⁻¹ · Δ_c and its local position
 // Δ_p⁻¹ · (p_c − p_p), which for a rigid segment is its calibrated rest offset.
 //
-// legik's leg models have no toe joint: the Toes bone (where a chain has a toe) is rigid with
+// legik's leg models have no toe joint (nothing is measured beyond the toe tip; the tracked
+// model's chain ends at its foot body's toe marker): the Toes bone (where a chain has a toe) is rigid with
 // the Foot (local rotation identity), placed at the solved toe. A bone needs its chain solved
 // this frame and the joint after its origin (Foot needs a toe): otherwise it is untracked.
 

@@ -51,6 +51,7 @@ Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
 class TrackedModel final : public LegModelImpl {
  public:
   using LegModelImpl::LegModelImpl;
+  static constexpr std::size_t kJoints = 4;  //!< hip, knee, ankle (the IK chain) and the toe
 
   [[nodiscard]] MarkerNeeds needs() const noexcept override { return MarkerNeeds::Tracked; }
 
@@ -64,8 +65,10 @@ class TrackedModel final : public LegModelImpl {
       leg.chain.kinds[1] = JointKind::Ball;
       LegLayout& layout = layouts_[leg_index(side)];
       layout = {};
-      layout.joint_names = {"hip", "knee_marker", "ankle"};
-      layout.segment_lengths = {0.0, 0.0};
+      // hip -> knee -> ankle is the IK chain; the toe (the foot cluster's toe marker, carried by
+      // the fitted foot body) ends the leg so that avatar outputs get a Foot and Toes bone.
+      layout.joint_names = {"hip", "knee_marker", "ankle", "toe"};
+      layout.segment_lengths = {0.0, 0.0, 0.0};
       layout.point_names = {"knee_marker", "knee"};
       layout.point_markers = {set_.legs[leg_index(side)].knee, ""};
     }
@@ -93,7 +96,8 @@ class TrackedModel final : public LegModelImpl {
       Leg& leg = legs_[leg_index(side)];
       leg.foot = cluster_template(trial, r.legs[leg_index(side)].foot, window);
       calibrate_leg(trial, r, window, side);
-      layouts_[leg_index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1]};
+      layouts_[leg_index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1],
+                                                   (leg.foot.local[1] - leg.ankle_local).norm()};
     }
   }
 
@@ -110,7 +114,7 @@ class TrackedModel final : public LegModelImpl {
       gather(frame, stream_.legs[leg_index(side)].foot, pts);
       RigidPose foot;
       if (!have_pelvis || !fit_rigid(leg.foot, pts, foot)) {
-        mark_invalid(res, 3, 2);
+        mark_invalid(res, kJoints, 2);
         continue;
       }
       ChainTargets& t = leg.targets;
@@ -127,10 +131,15 @@ class TrackedModel final : public LegModelImpl {
       t.weight[0] = t.weight[2] = 1.0;
       leg.solver->solve(leg.chain, t, leg.result);
       leg.copy_to(res);
+      // The toe: rigid with the foot body, at the layout's ankle-to-toe length.
+      res.joint_count = kJoints;
+      // The ankle the chain ended at may be pulled toward the hip (limit_reach) or be the ankle
+      // marker, so the toe keeps the foot body's ankle-to-toe offset from it.
+      res.joints[3] = res.joints[2] + foot.rotation * (leg.foot.local[1] - leg.ankle_local);
       res.point_count = 2;
       res.estimated[0] = knee_marker(leg, pelvis, foot);
       res.estimated[1] = knee_centre(leg, side, res.estimated[0]);
-      if (res.status == SolveStatus::InvalidInput) mark_invalid(res, 3, 2);
+      if (res.status == SolveStatus::InvalidInput) mark_invalid(res, kJoints, 2);
     }
   }
 

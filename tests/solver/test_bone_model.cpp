@@ -92,6 +92,12 @@ TEST(BoneModel, MapsChainRolesToBones) {
   const LegBoneJoints tracked = leg_bone_joints(kTrackedRoles);
   EXPECT_EQ(tracked.lower, 1u);
   EXPECT_EQ(tracked.toes, kNoJoint);
+  // The tracked model's chain as it runs: the toe after the ankle gives Foot and Toes.
+  const LegBoneJoints tracked_toe = leg_bone_joints(std::vector<std::string>{"hip", "knee_marker", "ankle", "toe"});
+  EXPECT_EQ(tracked_toe.upper, 0u);
+  EXPECT_EQ(tracked_toe.lower, 1u);
+  EXPECT_EQ(tracked_toe.foot, 2u);
+  EXPECT_EQ(tracked_toe.toes, 3u);
   const LegBoneJoints five = leg_bone_joints(kFiveRoles);
   EXPECT_EQ(five.upper, 1u);
   EXPECT_EQ(five.toes, 4u);
@@ -256,11 +262,8 @@ TEST(BoneModel, EveryLegModelMapsOntoTheBones) {
     }
     const BoneFrame f = pose_of(m, joints[0], joints[1], r.legs[0].status != SolveStatus::InvalidInput,
                                 r.legs[1].status != SolveStatus::InvalidInput);
-    const bool has_toes = c.model == LegModelKind::Thesis;
-    for (Bone b : all_bones()) {
-      const bool foot = b == Bone::LeftFoot || b == Bone::RightFoot;
-      EXPECT_EQ(bone(f, b).local_tracked, has_toes || (m.has(b) && !foot)) << bone_name(b);
-    }
+    // Every model gives all nine bones: the tracked model's chain ends at the foot body's toe.
+    for (Bone b : all_bones()) EXPECT_TRUE(bone(f, b).local_tracked) << bone_name(b);
     EXPECT_LT((rebuild(f)[static_cast<std::size_t>(Bone::LeftLowerLeg)] - joints[0][m.legs()[0].lower]).norm(), 1e-6);
   }
 }

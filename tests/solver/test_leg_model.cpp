@@ -123,6 +123,10 @@ TEST(LegModel, TrackedModelAgainstTrueJointCentres) {
   EXPECT_LE(mean_joint_error(run, trial, 1, 0, "RHJC"), 0.03);
   EXPECT_LE(mean_joint_error(run, trial, 0, 2, "LAJC"), 0.03);
   EXPECT_LE(mean_joint_error(run, trial, 1, 1, "RKJC", true), 0.03);
+  // The toe ends the leg (for the avatar outputs' Foot and Toes): the foot body's toe marker.
+  ASSERT_EQ(run.layouts[0].joint_names.back(), "toe");
+  EXPECT_LE(mean_joint_error(run, trial, 0, 3, "LTOE"), 0.005);
+  EXPECT_LE(mean_joint_error(run, trial, 1, 3, "RTOE"), 0.005);
 }
 
 TEST(LegModel, MissingInputsGiveInvalidInputNeverGarbage) {
