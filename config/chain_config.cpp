@@ -225,11 +225,11 @@ const std::vector<std::string_view>& markerset_names() {
   return k;
 }
 const std::vector<std::string_view>& model_names() {
-  static const std::vector<std::string_view> k{"thesis", "tracked"};
+  static const std::vector<std::string_view> k{"auto", "thesis", "tracked"};
   return k;
 }
 const std::vector<std::string_view>& variant_names() {
-  static const std::vector<std::string_view> k{"unconstrained", "sacrum", "constrained", "prior"};
+  static const std::vector<std::string_view> k{"auto", "unconstrained", "sacrum", "constrained", "prior"};
   return k;
 }
 const std::vector<std::string_view>& algorithm_names() {

@@ -65,8 +65,12 @@ struct SolverSettings {
 
 struct ChainConfig {
   std::string markerset = "auto";        //!< auto | plugin-gait | optitrack-baseline | rizzoli | ...
-  std::string model = "thesis";          //!< thesis | tracked
-  std::string variant = "unconstrained"; //!< unconstrained | sacrum | constrained | prior
+  //! auto | thesis | tracked. auto: the most accurate model the labels allow (resolve_model in
+  //! config/leg_setup.hpp): tracked where its markers exist, else the thesis model with the prior.
+  std::string model = "auto";
+  //! auto | unconstrained | sacrum | constrained | prior (thesis model only). auto: the
+  //! thesis's own default (unconstrained) under --model thesis, the prior under --model auto.
+  std::string variant = "auto";
   std::string algorithm = "fabrik";      //!< fabrik | ccd | analytic | lsq
   std::optional<ChainSpec> left;
   std::optional<ChainSpec> right;

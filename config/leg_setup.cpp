@@ -100,10 +100,52 @@ std::string detection_failure(const ChainConfig& config, const Trial& trial) {
   return {};
 }
 
-std::optional<LegSetup> make_leg_setup(const ChainConfig& config, const Trial& trial,
+ChainConfig resolve_model(const ChainConfig& config, std::span<const std::string> labels, std::string* why) {
+  ChainConfig c = config;
+  std::string note;
+  if (c.model == "auto") {
+    const bool thesis_only = c.variant != "auto" || has_joints(c.left) || has_joints(c.right) || has_constraints(c);
+    bool tracked = false;
+    if (!thesis_only) {
+      try {
+        if (c.markerset == "auto") {
+          (void)detect_marker_set(labels, MarkerNeeds::Tracked);
+        } else {
+          (void)resolve_marker_set(marker_set_preset(preset_name(c.markerset)), labels, MarkerNeeds::Tracked);
+        }
+        tracked = true;
+      } catch (const std::invalid_argument&) {
+        tracked = false;  // the thesis model with the prior: it needs the chain only
+      }
+    }
+    if (tracked) {
+      c.model = "tracked";
+      note = "model auto: tracked (its pelvis, foot and knee markers are in the labels)";
+    } else {
+      c.model = "thesis";
+      const char* because = c.variant != "auto"        ? "a thesis variant was given"
+                            : has_constraints(c)       ? "joint constraints were given"
+                            : has_joints(c.left)       ? "explicit chains were given"
+                                                       : "no pelvis and foot clusters for the tracked model";
+      // The prior is the most accurate thesis variant (docs/accuracy.md); constraints imply the
+      // constrained one (below).
+      if (c.variant == "auto" && !has_constraints(c)) c.variant = "prior";
+      note = std::string("model auto: thesis (") + because + ")";
+    }
+  }
+  // The thesis's own default (tracked ignores the variant); constraints imply the constrained one.
+  if (c.variant == "auto") c.variant = has_constraints(c) ? "constrained" : "unconstrained";
+  if (why != nullptr) *why = note;
+  return c;
+}
+
+std::optional<LegSetup> make_leg_setup(const ChainConfig& given, const Trial& trial,
                                        const Trial* calibration_trial,
                                        const std::array<ChainOrigin, 2>& origins) {
   LegSetup s;
+  const ChainConfig config = resolve_model(given, trial.labels, &s.model_note);
+  s.model_name = config.model;
+  s.variant_name = config.variant;
   s.model.model = parse_leg_model(config.model);
   s.model.variant = parse_thesis_variant(config.variant);
   s.model.algorithm = config.algorithm;

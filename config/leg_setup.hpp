@@ -7,6 +7,7 @@
 
 #include <array>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,9 @@ namespace legik {
 
 struct LegSetup {
   LegModelConfig model;
+  std::string model_name;      //!< the model that runs: "thesis" | "tracked" (never "auto")
+  std::string variant_name;    //!< its variant: "unconstrained" ... (never "auto")
+  std::string model_note;      //!< why --model auto picked it (empty when the model was given)
   TrialRunOptions options;
   std::string markerset;       //!< the schema name of the set used ("plugin-gait", "explicit", ...)
   std::string markerset_note;  //!< what auto-detection picked and why (empty otherwise)
@@ -31,6 +35,18 @@ struct LegSetup {
 [[nodiscard]] std::string schema_markerset_name(const std::string& preset);
 //! The calibration window a CalibrationSpec selects (Default and Trial: the model's auto window).
 [[nodiscard]] CalibrationWindow calibration_window(const CalibrationSpec& spec);
+
+//! `config` with model and variant "auto" replaced by what runs on a stream with these labels:
+//! - a given variant (other than auto), explicit --joints-* chains or joint constraints mean the
+//!   thesis model (they apply to it only);
+//! - else --model auto is the tracked model when its markers (pelvis cluster, foot cluster and
+//!   knee marker of both legs) are found in the labels, and the thesis model with the
+//!   calibration prior otherwise (docs/accuracy.md: the most accurate each allows);
+//! - variant auto under the thesis model is the prior when the model was chosen automatically,
+//!   and the thesis's own default (unconstrained) when --model thesis was given.
+//! Idempotent; `why` (may be null) gets a sentence naming the choice, empty when nothing was auto.
+[[nodiscard]] ChainConfig resolve_model(const ChainConfig& config, std::span<const std::string> labels,
+                                        std::string* why = nullptr);
 
 //! The marker set `config` selects for the labels of `trial` (it may hold no frames), or nullopt
 //! when it names no chains, "auto" finds no preset and the model is the thesis model (the caller

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "config/leg_setup.hpp"
 #include "legik/version.hpp"
 #include "server/leg_solver_setup.hpp"
 #include "server/natnet_source.hpp"
@@ -64,6 +65,11 @@ App::App(const ServerConfig& config) : config_(config) {
   const bool max_replay = config_.source.kind != "natnet" && is_max_speed(config_.source.speed);
   config_.chains.solver.deadline_us = max_replay ? 0.0 : leg_solve_deadline_us(config_.budget_us);
   Trial trial = open_source();
+  // --model auto (the default) picks the model once, from the source's labels; a later
+  // set_algorithm switch keeps it.
+  std::string model_note;
+  config_.chains = resolve_model(config_.chains, trial.labels, &model_note);
+  if (!model_note.empty()) spdlog::info("{}", model_note);
   live_.seconds = kDefaultLiveCalibrationSeconds;
   live_.rate_hz = trial.rate;
   live_.source = trial.source;

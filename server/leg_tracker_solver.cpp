@@ -143,6 +143,8 @@ void LegTrackerSolver::publish_calibrating(std::span<const Marker> markers,
     c.joint_count = chains_[leg].joints.size();
     c.status = SolveStatus::InvalidInput;
     c.calibrating = true;
+    c.calibration_frames = static_cast<std::uint32_t>(impl_->buffer.frame_count);
+    c.calibration_needed = static_cast<std::uint32_t>(impl_->capacity);
     c.iterations = 0;
     c.residual_m = 0.0;
     c.solve_us = 0.0;

@@ -67,8 +67,8 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
   app.add_option("--status-interval", f.status_interval, "seconds between status lines (0 = off)");
   app.add_option("--markerset", f.markerset, "auto|plugin-gait|optitrack-baseline|rizzoli");
-  app.add_option("--model", f.model, "thesis|tracked");
-  app.add_option("--variant", f.variant, "unconstrained|sacrum|constrained|prior");
+  app.add_option("--model", f.model, "auto (default: tracked where its markers exist, else thesis with the prior)|thesis|tracked");
+  app.add_option("--variant", f.variant, "unconstrained|sacrum|constrained|prior (thesis model; implies it under --model auto)");
   app.add_option("--algorithm", f.algorithm, "fabrik|ccd|analytic|lsq");
   app.add_option("--joints-left", f.joints_left, "left chain, thesis syntax {j;j;j;j}");
   app.add_option("--joints-right", f.joints_right, "right chain, thesis syntax {j;j;j;j}");

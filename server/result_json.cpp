@@ -80,6 +80,10 @@ void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
   append_json_number(out, chain.status == SolveStatus::InvalidInput
                               ? std::numeric_limits<double>::quiet_NaN()
                               : chain.residual_m);
+  if (chain.calibrating) {
+    fmt::format_to(fmt::appender(out), FMT_COMPILE(",\"calibration\":{{\"frames\":{},\"needed\":{}}}"),
+                   chain.calibration_frames, chain.calibration_needed);
+  }
   append(out, ",\"joints\":[");
   bool first = true;
   const std::size_t n = std::min(chain.joint_count, info.joints.size());

@@ -90,6 +90,8 @@ struct ChainFrame {
   JointArray<Quat> quat = no_quats();
   SolveStatus status = SolveStatus::InvalidInput;
   bool calibrating = false;     //!< live calibration still collecting (status is InvalidInput)
+  std::uint32_t calibration_frames = 0;  //!< while calibrating: fully visible frames collected
+  std::uint32_t calibration_needed = 0;  //!< while calibrating: frames the window needs
   int iterations = 0;
   double residual_m = 0.0;
   double solve_us = 0.0;

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "solver/leg_model.hpp"
 #include "solver/marker_sets.hpp"
 #include "solver/solver.hpp"
 #include "tools/bench_table.hpp"
@@ -58,7 +59,7 @@ std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const st
     for (const auto& model : models) {
       // The tracked model has no thesis variants: it runs once.
       const auto variants = model == "tracked" ? std::vector<std::string>{base.variant}
-                            : a.variants.empty() ? names(variant_names())
+                            : a.variants.empty() ? names(thesis_variant_names())
                                                  : a.variants;
       for (const auto& variant : variants) {
         // Default: every algorithm the solver library provides.
@@ -144,13 +145,13 @@ void add_bench(CLI::App& app, int& exit_code) {
   cmd->add_option("FILES", a->files, "trials (C3D or TRC)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--models", a->models, "thesis, tracked (default: all that apply)")
       ->delimiter(',')
-      ->check(CLI::IsMember(names(model_names())));
+      ->check(CLI::IsMember(std::vector<std::string>{"thesis", "tracked"}));
   cmd->add_option("--algorithms", a->algorithms, "fabrik, ccd, analytic, lsq (default: all that are built)")
       ->delimiter(',')
       ->check(CLI::IsMember(names(algorithm_names())));
   cmd->add_option("--variants", a->variants, "unconstrained, sacrum, constrained, prior (default: all)")
       ->delimiter(',')
-      ->check(CLI::IsMember(names(variant_names())));
+      ->check(CLI::IsMember(names(thesis_variant_names())));
   add_chain_options(*cmd, a->chain);
   cmd->add_flag("--json", a->json, "print the results as JSON instead of a Markdown table");
   cmd->callback([a, &exit_code] { exit_code = run_bench(*a); });

@@ -54,7 +54,7 @@ ChainConfig final_config(const SolveArgs& a) {
   if (a.sacrum) variant = "sacrum";
   if (!variant.empty()) {
     c.variant = variant;
-  } else if (has_constraints(c) && c.variant == "unconstrained") {
+  } else if (has_constraints(c) && (c.variant == "unconstrained" || c.variant == "auto")) {
     c.variant = "constrained";  // constraints given: the thesis's -c is implied
   }
   if (has_constraints(c) && c.variant != "constrained") {
@@ -176,6 +176,7 @@ int run_solve(SolveArgs a) {
   if (!a.quiet && !setup.markerset_note.empty()) {
     std::fprintf(stderr, "markerset auto: picked %s (%s)\n", setup.markerset.c_str(), setup.markerset_note.c_str());
   }
+  if (!a.quiet && !setup.model_note.empty()) std::fprintf(stderr, "%s\n", setup.model_note.c_str());
   progress.step(fmt::format("solving {} frames", in.trial.frame_count));
   const auto t_run = Clock::now();
   const SolvedTrial run = solve_trial(in.trial, setup, config, /*keep_frames=*/true,
@@ -212,13 +213,13 @@ void add_solve(CLI::App& app, int& exit_code) {
   auto* u = cmd->add_flag("-u", a->unconstrained, "unconstrained chains (the thesis's -u)");
   auto* c = cmd->add_flag("-c", a->constrained, "constrained chains: per-joint limits (the thesis's -c)");
   auto* s = cmd->add_flag("-s", a->sacrum, "both chains start at the sacrum between the waist markers (-s)");
-  auto* v = cmd->add_option("--variant", a->variant, "unconstrained | sacrum | constrained | prior")
+  auto* v = cmd->add_option("--variant", a->variant, "unconstrained | sacrum | constrained | prior (thesis model; default prior under --model auto, unconstrained under --model thesis)")
                 ->check(CLI::IsMember(names(variant_names())));
   u->excludes(c)->excludes(s)->excludes(v);
   c->excludes(s)->excludes(v);
   s->excludes(v);
   cmd->add_flag("-t", a->test, "test run: the bundled synthetic_walk.c3d with the thesis chain preselected");
-  cmd->add_option("--model", a->model, "thesis | tracked (default thesis)")->check(CLI::IsMember(names(model_names())));
+  cmd->add_option("--model", a->model, "auto | thesis | tracked (default auto: tracked where its markers exist, else thesis with the prior)")->check(CLI::IsMember(names(model_names())));
   cmd->add_option("--algorithm", a->algorithm, "fabrik | ccd | analytic | lsq (default fabrik)")
       ->check(CLI::IsMember(names(algorithm_names())));
   add_chain_options(*cmd, a->chain);

@@ -3,8 +3,11 @@
 #   tools/demo.sh [legikd options]   legikd replays the sample (looped) and serves the dashboard
 #                                    and the WebSocket stream; Ctrl-C stops it.
 #                                    e.g. tools/demo.sh --listen 127.0.0.1:8081 --up +y
-#   tools/demo.sh solve              the offline job: `legik solve` with the pose prior, writing
-#                                    the solved C3D, the CSVs, summary.json and an HTML report.
+#   tools/demo.sh solve              the offline job: `legik solve` with the default model (auto:
+#                                    the most accurate the sample's markers allow), writing the
+#                                    solved C3D, the CSVs, summary.json and an HTML report.
+# Both run legik's defaults (--model auto: the tracked model on the sample's Plug-in Gait
+# markers); the thesis's plain variants are one flag away, e.g. tools/demo.sh --model thesis.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Let ccache reuse objects across checkouts of this tree (CI builds a fresh clone elsewhere).
@@ -22,7 +25,7 @@ sample=build/dev/sample/synthetic_walk.c3d
 
 if [[ "$mode" == serve ]]; then
   echo
-  echo "== legikd --replay $sample --loop (thesis model, fabrik); Ctrl-C stops it"
+  echo "== legikd --replay $sample --loop (model auto, fabrik); Ctrl-C stops it"
   # exec: legikd gets Ctrl-C (SIGINT) itself, closes its clients with 1001 and exits.
   exec build/dev/server/legikd --replay "$sample" --loop "$@"
 fi
@@ -30,9 +33,9 @@ fi
 out=build/dev/demo
 mkdir -p "$out"
 echo
-echo "== legik solve $sample (thesis model, prior variant, fabrik)"
-build/dev/tools/legik solve "$sample" "$out/synthetic_walk_solved.c3d" --variant prior \
-  --algorithm fabrik --results "$out/result" --report "$out/report.html" "$@"
+echo "== legik solve $sample (model auto, fabrik)"
+build/dev/tools/legik solve "$sample" "$out/synthetic_walk_solved.c3d" \
+  --results "$out/result" --report "$out/report.html" "$@"
 echo
 echo "solved C3D: $out/synthetic_walk_solved.c3d"
 echo "CSV + JSON: $out/result/{distances,delta,summary}.csv, $out/result/summary.json"

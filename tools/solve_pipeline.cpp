@@ -24,8 +24,8 @@ SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainCo
   out.rate = trial.rate;
   out.frame_count = trial.frame_count;
   out.markerset = setup.markerset;
-  out.model = config.model;
-  out.variant = config.variant;
+  out.model = setup.model_name.empty() ? config.model : setup.model_name;
+  out.variant = setup.variant_name.empty() ? config.variant : setup.variant_name;
   out.algorithm = config.algorithm;
   out.layouts = run.layouts;
   out.chain_labels = setup.chain_labels;

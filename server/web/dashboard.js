@@ -47,6 +47,7 @@ class Dashboard {
     this.divisor = 1;
     this.frameGaps = 0;
     this.seqGaps = 0;
+    this.calibrating = false;
     this.arrivals = [];       // ms (performance.now) of recent frames
     this.pageLatencyMs = [];  // [arrival ms, publish -> page ms]
     this.replay = null;
@@ -123,8 +124,27 @@ class Dashboard {
       this.pageLatencyMs.push([now, (pageNs - frame.t.pub_ns) / 1e6]);
     }
     this.errors.add(frame, now);
+    this.showCalibration(frame.chains || []);
     if (this.replay && !this.seeking) {
       $("seek").value = String(frame.source_frame - this.replay.first_frame);
+    }
+  }
+
+  // Live sources calibrate from the stream: "calibrating" chains say how far the window is.
+  showCalibration(chains) {
+    const c = chains.find((ch) => ch.status === "calibrating" && ch.calibration);
+    const bar = $("calibration-progress");
+    if (c) {
+      const { frames, needed } = c.calibration;
+      this.calibrating = true;
+      setText("calibration", `collecting: ${frames} of ${needed} frames with every marker visible`);
+      bar.hidden = false;
+      bar.max = Math.max(1, needed);
+      bar.value = frames;
+    } else if (chains.length) {
+      setText("calibration", this.calibrating || (this.hello && this.hello.source && this.hello.source.kind === "natnet")
+        ? "done (live, from the stream)" : "done (from the recording)");
+      bar.hidden = true;
     }
   }
 
@@ -187,6 +207,9 @@ class Dashboard {
   showChainAlgorithms(chains) {
     const text = chains.filter((c) => c.algorithm).map((c) => `${c.name} ${c.algorithm}/${c.variant}`).join(" · ");
     if (text) setText("chain-algorithms", text);
+    const first = chains.find((c) => c.model);
+    // The tracked model has no thesis variant; the thesis model names its variant.
+    if (first) setText("model", first.model === "thesis" ? `thesis (${first.variant})` : first.model);
   }
 
   // Replay sources answer {"op":"replay"}; other sources (NatNet) report their state in /health.

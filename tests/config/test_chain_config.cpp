@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/config_error.hpp"
+#include "config/leg_setup.hpp"
 #include "config/load_config.hpp"
 #include "config/resolve_chain.hpp"
 
@@ -53,10 +54,69 @@ TEST(ChainConfig, KeepsJointOrderAndIndices) {
 TEST(ChainConfig, DefaultsForAnEmptyObject) {
   const auto c = parse_chain_config("{}");
   EXPECT_EQ(c.markerset, "auto");
-  EXPECT_EQ(c.model, "thesis");
-  EXPECT_EQ(c.variant, "unconstrained");
+  EXPECT_EQ(c.model, "auto");
+  EXPECT_EQ(c.variant, "auto");
   EXPECT_EQ(c.algorithm, "fabrik");
   EXPECT_EQ(c.calibration.kind, CalibrationKind::Default);
+}
+
+// --model auto: the most accurate model the labels allow; given names are kept exactly.
+const std::vector<std::string> kFullPlugInGait = {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LANK", "RANK",
+                                                  "LHEE", "RHEE", "LTOE", "RTOE"};
+const std::vector<std::string> kChainOnly = {"LASI", "RASI", "LKNE", "RKNE", "LHEE", "RHEE", "LTOE", "RTOE"};
+
+TEST(ResolveModel, AutoIsTrackedWhereItsMarkersExistElseThesisWithThePrior) {
+  std::string why;
+  const ChainConfig tracked = resolve_model(ChainConfig{}, kFullPlugInGait, &why);
+  EXPECT_EQ(tracked.model, "tracked");
+  EXPECT_NE(why.find("model auto: tracked"), std::string::npos) << why;
+  const ChainConfig thesis = resolve_model(ChainConfig{}, kChainOnly, &why);
+  EXPECT_EQ(thesis.model, "thesis");
+  EXPECT_EQ(thesis.variant, "prior");
+  EXPECT_NE(why.find("no pelvis and foot clusters"), std::string::npos) << why;
+  // Resolving again changes nothing and says nothing.
+  const ChainConfig again = resolve_model(thesis, kFullPlugInGait, &why);
+  EXPECT_EQ(again.model, "thesis");
+  EXPECT_EQ(again.variant, "prior");
+  EXPECT_TRUE(why.empty()) << why;
+}
+
+TEST(ResolveModel, AVariantChainsOrConstraintsMeanTheThesisModel) {
+  ChainConfig c;
+  c.variant = "sacrum";
+  EXPECT_EQ(resolve_model(c, kFullPlugInGait).model, "thesis");
+  EXPECT_EQ(resolve_model(c, kFullPlugInGait).variant, "sacrum");
+  ChainConfig chains = parse_chain_config(
+      R"({"chains": {"left": {"joints": ["LASI","LKNE","LHEE","LTOE"]}, "right": {"joints": ["RASI","RKNE","RHEE","RTOE"]}}})");
+  const ChainConfig explicit_chains = resolve_model(chains, kFullPlugInGait);
+  EXPECT_EQ(explicit_chains.model, "thesis");
+  EXPECT_EQ(explicit_chains.variant, "prior");
+  ChainConfig limited;
+  limited.left = ChainSpec{{}, {JointConstraint{parse_joint_ref("LKNE"), 30, 30, 1, 1}}};
+  const ChainConfig constrained = resolve_model(limited, kFullPlugInGait);
+  EXPECT_EQ(constrained.model, "thesis");
+  EXPECT_EQ(constrained.variant, "constrained");
+}
+
+TEST(ResolveModel, AGivenModelKeepsItsExactBehaviour) {
+  ChainConfig thesis;
+  thesis.model = "thesis";
+  std::string why = "x";
+  const ChainConfig r = resolve_model(thesis, kFullPlugInGait, &why);
+  EXPECT_EQ(r.model, "thesis");
+  EXPECT_EQ(r.variant, "unconstrained") << "--model thesis alone is the thesis's own run";
+  EXPECT_TRUE(why.empty());
+  ChainConfig tracked;
+  tracked.model = "tracked";
+  EXPECT_EQ(resolve_model(tracked, kChainOnly).model, "tracked") << "a given model is not second-guessed";
+}
+
+TEST(ResolveModel, AGivenMarkerSetDecidesWhetherTrackedApplies) {
+  ChainConfig c;
+  c.markerset = "plugin-gait";
+  EXPECT_EQ(resolve_model(c, kFullPlugInGait).model, "tracked");
+  c.markerset = "optitrack-baseline";
+  EXPECT_EQ(resolve_model(c, kFullPlugInGait).model, "thesis");
 }
 
 TEST(ChainConfig, RoundTripsThroughJson) {

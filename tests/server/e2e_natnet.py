@@ -183,8 +183,23 @@ def run_stream(legik, legikd, scratch):
     for f in calibrating[:20]:
         check(f["status"] == "invalid" and all(j["pos"] is None for j in f["chains"][0]["joints"]),
               "a calibrating frame has status invalid and no positions")
-        check(all(j["measured"] is not None for j in f["chains"][0]["joints"]),
+        # Joints that are markers are named by the stream's label; model joints ("left.hip") are
+        # not measured.
+        markers = [j for j in f["chains"][0]["joints"] if "." not in j["name"]]
+        check(markers and all(j["measured"] is not None for j in markers),
               "a calibrating frame carries the measured markers")
+    # The calibration progress the dashboard shows: frames collected of the window's need.
+    progress = [f["chains"][0].get("calibration") for f in calibrating]
+    if check(all(p and p["needed"] > 0 for p in progress), "calibrating frames say frames collected of needed"):
+        collected = [p["frames"] for p in progress]
+        check(all(b >= a for a, b in zip(collected, collected[1:])) and collected[-1] > collected[0]
+              and collected[-1] <= progress[-1]["needed"],
+              f"the collected count grows towards the need ({collected[0]} .. {collected[-1]} of "
+              f"{progress[-1]['needed']})")
+    check(all("calibration" not in c for _, f in reader.frames if solved(f) for c in f["chains"]),
+          "solved frames carry no calibration progress")
+    model = hello.get("chains", [{}])[0].get("model")
+    print(f"model with no flags: {model}")
     if got:
         print(f"first solved frame {len(calibrating)} frames after connecting "
               f"({len(calibrating) / 100.0:.2f} s at 100 Hz; window 3 s of visible frames)")

@@ -43,6 +43,7 @@ LegSetup setup_for(const ChainConfig& c, const Trial& t) {
 LegModelConfig plugin_gait_model(const Trial& t) {
   ChainConfig config;
   config.markerset = "plugin-gait";
+  config.model = "thesis";  // the chain model: its measured joints are markers (the default here is tracked)
   return setup_for(config, t).model;
 }
 
@@ -78,6 +79,9 @@ TEST(LiveCalibration, CalibratingUntilTheWindowOfVisibleFramesThenSolved) {
       ASSERT_FALSE(solver.calibrated());
       ASSERT_TRUE(out[0].calibrating);
       ASSERT_EQ(out[0].status, SolveStatus::InvalidInput);
+      // What the frame's "calibration" object (and the dashboard's progress bar) shows.
+      ASSERT_EQ(out[0].calibration_frames, solver.calibration_frames());
+      ASSERT_EQ(out[0].calibration_needed, 50U);
       ASSERT_TRUE(out[0].measured[0].allFinite());  // the measured markers are published
     }
     EXPECT_EQ(guard.count(), 0U) << "collecting must not allocate";
@@ -116,11 +120,12 @@ TEST(LiveCalibration, TrackedModelPublishesItsKneeMarkerEstimateBesideTheKneeJoi
       const LegResult& r = expected.legs[leg];
       ASSERT_EQ(out[leg].status, r.status);
       if (r.status == SolveStatus::InvalidInput) continue;
-      ASSERT_EQ(solver.chains()[leg].joints.size(), 3u);
+      ASSERT_EQ(solver.chains()[leg].joints.size(), 4u);  // hip, knee, ankle, toe
       EXPECT_EQ(out[leg].pos[1], r.joints[1]);          // the chain's knee joint
       EXPECT_EQ(out[leg].estimate[1], r.estimated[0]);  // the knee-marker estimate
       EXPECT_FALSE(out[leg].estimate[0].allFinite());   // hip and ankle are the joints themselves
       EXPECT_FALSE(out[leg].estimate[2].allFinite());
+      EXPECT_EQ(out[leg].pos[3], r.joints[3]);  // the toe, carried by the foot body
       apart += (r.estimated[0] - r.joints[1]).norm() > 1e-6 ? 1 : 0;
       ++compared;
     }

@@ -130,7 +130,8 @@ TEST(CliSolve, RealTrialAutoDetectsTheMarkerSetAndKeepsAnalogs) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const auto file = data / "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d";
   const auto dir = test::scratch_dir("cli_solve_real");
-  const auto r = run_cli({"solve", file.string(), (dir / "out.c3d").string(), "--results", (dir / "res").string()});
+  const auto r = run_cli({"solve", file.string(), (dir / "out.c3d").string(), "--model", "thesis", "--results",
+                          (dir / "res").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("markerset auto: picked plugin-gait"), std::string::npos) << r.err;
   const C3dFile in = read_c3d(file);
@@ -162,6 +163,30 @@ std::map<std::string, double> calibrated_lengths(const nlohmann::json& summary) 
   return out;
 }
 
+// No model flag: the most accurate model the labels allow (the tracked model on full Plug-in Gait),
+// and the choice is printed; --model thesis is still the thesis's own unconstrained run.
+TEST(CliSolve, NoModelFlagRunsTheTrackedModelWhereItsMarkersExist) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto file = data / "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d";
+  const auto dir = test::scratch_dir("cli_solve_auto");
+  const auto r = run_cli({"solve", file.string(), (dir / "out.c3d").string(), "--results", (dir / "auto").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("model auto: tracked"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(test::read_file(dir / "auto" / "summary.json"));
+  EXPECT_EQ(j["model"], "tracked");
+  const auto t = run_cli({"solve", file.string(), (dir / "thesis.c3d").string(), "--model", "thesis", "--results",
+                          (dir / "thesis").string(), "--quiet"});
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const auto thesis = nlohmann::json::parse(test::read_file(dir / "thesis" / "summary.json"));
+  EXPECT_EQ(thesis["model"], "thesis");
+  EXPECT_EQ(thesis["variant"], "unconstrained");
+  const auto p = run_cli({"solve", file.string(), (dir / "prior.c3d").string(), "-s", "--results",
+                          (dir / "sacrum").string(), "--quiet"});
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_EQ(nlohmann::json::parse(test::read_file(dir / "sacrum" / "summary.json"))["variant"], "sacrum")
+      << "a thesis variant flag selects the thesis model";
+}
+
 TEST(CliSolve, CalibrationTrialCalibratesAndEveryFrameIsEvaluated) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const auto cal = data / "c3d/btk/PiG/PiG_Calibration-FlatFoot-Full.c3d";
@@ -175,9 +200,9 @@ TEST(CliSolve, CalibrationTrialCalibratesAndEveryFrameIsEvaluated) {
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return nlohmann::json::parse(test::read_file(dir / name / "summary.json"));
   };
-  const auto with_cal = solve(walk, "with_cal", {"--calibration-trial", cal.string()});
-  const auto cal_alone = solve(cal, "cal_alone", {});
-  const auto walk_alone = solve(walk, "walk_alone", {});
+  const auto with_cal = solve(walk, "with_cal", {"--model", "thesis", "--calibration-trial", cal.string()});
+  const auto cal_alone = solve(cal, "cal_alone", {"--model", "thesis"});
+  const auto walk_alone = solve(walk, "walk_alone", {"--model", "thesis"});
   // The lengths are the calibration trial's own (same default window over that file), not the walk's.
   const auto lengths = calibrated_lengths(with_cal);
   ASSERT_EQ(lengths.size(), 6u);

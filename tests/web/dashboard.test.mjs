@@ -99,6 +99,11 @@ async function connects(page, server) {
   await waitText(page, "#conn-state", (t) => t === "connected", "the page connects");
   await waitText(page, "#frames-received", (t) => Number(t) > 20, "frames arrive");
   check((await text(page, "#source-kind")) === "synthetic", "source kind shown");
+  // legikd with no flags runs the best model the markers allow: the tracked model on the
+  // synthetic trial's Plug-in Gait markers, calibrated from the recording before the first frame.
+  await waitText(page, "#model", (t) => t === "tracked", "the page shows the default model");
+  await waitText(page, "#calibration", (t) => t.startsWith("done"), "the page shows the calibration done");
+  check(await page.locator("#calibration-progress").isHidden(), "no calibration progress bar once calibrated");
 }
 
 async function plotsChange(page) {
@@ -195,15 +200,19 @@ async function algorithmSwitch(page, frames) {
   await waitText(page, "#chain-algorithms", (t) => t.includes("left ccd/unconstrained"), "the page shows it");
   check((await text(page, "#last-message")) === "", "no error reply");
   await laterClientsGetTheNewHello(page, frames);
-  // A switch the server refuses is shown, and the chains keep their algorithm.
+  // The tracked model has no thesis variants: the picker is disabled. A switch the server
+  // refuses anyway (a page that enabled it) is shown, and the chains keep their algorithm.
+  check(await page.locator("#variant").isDisabled(), "the variant picker is disabled for the tracked model");
+  await page.$eval("#variant", (el) => { el.disabled = false; });
   await page.selectOption("#variant", "sacrum");
   await page.click("#apply-algorithm");
-  await waitText(page, "#last-message", (t) => t.includes("would change the chains' joints"), "the refusal is shown");
+  await waitText(page, "#last-message", (t) => t.includes("variants apply to the thesis model only"), "the refusal is shown");
   check(frames.last.chains.every((c) => c.algorithm === "ccd" && c.variant === "unconstrained"),
     "a refused switch changed the frames");
   const start = Date.now();
   while ((await page.locator("#variant").inputValue()) !== "unconstrained" && Date.now() - start < 5000) await sleep(50);
   check((await page.locator("#variant").inputValue()) === "unconstrained", "the variant choice returns to the one running");
+  check(await page.locator("#variant").isDisabled(), "the variant picker is disabled again");
 }
 
 async function reconnects(page, server, frames) {
