@@ -193,6 +193,43 @@ def determinism(legikd, legik, scratch, trial, name, options):
         same = all(recorded[l][tail + k] == ref[l][k] for l in labels for k in range(count))
         check(same, f"{name}: recorded joints == legik solve output, bit for bit")
     print(f"{name}: {len(frames)} frames, {compared} joint positions equal", flush=True)
+    return frames, first, os.path.join(scratch, f"{name}_res", "summary.json")
+
+
+def defaults_match_bench(legik, trial, frames, first, summary_path):
+    """legikd with no model flags publishes knee err_m means within 0.5 cm of `legik bench`'s
+    best row for the trial (its most accurate model x variant x algorithm), over the frames
+    `legik solve` evaluates (after the calibration window)."""
+    with open(summary_path) as f:
+        summary = json.load(f)
+    out = subprocess.run([legik, "bench", trial, "--json"], capture_output=True, text=True, timeout=300)
+    if not check(out.returncode == 0, f"legik bench {trial}: {out.stderr.strip()[-300:]}"):
+        return
+    rows = json.loads(out.stdout)["results"]
+    knees = ("LKNE", "RKNE")
+    scored = [(sum(r["joints"][k]["mean_m"] for k in knees) / 2, r) for r in rows
+              if all(k in r.get("joints", {}) for k in knees)]
+    best_mean, best = min(scored, key=lambda x: x[0])
+    start = summary["first_evaluated_frame"]
+    errs = {k: [] for k in knees}
+    for f in frames:
+        if f["source_frame"] - first < start:
+            continue
+        for c in f["chains"]:
+            for j in c["joints"]:
+                if j["name"] in errs and j.get("err_m") is not None:
+                    errs[j["name"]].append(j["err_m"])
+    means = {k: sum(v) / len(v) for k, v in errs.items() if v}
+    if not check(len(means) == 2, f"legikd published knee err_m for both legs ({sorted(means)})"):
+        return
+    legikd_mean = sum(means.values()) / 2
+    model = frames[-1]["chains"][0]
+    print(f"defaults: legikd runs {summary['model']}/{model['algorithm']}: knee err_m mean "
+          f"{100 * legikd_mean:.2f} cm (L {100 * means['LKNE']:.2f}, R {100 * means['RKNE']:.2f}); bench best "
+          f"{best['model']}/{best['variant']}/{best['algorithm']} {100 * best_mean:.2f} cm", flush=True)
+    check(abs(legikd_mean - best_mean) <= 0.005,
+          f"legikd's default knee error is within 0.5 cm of bench's best row "
+          f"({100 * legikd_mean:.2f} vs {100 * best_mean:.2f} cm)")
 
 
 def check_recording(legik, rec, marker_labels, joint_labels, published, name):
@@ -305,7 +342,10 @@ def main():
                 ["--model", "thesis", "--variant", "constrained", "--algorithm", "lsq"])
     real = os.path.join(data, "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d")
     if data and os.path.exists(real):
-        determinism(legikd, legik, scratch, real, "real_mm", [])
+        # No model flags: legikd's defaults are legik solve's, and the most accurate bench row's.
+        result = determinism(legikd, legik, scratch, real, "real_mm", [])
+        if result:
+            defaults_match_bench(legik, real, *result)
     elif os.environ.get("LEGIK_REQUIRE_TEST_DATA") == "1":
         check(False, f"shared data file {real} missing and LEGIK_REQUIRE_TEST_DATA=1")
     else:
