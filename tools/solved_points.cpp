@@ -20,6 +20,25 @@ std::string joint_marker(const SolvedTrial& run, std::size_t leg, std::size_t j)
   return {};
 }
 
+//! The compared points written as estimates: those of a model whose compared points are not its
+//! chain joints (the tracked model's knee marker, predicted from the solved knee through the
+//! calibrated offset) and that have a marker. The thesis model's points are its joints.
+std::vector<std::size_t> estimate_points(const SolvedTrial& run, std::size_t leg) {
+  std::vector<std::size_t> out;
+  if (run.model == "thesis") return out;
+  const LegLayout& layout = run.layouts[leg];
+  for (std::size_t p = 0; p < layout.point_names.size() && p < layout.point_markers.size(); ++p) {
+    if (!layout.point_markers[p].empty()) out.push_back(p);
+  }
+  return out;
+}
+
+void push_unique(std::vector<std::string>& out, const std::string& base, const std::string& suffix) {
+  std::string label = base + suffix;
+  for (int k = 2; std::find(out.begin(), out.end(), label) != out.end(); ++k) label = base + std::to_string(k) + suffix;
+  out.push_back(label);
+}
+
 }  // namespace
 
 std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
@@ -30,12 +49,11 @@ std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
       const std::string marker = joint_marker(run, leg, j);
       const std::string base = marker.empty() ? std::string(leg == 0 ? "L_" : "R_") + layout.joint_names[j] : marker;
       // Both chains may use the same point (e.g. a shared root): keep the labels unique.
-      std::string label = base + "_" + run.algorithm;
-      for (int k = 2; std::find(out.begin(), out.end(), label) != out.end(); ++k) {
-        label = base + std::to_string(k) + "_" + run.algorithm;
-      }
-      out.push_back(label);
+      push_unique(out, base, "_" + run.algorithm);
     }
+  }
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    for (std::size_t p : estimate_points(run, leg)) push_unique(out, run.layouts[leg].point_markers[p], "_est_" + run.algorithm);
   }
   return out;
 }
@@ -48,6 +66,12 @@ void add_solved_points(C3dFile& file, const SolvedTrial& run) {
       descriptions.push_back(std::string(kLegNames[leg]) + " " + joint + " solved by legik " + run.algorithm);
     }
   }
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    for (std::size_t p : estimate_points(run, leg)) {
+      descriptions.push_back(run.layouts[leg].point_markers[p] + " as the " + run.model + " model estimates it (" +
+                             run.algorithm + "; its errors are measured from this)");
+    }
+  }
   std::vector<Marker> points;
   points.reserve(file.frame_count * labels.size());
   for (std::size_t f = 0; f < file.frame_count; ++f) {
@@ -58,6 +82,14 @@ void add_solved_points(C3dFile& file, const SolvedTrial& run) {
       for (std::size_t j = 0; j < n; ++j) {
         points.push_back(solved && j < r->joint_count && all_finite(r->joints[j]) ? to_marker(r->joints[j])
                                                                                    : Marker::missing());
+      }
+    }
+    for (std::size_t leg = 0; leg < 2; ++leg) {
+      const LegResult* r = f < run.frames.size() ? &run.frames[f].legs[leg] : nullptr;
+      const bool solved = r != nullptr && r->status != SolveStatus::InvalidInput;
+      for (std::size_t p : estimate_points(run, leg)) {
+        points.push_back(solved && p < r->point_count && all_finite(r->estimated[p]) ? to_marker(r->estimated[p])
+                                                                                      : Marker::missing());
       }
     }
   }

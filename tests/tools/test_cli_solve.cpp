@@ -174,6 +174,24 @@ TEST(CliSolve, NoModelFlagRunsTheTrackedModelWhereItsMarkersExist) {
   EXPECT_NE(r.err.find("model auto: tracked"), std::string::npos) << r.err;
   const auto j = nlohmann::json::parse(test::read_file(dir / "auto" / "summary.json"));
   EXPECT_EQ(j["model"], "tracked");
+  // The C3D holds the corrected knee-marker estimate the metrics measure: its distance from
+  // LKNE over the evaluated frames is the summary's left.knee_marker error.
+  const Trial solved = to_trial(read_c3d(dir / "out.c3d"));
+  ASSERT_TRUE(solved.find("LKNE_est_fabrik").has_value());
+  ASSERT_TRUE(solved.find("LKNE_fabrik").has_value()) << "the chain's knee joint is kept";
+  const std::size_t est = *solved.find("LKNE_est_fabrik");
+  const std::size_t lkne = *solved.find("LKNE");
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t f = j["first_evaluated_frame"].get<std::size_t>(); f < solved.frame_count; ++f) {
+    const Marker a = solved.frame(f)[est];
+    const Marker b = solved.frame(f)[lkne];
+    if (!a.valid() || !b.valid()) continue;
+    sum += std::hypot(a.x - b.x, a.y - b.y, a.z - b.z);
+    ++n;
+  }
+  ASSERT_GT(n, 100u);
+  EXPECT_NEAR(sum / static_cast<double>(n), j["joints"]["left.knee_marker"]["magnitude_m"]["mean"].get<double>(), 5e-4);
   const auto t = run_cli({"solve", file.string(), (dir / "thesis.c3d").string(), "--model", "thesis", "--results",
                           (dir / "thesis").string(), "--quiet"});
   ASSERT_EQ(t.exit_code, 0) << t.err;
