@@ -117,11 +117,15 @@ App::App(const ServerConfig& config) : config_(config) {
     for (const auto& d : config_.outputs.udp) destinations.push_back(parse_udp_destination(d));
     udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
     pipeline_->add_publisher(*udp_);
+    metrics_.outputs.push_back({"udp", config_.outputs.udp, &Counters::udp_datagrams, &Counters::udp_errors});
   }
   if (!config_.outputs.vmc.empty()) {
     vmc_ = std::make_unique<VmcPublisher>(io_, metrics_, info_.chains, up_rotation(output_up, UpAxis::Y),
                                           vmc_targets(config_.outputs.vmc, info_.source.rate_hz));
     pipeline_->add_publisher(*vmc_);
+    OutputInfo listed{"vmc", {}, &Counters::vmc_packets, &Counters::vmc_errors};
+    for (const VmcTargetConfig& t : config_.outputs.vmc) listed.targets.push_back(vmc_target(t.target, "vmc"));
+    metrics_.outputs.push_back(std::move(listed));
     for (const VmcTargetConfig& t : config_.outputs.vmc) {
       spdlog::info("VMC output to {} ({}, {}, scale {})", vmc_target(t.target, "vmc"),
                    t.bundle ? "bundles" : "plain messages",
@@ -157,6 +161,7 @@ App::App(const ServerConfig& config) : config_(config) {
     options.marker_rotation = up_rotation(source_up, output_up);
     recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate, options);
     pipeline_->add_publisher(*recorder_);
+    metrics_.outputs.push_back({"recording", {recorder_->path()}, &Counters::record_frames, &Counters::record_errors});
     spdlog::info("recording to {} ({} points)", recorder_->path(), recorder_->point_count());
   }
 }

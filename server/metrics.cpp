@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "server/result_json.hpp"
+
 namespace legik::server {
 namespace {
 
@@ -143,6 +145,16 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   fmt::format_to(o, "# HELP legik_client_dropped_total Frames dropped for each connected client.\n"
                     "# TYPE legik_client_dropped_total counter\n");
   for (const ClientStats& s : clients) fmt::format_to(o, "legik_client_dropped_total{{client=\"{}\"}} {}\n", s.id, s.dropped);
+  fmt::format_to(o, "# HELP legik_output_packets_total Packets each output sent (udp, vmc, natnet).\n"
+                    "# TYPE legik_output_packets_total counter\n");
+  for (const OutputInfo& x : m.outputs) {
+    if (x.packets != nullptr) fmt::format_to(o, "legik_output_packets_total{{output=\"{}\"}} {}\n", x.kind, c.*x.packets);
+  }
+  fmt::format_to(o, "# HELP legik_output_errors_total Sends that failed, per output.\n"
+                    "# TYPE legik_output_errors_total counter\n");
+  for (const OutputInfo& x : m.outputs) {
+    if (x.errors != nullptr) fmt::format_to(o, "legik_output_errors_total{{output=\"{}\"}} {}\n", x.kind, c.*x.errors);
+  }
   histogram_text(out, "legik_solve_seconds", "Per-frame solve time.", m.solve_us);
   histogram_text(out, "legik_total_seconds", "Receive to publish time.", m.total_us);
   histogram_text(out, "legik_record_flush_seconds", "Recording flush time (write + fdatasync).", m.record_flush_us);
@@ -163,7 +175,20 @@ std::string stats_message(const Metrics& m, const ClientStats& you) {
   quantiles_json(out, m.last_solve_us);
   fmt::format_to(fmt::appender(out), ",\"total\":");
   quantiles_json(out, m.last_total_us);
-  fmt::format_to(fmt::appender(out), "}}}}");
+  fmt::format_to(fmt::appender(out), "}},\"outputs\":[");
+  for (std::size_t i = 0; i < m.outputs.size(); ++i) {
+    const OutputInfo& x = m.outputs[i];
+    fmt::format_to(fmt::appender(out), "{}{{\"kind\":", i > 0 ? "," : "");
+    append_json_string(out, x.kind);
+    fmt::format_to(fmt::appender(out), ",\"targets\":[");
+    for (std::size_t t = 0; t < x.targets.size(); ++t) {
+      if (t > 0) out.push_back(',');
+      append_json_string(out, x.targets[t]);
+    }
+    fmt::format_to(fmt::appender(out), "],\"packets\":{},\"errors\":{}}}", x.packets ? c.*x.packets : 0,
+                   x.errors ? c.*x.errors : 0);
+  }
+  fmt::format_to(fmt::appender(out), "]}}");
   return fmt::to_string(out);
 }
 

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace legik::server {
 
@@ -69,9 +70,18 @@ struct ClientStats {
   std::uint64_t dropped = 0;
 };
 
+//! One active output besides the WebSocket stream, as the dashboard and /metrics list it.
+struct OutputInfo {
+  std::string kind;                  //!< "udp", "vmc", "natnet", "recording"
+  std::vector<std::string> targets;  //!< where it sends (or, for a server, where it listens)
+  std::uint64_t Counters::*packets = nullptr;  //!< its packets (datagrams, frames) sent
+  std::uint64_t Counters::*errors = nullptr;   //!< its failed sends (may be null)
+};
+
 //! Everything the server measures. Owned by the app, shared by reference (io_context thread).
 struct Metrics {
   Counters counters;
+  std::vector<OutputInfo> outputs;  //!< set up once at start
   LatencyHistogram solve_us;         //!< since start
   LatencyHistogram total_us;         //!< since start (rx -> publish)
   LatencyHistogram window_solve_us;  //!< the current second

@@ -161,6 +161,21 @@ class Dashboard {
     setText("dropped-client", String((s.client && s.client.dropped) ?? "–"));
     setText("degraded", `${f.degraded ?? "–"} / ${f.over_budget ?? "–"}`);
     setText("clients", String(s.clients ?? "–"));
+    this.showOutputs(s);
+  }
+
+  // The stream's own row, then one per output legikd runs (udp, vmc, natnet, recording).
+  showOutputs(s) {
+    setText("ws-clients", String(s.clients ?? "–"));
+    const body = $("outputs").tBodies[0];
+    while (body.rows.length > 1) body.deleteRow(1);
+    for (const o of s.outputs || []) {
+      const row = body.insertRow();
+      row.dataset.kind = o.kind;
+      for (const v of [o.kind, (o.targets || []).join(", "), String(o.packets), String(o.errors)]) {
+        row.insertCell().textContent = v;
+      }
+    }
   }
 
   onReplay(r) {

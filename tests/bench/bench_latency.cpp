@@ -13,6 +13,7 @@
 // Run: build/release/tests/bench/bench_latency [--rates 120,360,1000] [--clients 1,16,64]
 //                                              [--seconds 5] [--warmup 1] [--legikd PATH] [--per-client]
 //                                              [--client-threads 1 (0: one per client)]
+//                                              [--legikd-arg=ARG ...] [--natnet-connect PORT]
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -37,7 +38,19 @@ struct Options {
   double warmup = 1.0;
   bool per_client = false;
   std::size_t client_threads = 1;  // 0: one per client
+  std::vector<std::string> legikd_args;  // "{sink}" is replaced by the UDP sink's port
+  unsigned short natnet_connect = 0;     // legikd's NatNet server command port, 0 = none
 };
+
+//! The extra legikd arguments with "{sink}" replaced by the sink's port.
+std::vector<std::string> with_sink(std::vector<std::string> args, unsigned short sink_port) {
+  for (std::string& a : args) {
+    for (auto at = a.find("{sink}"); at != std::string::npos; at = a.find("{sink}")) {
+      a.replace(at, 6, std::to_string(sink_port));
+    }
+  }
+  return args;
+}
 
 struct Quantiles {
   double p50 = 0.0, p99 = 0.0, max = 0.0;  // microseconds
@@ -116,7 +129,8 @@ void print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
 }
 
 void run_rate(const Options& o, double rate) {
-  legik::bench::LegikdProcess server(o.legikd, rate);
+  legik::bench::UdpSink sink(o.natnet_connect);
+  legik::bench::LegikdProcess server(o.legikd, rate, with_sink(o.legikd_args, sink.port()));
   for (const std::size_t n : o.clients) {
     legik::bench::ClientRun run;
     run.host = server.host();
@@ -133,6 +147,10 @@ void run_rate(const Options& o, double rate) {
     const auto after = server.sample();
     const auto self_after = legik::bench::self_sample();
     print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after), o.per_client);
+    if (!o.legikd_args.empty() || o.natnet_connect != 0) {
+      std::fprintf(stderr, "bench_latency: %.0f Hz, %zu clients: the UDP sink received %llu datagrams, %llu bytes so far\n",
+                   rate, n, static_cast<unsigned long long>(sink.datagrams()), static_cast<unsigned long long>(sink.bytes()));
+    }
   }
 }
 
@@ -150,6 +168,12 @@ int main(int argc, char** argv) {
                  "client threads, each an epoll loop over its share of the clients (0: one per client)")
       ->capture_default_str();
   cli.add_flag("--per-client", o.per_client, "print each client's p50/p99 (sorted) to stderr");
+  cli.add_option("--legikd-arg", o.legikd_args,
+                 "an extra legikd argument (repeatable); {sink} is the port of a UDP sink this bench drains, "
+                 "e.g. --legikd-arg=--vmc --legikd-arg=127.0.0.1:{sink}")
+      ->allow_extra_args(false);
+  cli.add_option("--natnet-connect", o.natnet_connect,
+                 "legikd's NatNet server command port: the sink connects to it and receives its frames");
   try {
     cli.parse(argc, argv);
     for (const double r : o.rates) {

@@ -11,9 +11,12 @@
 #include <thread>
 #include <vector>
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -80,10 +83,12 @@ ProcessSample self_sample() noexcept {
   return s;
 }
 
-LegikdProcess::LegikdProcess(const std::string& exe, double rate_hz) : config_path_(write_config(rate_hz)) {
+LegikdProcess::LegikdProcess(const std::string& exe, double rate_hz, const std::vector<std::string>& extra_args)
+    : config_path_(write_config(rate_hz)) {
   int pipe_fds[2];
   if (::pipe2(pipe_fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
   std::vector<std::string> args = {exe, "--config", config_path_, "--listen", "127.0.0.1:0"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -156,6 +161,70 @@ ProcessSample LegikdProcess::sample() const {
     if (line.rfind("VmHWM:", 0) == 0) s.hwm_kb = std::stod(line.substr(6));
   }
   return s;
+}
+
+}  // namespace legik::bench
+
+namespace legik::bench {
+
+UdpSink::UdpSink(unsigned short natnet_server_port) : natnet_port_(natnet_server_port) {
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) throw std::runtime_error("UdpSink: socket failed");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  if (::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    ::close(fd_);
+    throw std::runtime_error("UdpSink: bind to 127.0.0.1 failed");
+  }
+  port_ = ntohs(a.sin_port);
+  thread_ = std::thread([this] { run(); });
+}
+
+UdpSink::~UdpSink() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  ::close(fd_);
+}
+
+void UdpSink::run() {
+  sockaddr_in server{};
+  server.sin_family = AF_INET;
+  server.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  server.sin_port = htons(natnet_port_);
+  // NatNet 3.x client messages: CONNECT (id 0) with an sSender (name[256], app version[4],
+  // NatNet version[4]), then KEEPALIVE (id 10, empty) so the server keeps streaming to us.
+  std::vector<unsigned char> connect(4 + 264, 0);
+  connect[0] = 0;
+  connect[2] = static_cast<unsigned char>(264 & 0xFF);
+  connect[3] = static_cast<unsigned char>(264 >> 8);
+  const char name[] = "bench_latency";
+  std::memcpy(connect.data() + 4, name, sizeof name);
+  connect[4 + 260] = 3;  // NatNet 3.1
+  connect[4 + 261] = 1;
+  const unsigned char keepalive[4] = {10, 0, 0, 0};
+  auto last_keepalive = std::chrono::steady_clock::now() - std::chrono::seconds(2);
+  bool connected = false;
+  std::vector<unsigned char> buffer(65536);
+  while (!stop_) {
+    const auto now = std::chrono::steady_clock::now();
+    if (natnet_port_ != 0 && now - last_keepalive > std::chrono::seconds(1)) {
+      const auto& msg = connected ? std::vector<unsigned char>(keepalive, keepalive + 4) : connect;
+      (void)::sendto(fd_, msg.data(), msg.size(), 0, reinterpret_cast<sockaddr*>(&server), sizeof server);
+      connected = true;
+      last_keepalive = now;
+    }
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) continue;
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT);
+      if (n < 0) break;
+      ++datagrams_;
+      bytes_ += static_cast<std::uint64_t>(n);
+    }
+  }
 }
 
 }  // namespace legik::bench

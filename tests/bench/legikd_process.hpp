@@ -3,8 +3,11 @@
 // bench_latency's server: legikd started as a child process on 127.0.0.1 (any free port),
 // serving the synthetic walk at a given rate, and what /proc says about it.
 
+#include <atomic>
 #include <cstdint>
 #include <string>
+#include <thread>
+#include <vector>
 #include <sys/types.h>
 
 namespace legik::bench {
@@ -27,7 +30,8 @@ class LegikdProcess {
  public:
   //! Starts `exe` with a config that serves the synthetic walk at `rate_hz` (looped, 10 s) and
   //! waits (at most 60 s) for its "listening on" line. Throws std::runtime_error on failure.
-  LegikdProcess(const std::string& exe, double rate_hz);
+  //! `extra_args` go on legikd's command line after the bench's own (e.g. --vmc HOST:PORT).
+  LegikdProcess(const std::string& exe, double rate_hz, const std::vector<std::string>& extra_args = {});
   //! SIGTERM, then SIGKILL after 3 s.
   ~LegikdProcess();
   LegikdProcess(const LegikdProcess&) = delete;
@@ -46,6 +50,33 @@ class LegikdProcess {
   std::string config_path_;
   std::string host_;
   unsigned short port_ = 0;
+};
+
+//! A UDP socket on 127.0.0.1 (any free port) that a thread drains and counts: the receiver of
+//! legikd's UDP outputs (VMC, NatNet server) during a bench run, so that their sends cost what
+//! they cost with a real receiver. With `natnet_server_port` it also sends a NatNet CONNECT and
+//! then a KEEPALIVE every second to 127.0.0.1:port, so that legikd's NatNet server streams to it.
+class UdpSink {
+ public:
+  explicit UdpSink(unsigned short natnet_server_port = 0);
+  ~UdpSink();
+  UdpSink(const UdpSink&) = delete;
+  UdpSink& operator=(const UdpSink&) = delete;
+
+  [[nodiscard]] unsigned short port() const noexcept { return port_; }
+  [[nodiscard]] std::uint64_t datagrams() const noexcept { return datagrams_.load(); }
+  [[nodiscard]] std::uint64_t bytes() const noexcept { return bytes_.load(); }
+
+ private:
+  void run();
+
+  int fd_ = -1;
+  unsigned short port_ = 0;
+  unsigned short natnet_port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> datagrams_{0};
+  std::atomic<std::uint64_t> bytes_{0};
+  std::thread thread_;
 };
 
 }  // namespace legik::bench

@@ -97,6 +97,29 @@ TEST(Metrics, StatsMessageUsesTheLastCompleteSecond) {
   for (const char* q : {"p50", "p95", "p99", "max"}) EXPECT_TRUE(j["lat_us"]["solve"].contains(q));
 }
 
+// The dashboard's outputs panel and /metrics list every active output with its own counters.
+TEST(Metrics, OutputsAreListedWithTheirPacketAndErrorCounts) {
+  Metrics m;
+  m.counters.vmc_packets = 120;
+  m.counters.vmc_errors = 3;
+  m.counters.udp_datagrams = 7;
+  m.outputs.push_back({"vmc", {"127.0.0.1:39539", "127.0.0.2:39540"}, &Counters::vmc_packets, &Counters::vmc_errors});
+  m.outputs.push_back({"udp", {"127.0.0.1:9000"}, &Counters::udp_datagrams, nullptr});
+  const auto j = nlohmann::json::parse(stats_message(m, {1, 0, 0}));
+  ASSERT_EQ(j["outputs"].size(), 2u);
+  EXPECT_EQ(j["outputs"][0]["kind"], "vmc");
+  EXPECT_EQ(j["outputs"][0]["targets"][1], "127.0.0.2:39540");
+  EXPECT_EQ(j["outputs"][0]["packets"], 120);
+  EXPECT_EQ(j["outputs"][0]["errors"], 3);
+  EXPECT_EQ(j["outputs"][1]["packets"], 7);
+  EXPECT_EQ(j["outputs"][1]["errors"], 0);
+  const std::string text = prometheus_text(m, {});
+  EXPECT_NE(text.find("legik_output_packets_total{output=\"vmc\"} 120\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("legik_output_errors_total{output=\"vmc\"} 3\n"), std::string::npos);
+  EXPECT_EQ(text.find("legik_output_errors_total{output=\"udp\"}"), std::string::npos) << "no error counter, no sample";
+  EXPECT_TRUE(nlohmann::json::parse(stats_message(Metrics{}, {1, 0, 0}))["outputs"].empty());
+}
+
 TEST(Metrics, StatusLineReportsPerSecondRates) {
   Metrics m;
   const Counters before = m.counters;

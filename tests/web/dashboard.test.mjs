@@ -5,6 +5,7 @@
 // legikd restarts, which that step causes on purpose).
 
 import { spawn } from "node:child_process";
+import { createSocket } from "node:dgram";
 import { mkdtempSync, rmSync } from "node:fs";
 import { join } from "node:path";
 import { setTimeout as sleep } from "node:timers/promises";
@@ -25,10 +26,15 @@ function check(ok, what) {
   if (!ok) throw new Error(`${step}: ${what}`);
 }
 
+// A VMC receiver on loopback (the dashboard lists legikd's outputs and their packet counts).
+const vmcSink = { socket: createSocket("udp4"), port: 0, packets: 0 };
+vmcSink.socket.on("message", () => { vmcSink.packets += 1; });
+
 // Starts legikd; resolves with {proc, port} once it printed its address.
 function startLegikd(listen) {
   return new Promise((resolve, reject) => {
-    const proc = spawn(legikdPath, ["--synthetic", "--listen", listen, "--log-level", "warn"],
+    const proc = spawn(legikdPath, ["--synthetic", "--listen", listen, "--log-level", "warn",
+      "--vmc", `127.0.0.1:${vmcSink.port}`],
       { stdio: ["ignore", "pipe", "pipe"] });
     children.add(proc);
     proc.on("exit", () => children.delete(proc));
@@ -235,6 +241,7 @@ async function run(page, firstServer, frames) {
     ["connects", () => connects(page, server)],
     ["plots change", () => plotsChange(page)],
     ["error values", () => errorValues(page)],
+    ["outputs listed", () => outputsListed(page)],
     ["replay controls", () => replayControls(page, frames)],
     ["algorithm switch", () => algorithmSwitch(page, frames)],
     ["reconnects", async () => { server = await reconnects(page, server, frames); }],
@@ -258,8 +265,25 @@ function watchErrors(page, frames) {
   page.on("pageerror", (e) => problems.push(`page error: ${e.message}`));
 }
 
+// The outputs panel: the VMC output with its target and a packet count that the receiver saw.
+async function outputsListed(page) {
+  const row = page.locator('#outputs tr[data-kind="vmc"]');
+  await row.waitFor({ timeout: 5000 });
+  const cells = await row.locator("td").allInnerTexts();
+  check(cells[1] === `127.0.0.1:${vmcSink.port}`, `the vmc row names its target (${JSON.stringify(cells)})`);
+  const shown = Number(cells[2]);
+  check(shown > 0 && vmcSink.packets > 0, `VMC packets counted on the page (${shown}) and received (${vmcSink.packets})`);
+  check(shown <= vmcSink.packets + 400, `the page's count (${shown}) is not ahead of what arrived (${vmcSink.packets})`);
+  check(cells[3] === "0", `no VMC send errors (${cells[3]})`);
+  await sleep(1500);  // stats come once a second
+  const later = Number((await row.locator("td").allInnerTexts())[2]);
+  check(later > shown, `the VMC packet count moves (${shown} -> ${later})`);
+}
+
 async function main() {
   const started = Date.now();
+  await new Promise((resolve) => vmcSink.socket.bind(0, "127.0.0.1", resolve));
+  vmcSink.port = vmcSink.socket.address().port;
   const profile = mkdtempSync(join(scratch, "profile-"));
   let server = await startLegikd("127.0.0.1:0");
   const context = await chromium.launchPersistentContext(profile, {
@@ -286,6 +310,7 @@ async function main() {
   } finally {
     await context.close();
     await stopLegikd(server.proc);
+    vmcSink.socket.close();
     rmSync(profile, { recursive: true, force: true });
   }
   check(true, "");
