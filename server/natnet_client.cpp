@@ -142,7 +142,10 @@ void NatNetClient::receive(udp::socket& socket, Buffer& buffer, udp::endpoint& f
           const auto now = Clock::now();
           if (connected_ && now - last_heard_ > options_.resync_gap) resync();
           last_heard_ = now;
-          on_packet(std::span<const std::byte>(buffer.data(), bytes));
+          // Only the server's command port answers our requests (SERVERINFO, MODELDEF); frames
+          // may come from any port of the server's host (Motive sends them from its data port).
+          const bool reply_port = &socket == &command_socket_ && from.port() == server_.port();
+          on_packet(std::span<const std::byte>(buffer.data(), bytes), reply_port);
         } else {
           ++stats_.foreign_packets;
         }
@@ -150,7 +153,7 @@ void NatNetClient::receive(udp::socket& socket, Buffer& buffer, udp::endpoint& f
       });
 }
 
-void NatNetClient::on_packet(std::span<const std::byte> packet) {
+void NatNetClient::on_packet(std::span<const std::byte> packet, bool reply_port) {
   nn::PacketHeader header;
   if (nn::parse_header(packet, header)) {
     ++stats_.parse_errors;
@@ -158,6 +161,11 @@ void NatNetClient::on_packet(std::span<const std::byte> packet) {
   }
   if (header.id == static_cast<std::uint16_t>(nn::MessageId::FrameOfData)) {
     on_frame(packet);
+    return;
+  }
+  if (!reply_port) {
+    // A forged SERVERINFO would switch the stream's version, a forged MODELDEF its labels.
+    ++stats_.spoofed_packets;
     return;
   }
   const nn::ParseResult r = nn::parse_message(packet, version_, message_, options_.mode);

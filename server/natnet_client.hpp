@@ -52,6 +52,9 @@ struct NatNetClientStats {
   std::uint64_t server_restarts = 0;   //!< frame numbers went backwards or server came back
   std::uint64_t socket_errors = 0;
   std::uint64_t foreign_packets = 0;   //!< datagrams from another address than the server's
+  //! Non-frame messages (SERVERINFO, MODELDEF, ...) from the server's host but not from its
+  //! command port, or arriving on the data socket: never replies to our requests, ignored.
+  std::uint64_t spoofed_packets = 0;
   std::uint64_t resyncs = 0;           //!< handshakes started again (silence, restart, parse error)
 };
 
@@ -74,9 +77,9 @@ class NatNetClient {
   //! True from a (re)handshake until its model definitions arrived: frames may not match the
   //! last model.
   [[nodiscard]] bool awaiting_model() const noexcept { return awaiting_model_; }
-  //! Frames and packets that could not be used because they are malformed or foreign.
+  //! Frames and packets that could not be used because they are malformed, foreign or spoofed.
   [[nodiscard]] std::uint64_t bad_packets() const noexcept {
-    return stats_.parse_errors + stats_.foreign_packets;
+    return stats_.parse_errors + stats_.foreign_packets + stats_.spoofed_packets;
   }
   [[nodiscard]] const NatNetClientStats& stats() const noexcept { return stats_; }
   //! Datagrams the kernel dropped on legikd's two NatNet sockets because their receive buffers
@@ -91,7 +94,7 @@ class NatNetClient {
   using Buffer = std::array<std::byte, 65536>;
 
   void receive(udp::socket& socket, Buffer& buffer, udp::endpoint& from);
-  void on_packet(std::span<const std::byte> packet);
+  void on_packet(std::span<const std::byte> packet, bool reply_port);
   void on_frame(std::span<const std::byte> packet);
   void on_server_info(const natnet::ServerInfo& info);
   void on_tick();

@@ -202,6 +202,11 @@ class FakeServer {
   void send_raw(const std::vector<std::byte>& bytes, bool from_data_socket = false) {
     (from_data_socket ? data_ : socket_).send_to(asio::buffer(bytes), client_);
   }
+  //! `m` to another port of the client (e.g. its data socket), from the command or data socket.
+  void send_to(const nn::Message& m, std::uint16_t client_port, bool from_data_socket) {
+    ASSERT_FALSE(nn::encode_message(m, {3, 0}, out_));
+    (from_data_socket ? data_ : socket_).send_to(asio::buffer(out_), udp::endpoint(client_.address(), client_port));
+  }
   void send_frame(std::int32_t number, std::int16_t params = 0, bool from_data_socket = false) {
     nn::Frame f;
     f.frame_number = number;
@@ -247,6 +252,43 @@ TEST(NatNetClient, CountsGapsDuplicatesBadPacketsAndRerequestsModelsOnFlag) {
   EXPECT_EQ(client.stats().model_requests, 2U);
   EXPECT_EQ(client.stats().model_defs, 1U);
   ASSERT_TRUE(server.expect(nn::MessageId::KeepAlive));  // unicast keep-alives
+  client.stop();
+}
+
+// A forged SERVERINFO (another NatNet version) or MODELDEF from another port of the server's host,
+// or sent to the client's data socket, is no reply to the client's requests: it changes neither
+// the stream's version nor its model, and is counted as a bad packet.
+TEST(NatNetClient, IgnoresServerInfoAndModelsThatAreNotRepliesFromTheServersCommandPort) {
+  asio::io_context io;
+  FakeServer server(io);
+  std::vector<std::int32_t> seen;
+  NatNetClient client(io, client_options(server.port()),
+                      [&](const nn::Frame& f) { seen.push_back(f.frame_number); });
+  client.start();
+  ASSERT_TRUE(server.expect(nn::MessageId::Connect));
+  nn::ServerInfo info;
+  info.sender = {"Motive", {2, 1, 0, 0}, {3, 0, 0, 0}};
+  server.send(info);
+  ASSERT_TRUE(server.expect(nn::MessageId::RequestModelDef));
+  server.send(nn::ModelDef{{nn::MarkerSetDesc{"s", {"a"}}}, 0});
+  server.send_frame(10);
+  ASSERT_TRUE(run_until(io, [&] { return !seen.empty(); }, std::chrono::seconds(2)));
+  nn::ServerInfo forged = info;
+  forged.sender.natnet_version = {2, 5, 0, 0};
+  const nn::ModelDef forged_model{{nn::MarkerSetDesc{"forged", {"x", "y"}}}, 0};
+  server.send(forged, /*from_data_socket=*/true);                          // another port
+  server.send(forged_model, /*from_data_socket=*/true);
+  server.send_to(forged, client.data_local_port(), /*from_data_socket=*/false);  // to the data socket
+  server.send_to(forged_model, client.data_local_port(), /*from_data_socket=*/false);
+  server.send_frame(11);
+  ASSERT_TRUE(run_until(io, [&] { return seen.size() >= 2; }, std::chrono::seconds(2)));
+  EXPECT_EQ(seen, (std::vector<std::int32_t>{10, 11}));
+  EXPECT_EQ(client.version(), (nn::NatNetVersion{3, 0}));
+  EXPECT_EQ(client.stats().server_infos, 1U);
+  EXPECT_EQ(client.stats().model_defs, 1U);
+  EXPECT_EQ(std::get<nn::MarkerSetDesc>(client.model().descriptions.at(0)).name, "s");
+  EXPECT_EQ(client.stats().spoofed_packets, 4U);
+  EXPECT_GE(client.bad_packets(), 4U);
   client.stop();
 }
 
