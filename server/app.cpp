@@ -147,6 +147,9 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->options.max_clients = config_.outputs.max_clients;
   ctx_->options.send_buffer = config_.outputs.ws_sndbuf;
   ctx_->options.allowed_origins = config_.outputs.allowed_origins;
+  ctx_->options.allowed_hosts = config_.outputs.allowed_hosts;
+  ctx_->options.max_http_connections = config_.outputs.max_http_connections;
+  ctx_->options.max_http_per_address = config_.outputs.max_http_per_address;
   ctx_->server_name = std::string("legikd ") + kVersion;
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   ctx_->source_state = [this] { return source_->state(); };

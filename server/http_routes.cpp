@@ -1,6 +1,7 @@
 #include "server/http_routes.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 
 #include <nlohmann/json.hpp>
@@ -48,6 +49,19 @@ bool origin_allowed(std::string_view origin, std::string_view host,
   if (!allowed.empty()) return false;
   const std::string_view authority = origin_authority(origin);
   return !authority.empty() && authority == host && is_literal_host(authority_host(authority));
+}
+
+bool host_allowed(std::string_view host, const std::vector<std::string>& allowed) {
+  host = trim(host);
+  if (host.empty()) return true;  // HTTP/1.0 tools; a browser always sends Host
+  std::string name(authority_host(host));
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  if (is_literal_host(name)) return true;
+  for (std::string a : allowed) {
+    std::transform(a.begin(), a.end(), a.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+    if (a == "*" || a == name) return true;
+  }
+  return false;
 }
 
 bool offers_subprotocol(std::string_view header, std::string_view protocol) {

@@ -20,6 +20,11 @@ inline constexpr std::string_view kSubprotocol = "legik.v1";
 [[nodiscard]] bool origin_allowed(std::string_view origin, std::string_view host,
                                   const std::vector<std::string>& allowed);
 
+//! True when a request with this Host header (empty = none sent) may be served: an IP literal
+//! or localhost (with any port), or a name in `allowed` (case-insensitive; "*" allows any). A
+//! DNS name an attacker points at this machine (DNS rebinding) names itself in Host: refused.
+[[nodiscard]] bool host_allowed(std::string_view host, const std::vector<std::string>& allowed);
+
 //! True when the comma-separated Sec-WebSocket-Protocol header lists `protocol`.
 [[nodiscard]] bool offers_subprotocol(std::string_view header, std::string_view protocol);
 

@@ -30,7 +30,18 @@ beast::string_view bsv(std::string_view s) { return {s.data(), s.size()}; }
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) {}
+  HttpSession(tcp::socket socket, const asio::ip::address& peer, ServerContext& ctx)
+      : stream_(std::move(socket)), ctx_(ctx), peer_(peer) {
+    ++ctx_.http_sessions;
+    ++ctx_.http_per_address[peer_];
+  }
+  ~HttpSession() {
+    --ctx_.http_sessions;
+    const auto it = ctx_.http_per_address.find(peer_);
+    if (it != ctx_.http_per_address.end() && --it->second == 0) ctx_.http_per_address.erase(it);
+  }
+  HttpSession(const HttpSession&) = delete;
+  HttpSession& operator=(const HttpSession&) = delete;
 
   void do_read() {
     parser_.emplace();
@@ -53,6 +64,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return;
     }
     HttpRequest req = parser_->release();
+    if (const std::string_view host = sv(req[http::field::host]); !host_allowed(host, ctx_.options.allowed_hosts)) {
+      ++ctx_.metrics.counters.http_rejected_host;
+      spdlog::info("refused a request for Host '{}' (421): not an IP address, localhost or outputs.allowed_hosts", host);
+      Response res = text_response(req, http::status::misdirected_request,
+                                   fmt::format("Host '{}' is not served here (add it to outputs.allowed_hosts or "
+                                               "--allow-host)\n", host));
+      res.keep_alive(false);
+      return respond(req, std::move(res));
+    }
     if (beast::websocket::is_upgrade(req)) return upgrade(std::move(req));
     respond(req, route(req));
   }
@@ -156,12 +176,27 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<http::request_parser<http::string_body>> parser_;
   std::shared_ptr<Response> res_;
   ServerContext& ctx_;
+  asio::ip::address peer_;
 };
 
 }  // namespace
 
 void start_http_session(tcp::socket socket, ServerContext& ctx) {
-  std::make_shared<HttpSession>(std::move(socket), ctx)->do_read();
+  boost::system::error_code ec;
+  const tcp::endpoint peer = socket.remote_endpoint(ec);
+  if (ec) return;  // already gone
+  const auto it = ctx.http_per_address.find(peer.address());
+  const std::size_t from_peer = it == ctx.http_per_address.end() ? 0 : it->second;
+  if (ctx.http_sessions >= ctx.options.max_http_connections || from_peer >= ctx.options.max_http_per_address) {
+    // Slowloris and connection floods: each connection has 10 s to send its request; past the
+    // limits new ones are closed at once (a browser's dashboard needs about 6).
+    ++ctx.metrics.counters.http_connections_rejected;
+    spdlog::debug("closed a connection from {}: {} HTTP connections open, {} from it", peer.address().to_string(),
+                  ctx.http_sessions, from_peer);
+    socket.close(ec);
+    return;
+  }
+  std::make_shared<HttpSession>(std::move(socket), peer.address(), ctx)->do_read();
 }
 
 }  // namespace legik::server

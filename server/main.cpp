@@ -31,7 +31,7 @@ struct Flags {
   std::string speed;
   double budget_us = 0.0, status_interval = -1.0;
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
-  std::vector<std::string> udp, origins, vmc;
+  std::vector<std::string> udp, origins, hosts, vmc;
   bool vmc_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
 };
@@ -63,6 +63,7 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");
   app.add_option("--ws-sndbuf", f.ws_sndbuf, "SO_SNDBUF of each client socket in bytes (default: system)");
   app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
+  app.add_option("--allow-host", f.hosts, "a Host name served besides IP addresses and localhost (repeatable; * = any)");
   app.add_option("--up", f.up, "output up axis: source (default), +y or +z");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
   app.add_option("--status-interval", f.status_interval, "seconds between status lines (0 = off)");
@@ -120,6 +121,7 @@ ServerConfig make_config(const Flags& f) {
   if (!f.listen.empty()) c.outputs.listen = f.listen;
   if (!f.udp.empty()) c.outputs.udp = f.udp;
   if (!f.origins.empty()) c.outputs.allowed_origins = f.origins;
+  if (!f.hosts.empty()) c.outputs.allowed_hosts = f.hosts;
   if (!f.vmc.empty()) {
     c.outputs.vmc.clear();
     for (const std::string& t : f.vmc) {

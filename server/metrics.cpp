@@ -119,6 +119,11 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   counter_text(out, "legik_clients_total", "counter", "WebSocket clients accepted.", c.clients_total);
   counter_text(out, "legik_clients_rejected_total", "counter",
                "WebSocket upgrades refused (limit, origin, subprotocol).", c.clients_rejected);
+  counter_text(out, "legik_http_rejected_host_total", "counter",
+               "HTTP requests refused with 421 because their Host header is not served here.", c.http_rejected_host);
+  counter_text(out, "legik_http_connections_rejected_total", "counter",
+               "TCP connections closed at accept: HTTP connection limit, or per-address limit.",
+               c.http_connections_rejected);
   counter_text(out, "legik_client_drops_total", "counter",
                "Frames dropped from slow clients' queues.", c.client_drops);
   counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);

@@ -147,7 +147,7 @@ void read_vmc(const json& j, std::vector<VmcTargetConfig>& out) {
 
 void read_outputs(const json& j, OutputsConfig& o) {
   object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
-                           "record", "vmc"});
+                           "record", "vmc", "allowed_hosts", "max_http_connections", "max_http_per_address"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -156,6 +156,13 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
   if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
+  if (j.contains("allowed_hosts")) o.allowed_hosts = get_strings(j["allowed_hosts"], "/outputs/allowed_hosts");
+  if (j.contains("max_http_connections")) {
+    o.max_http_connections = get_count(j["max_http_connections"], "/outputs/max_http_connections", 1, 65536);
+  }
+  if (j.contains("max_http_per_address")) {
+    o.max_http_per_address = get_count(j["max_http_per_address"], "/outputs/max_http_per_address", 1, 65536);
+  }
   if (j.contains("vmc")) read_vmc(j["vmc"], o.vmc);
 }
 
@@ -304,6 +311,9 @@ json to_json(const ServerConfig& c) {
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
                   {"allowed_origins", c.outputs.allowed_origins},
+                  {"allowed_hosts", c.outputs.allowed_hosts},
+                  {"max_http_connections", c.outputs.max_http_connections},
+                  {"max_http_per_address", c.outputs.max_http_per_address},
                   {"up", c.outputs.up},
                   {"record", c.outputs.record},
                   {"vmc", json::array()}};

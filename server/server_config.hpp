@@ -58,6 +58,10 @@ struct OutputsConfig {
   std::size_t max_clients = 64;
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
+  //! Host header names served besides IP literals and localhost (DNS rebinding); "*": any.
+  std::vector<std::string> allowed_hosts;
+  std::size_t max_http_connections = 256;   //!< HTTP connections not (yet) upgraded, at once
+  std::size_t max_http_per_address = 64;    //!< of those, from one client address (= max_clients: one host may open all its clients at once)
   std::string up = "source";                //!< "source" (keep the source's axes), "+y" or "+z"
   std::string record;                       //!< C3D file to record markers + joints to; "" = off
   std::vector<VmcTargetConfig> vmc;         //!< VMC (OSC) targets

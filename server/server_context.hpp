@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,10 @@ struct WsOptions {
   //! Origins allowed to open /stream. Empty: only the same host as the Host header (and clients
   //! that send no Origin, i.e. non-browser clients); "*" allows any.
   std::vector<std::string> allowed_origins;
+  //! Host header names served besides IP literals and localhost; "*" any (DNS rebinding).
+  std::vector<std::string> allowed_hosts;
+  std::size_t max_http_connections = 256;  //!< plain HTTP connections at once; more are closed
+  std::size_t max_http_per_address = 64;   //!< of those, from one client address
 };
 
 struct ServerContext {
@@ -49,6 +54,8 @@ struct ServerContext {
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   std::uint64_t next_client_id = 1;
   std::size_t live_sessions = 0;           //!< WebSocket session objects alive (shutdown waits)
+  std::size_t http_sessions = 0;           //!< HTTP connections not (yet) upgraded
+  std::map<asio::ip::address, std::size_t> http_per_address;  //!< of those, per client address
   bool stopping = false;                   //!< set at shutdown: new upgrades are refused
 };
 

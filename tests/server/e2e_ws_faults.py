@@ -6,7 +6,11 @@ client that does not read (every reply arrives once it reads), 200 connect/disco
 four kinds (sessions back to 0, RSS before/after), a client that never reads (its frames are
 dropped for it alone, another client's seq stays gap-free, RSS stays flat), the same at speed max
 (it holds the replay back only until it has stalled for 2 s) and the client limit
-(HTTP 503, a freed slot is reused). Prints the figures (RSS, drops, cycle counts).
+(HTTP 503, a freed slot is reused); then, on a second legikd, the HTTP front door: a Host header
+that is no IP address, localhost or configured name gets 421 (DNS rebinding), connections past
+the per-address limit are closed at accept, and a client that sends its request one byte at a
+time (slowloris) is cut off after the 10 s request timeout. Prints the figures (RSS, drops,
+cycle counts).
 
 usage: e2e_ws_faults.py LEGIKD SCRATCH_DIR [--sanitized]
 --sanitized: legikd is an ASan build; its allocator quarantine is capped so RSS stays meaningful.
@@ -325,6 +329,92 @@ async def client_limit(port):
             await ws.close()
 
 
+def raw_request(port, host, path="/", upgrade=False, timeout=5):
+    """One HTTP/1.1 request with this Host header on a raw socket; returns (status, body)."""
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as c:
+        extra = ("Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\n"
+                 "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n") if upgrade else "Connection: close\r\n"
+        c.sendall(f"GET {path} HTTP/1.1\r\nHost: {host}\r\n{extra}\r\n".encode())
+        data = b""
+        while True:
+            chunk = c.recv(65536)
+            if not chunk:
+                break
+            data += chunk
+            if upgrade and b"\r\n\r\n" in data:
+                break
+    head, _, body = data.partition(b"\r\n\r\n")
+    status = int(head.split()[1]) if head else None
+    return status, body.decode(errors="replace")
+
+
+def metric_value(port, name):
+    for line in get(port, "/metrics").splitlines():
+        if line.startswith(name + " "):
+            return float(line.split()[1])
+    return None
+
+
+def closed_by_server(c, within):
+    """True when the server closes `c` (recv returns EOF or a reset) within `within` seconds."""
+    c.settimeout(within)
+    try:
+        return c.recv(1) == b""
+    except ConnectionResetError:
+        return True
+    except socket.timeout:
+        return False
+
+
+def http_front_door(legikd, scratch):
+    scratch = os.path.join(scratch, "front_door")
+    os.makedirs(scratch, exist_ok=True)
+    config = os.path.join(scratch, "legikd.json")
+    with open(config, "w") as f:
+        json.dump({"source": {"kind": "synthetic", "synthetic": {"rate_hz": 120, "seconds": 10}},
+                   "outputs": {"listen": "127.0.0.1:0", "allowed_hosts": ["mocap-pc.lab"],
+                               "max_http_connections": 6, "max_http_per_address": 4},
+                   "logging": {"level": "warn", "status_interval_s": 0}}, f)
+    proc, port = start([legikd, "--config", config], stderr=open(os.path.join(scratch, "legikd.log"), "w"))
+    idle = []
+    try:
+        status, body = raw_request(port, "attacker.example")
+        check(status == 421 and "allowed_hosts" in body, f"Host attacker.example: 421 naming the fix ({status} {body.strip()})")
+        status, _ = raw_request(port, "attacker.example:8080", "/stream", upgrade=True)
+        check(status == 421, f"a WebSocket upgrade for Host attacker.example: 421 ({status})")
+        check(raw_request(port, "mocap-pc.lab")[0] == 200, "a configured Host name is served")
+        check(raw_request(port, f"127.0.0.1:{port}")[0] == 200, "the listen address is served")
+        check(raw_request(port, "localhost")[0] == 200, "localhost is served")
+        check(metric_value(port, "legik_http_rejected_host_total") == 2, "both refusals counted")
+        # Slowloris: four connections from this address that never finish their request.
+        t0 = time.monotonic()
+        for _ in range(4):
+            c = socket.create_connection(("127.0.0.1", port), timeout=5)
+            c.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+            idle.append(c)
+        time.sleep(0.2)
+        fifth = socket.create_connection(("127.0.0.1", port), timeout=5)
+        check(closed_by_server(fifth, 2.0), "a fifth connection from the same address is closed at once")
+        fifth.close()
+        # The request timeout (10 s) closes every unfinished request, however slowly it trickles.
+        idle[0].sendall(b"X-Slow: 1")
+        closed = [closed_by_server(c, max(0.1, 12.5 - (time.monotonic() - t0))) for c in idle]
+        took = time.monotonic() - t0
+        check(all(closed) and took < 12.5, f"unfinished requests are closed after the 10 s timeout ({took:.1f} s)")
+        check(metric_value(port, "legik_http_connections_rejected_total") >= 1, "the closed connection is counted")
+        check(raw_request(port, "127.0.0.1")[0] == 200, "new requests are served once the slow ones are gone")
+        check(proc.poll() is None, "legikd is still running after the front-door faults")
+    finally:
+        for c in idle:
+            c.close()
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 async def run(legikd, scratch):
     proc, port = start_legikd(legikd, scratch)
     try:
@@ -351,6 +441,7 @@ async def run(legikd, scratch):
 
 def main():
     asyncio.run(run(sys.argv[1], sys.argv[2]))
+    http_front_door(sys.argv[1], sys.argv[2])
     finish("WebSocket fault")
 
 

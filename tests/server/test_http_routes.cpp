@@ -22,6 +22,28 @@ TEST(HttpRoutes, OriginDefaultsToTheSameHost) {
 
 // DNS rebinding: a page of evil.example whose name now resolves to 127.0.0.1 sends a matching
 // Origin and Host; only an IP literal or localhost counts as the same host by default.
+// DNS rebinding: a page of attacker.example whose name is re-pointed at 127.0.0.1 sends
+// "Host: attacker.example"; only IP literals, localhost and configured names are served.
+TEST(HttpRoutes, HostMustBeAnAddressLocalhostOrAConfiguredName) {
+  const std::vector<std::string> none;
+  EXPECT_TRUE(host_allowed("", none));  // HTTP/1.0 tools send none
+  EXPECT_TRUE(host_allowed("127.0.0.1:8080", none));
+  EXPECT_TRUE(host_allowed("127.0.0.1", none));
+  EXPECT_TRUE(host_allowed("[::1]:8080", none));
+  EXPECT_TRUE(host_allowed("localhost:8080", none));
+  EXPECT_TRUE(host_allowed("LocalHost", none));
+  EXPECT_TRUE(host_allowed("192.168.1.20:8080", none));
+  EXPECT_FALSE(host_allowed("attacker.example", none));
+  EXPECT_FALSE(host_allowed("attacker.example:8080", none));
+  EXPECT_FALSE(host_allowed("localhost.attacker.example", none));
+  EXPECT_FALSE(host_allowed("127.0.0.1.nip.io:8080", none));
+  const std::vector<std::string> lab{"mocap-pc.lab"};
+  EXPECT_TRUE(host_allowed("mocap-pc.lab:8080", lab));
+  EXPECT_TRUE(host_allowed("MOCAP-PC.lab", lab));
+  EXPECT_FALSE(host_allowed("attacker.example", lab));
+  EXPECT_TRUE(host_allowed("attacker.example", std::vector<std::string>{"*"}));
+}
+
 TEST(HttpRoutes, OriginOfARebindableNameIsRefusedByDefault) {
   const std::vector<std::string> none;
   EXPECT_FALSE(origin_allowed("http://evil.example:8080", "evil.example:8080", none));
