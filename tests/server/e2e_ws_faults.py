@@ -407,12 +407,20 @@ def http_front_door(legikd, scratch):
     finally:
         for c in idle:
             c.close()
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        terminate(proc)
+    check(proc.returncode == 0, f"legikd exits 0 on SIGTERM after the front-door faults (got {proc.returncode})")
+
+
+def terminate(proc):
+    """SIGTERM, then SIGKILL after 10 s."""
+    if proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
 
 
 async def run(legikd, scratch):
@@ -429,13 +437,7 @@ async def run(legikd, scratch):
                 check(False, f"{name}: {type(e).__name__} {e}")
         check(proc.poll() is None, "legikd is still running after every fault")
     finally:
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        terminate(proc)
     check(proc.returncode == 0, f"legikd exits 0 on SIGTERM after the faults (got {proc.returncode})")
 
 
