@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include <fmt/format.h>
@@ -162,6 +163,8 @@ App::App(const ServerConfig& config) : config_(config) {
     // Speed max is sized as the fastest paced speed (the buffers hold ~2 s of frames at it).
     options.frames_per_second = rate * std::min(config_.source.speed, kMaxSpeedFactor);
     options.marker_rotation = up_rotation(source_up, output_up);
+    record_labels_ = labels;
+    record_options_ = options;
     recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate, options);
     pipeline_->add_publisher(*recorder_);
     metrics_.outputs.push_back({"recording", {recorder_->path()}, &Counters::record_frames, &Counters::record_errors});
@@ -191,7 +194,15 @@ int App::run() {
 void App::on_tick() {
   metrics_.roll_window();
   ws_.send_stats();
-  if (recorder_) recorder_->on_tick(metrics_);
+  if (recorder_) {
+    recorder_->on_tick(metrics_);
+  } else {
+    metrics_.counters.record_frames = metrics_.counters.record_dropped = metrics_.counters.record_errors = 0;
+  }
+  // Counters stay cumulative over the recordings an algorithm switch started.
+  metrics_.counters.record_frames += record_done_.frames_written;
+  metrics_.counters.record_dropped += record_done_.frames_dropped;
+  metrics_.counters.record_errors += record_done_.write_errors;
   const double interval = config_.logging.status_interval_s;
   const int every = static_cast<int>(std::max(1.0, std::round(interval)));
   if (interval > 0.0 && ++ticks_since_status_ >= every) {
@@ -211,10 +222,51 @@ void App::on_algorithm_switched() {
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
                info_.chains.front().variant);
-  if (recorder_) {
-    spdlog::warn("recording {}: from frame {} on the joints are solved with {} (their labels keep the "
-                 "algorithm legikd started with)",
-                 recorder_->path(), recorder_->frames_seen(), info_.chains.front().algorithm);
+  if (recorder_) start_next_recording();
+}
+
+namespace {
+
+//! "session.c3d" -> "session.ccd.c3d" (or "session.ccd-2.c3d", ... when that exists).
+std::string next_recording_path(const std::string& first, const std::string& algorithm) {
+  const std::filesystem::path p(first);
+  const std::filesystem::path base = p.parent_path() / (p.stem().string() + "." + algorithm);
+  const std::string ext = p.extension().empty() ? std::string(".c3d") : p.extension().string();
+  std::string candidate = base.string() + ext;
+  for (int k = 2; std::filesystem::exists(candidate) && k < 1000; ++k) {
+    candidate = base.string() + "-" + std::to_string(k) + ext;
+  }
+  return candidate;
+}
+
+}  // namespace
+
+// A C3D file's point labels are fixed when it is created: the recording so far is finished
+// (a valid file with the old algorithm's labels) and the frames from the switch on go to a new
+// file whose joint labels name the new algorithm.
+void App::start_next_recording() {
+  recorder_->finish();  // waits for its writer thread: a switch is rare and user-initiated
+  recorder_->on_tick(metrics_);
+  const RecorderStats done = recorder_->stats();
+  record_done_.frames_written += done.frames_written;
+  record_done_.frames_dropped += done.frames_dropped;
+  record_done_.write_errors += done.write_errors;
+  const std::string path = next_recording_path(config_.outputs.record, info_.chains.front().algorithm);
+  try {
+    auto next = std::make_unique<Recorder>(path, record_labels_, info_.chains, info_.source.rate_hz, record_options_);
+    pipeline_->replace_publisher(*recorder_, *next);
+    spdlog::info("recording {} finished ({} frames); frames solved with {} from now on go to {}", recorder_->path(),
+                 done.frames_written, info_.chains.front().algorithm, path);
+    recorder_ = std::move(next);
+    ++record_files_;
+    for (OutputInfo& o : metrics_.outputs) {
+      if (o.kind == "recording") o.targets.push_back(path);
+    }
+  } catch (const std::exception& e) {
+    ++record_done_.write_errors;
+    spdlog::error("recording stops at the switch to {}: {}", info_.chains.front().algorithm, e.what());
+    pipeline_->remove_publisher(*recorder_);
+    recorder_.reset();
   }
 }
 

@@ -51,6 +51,7 @@ class App {
  private:
   void on_tick();
   void on_algorithm_switched();
+  void start_next_recording();
   [[nodiscard]] Trial open_source();
   void wait_for_sessions(int polls_left);
 
@@ -66,6 +67,10 @@ class App {
   std::unique_ptr<UdpPublisher> udp_;
   std::unique_ptr<VmcPublisher> vmc_;
   std::unique_ptr<Recorder> recorder_;  //!< --record; created last (its file exists only if legikd starts)
+  std::vector<std::string> record_labels_;  //!< the stream's marker labels, for the next recording
+  RecorderOptions record_options_;
+  RecorderStats record_done_;               //!< figures of the recordings already finished
+  int record_files_ = 1;
   std::unique_ptr<Pipeline> pipeline_;
   std::unique_ptr<FrameSource> source_;
   ReplaySource* replay_ = nullptr;  //!< source_ when it is a replay (its trial recalibrates)

@@ -26,6 +26,14 @@ class Pipeline {
   Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics, PipelineOptions options);
 
   void add_publisher(FramePublisher& p) { publishers_.push_back(&p); }
+  //! Puts `now` where `old` was (same order); no-op when `old` is not a publisher.
+  void replace_publisher(FramePublisher& old, FramePublisher& now) {
+    for (FramePublisher*& p : publishers_) {
+      if (p == &old) p = &now;
+    }
+  }
+  //! Removes `p` (e.g. a recording that could not continue).
+  void remove_publisher(FramePublisher& p) { std::erase(publishers_, &p); }
   //! Takes a frame from a source (copies its markers); solving is posted to the io_context.
   void on_frame(const SourceFrame& frame);
   //! Solves and publishes `frame` now (what the posted handler runs; tests call it directly).

@@ -257,8 +257,9 @@ async def switch_algorithm(port, algorithm):
 
 def sigkill(legikd, legik, scratch):
     rec = os.path.join(scratch, "killed.c3d")
-    if os.path.exists(rec):
-        os.remove(rec)
+    for p in (rec, os.path.join(scratch, "killed.ccd.c3d")):
+        if os.path.exists(p):
+            os.remove(p)
     log = os.path.join(scratch, "killed.log")
     proc, port = start_legikd(legikd, log, ["--synthetic", "--record", rec])
     try:
@@ -269,16 +270,30 @@ def sigkill(legikd, legik, scratch):
         flushed = metrics(port)["legik_record_frames_total"]
     finally:
         stop(proc, signal.SIGKILL)
-    check("are solved with ccd" in open(log).read(), "a set_algorithm switch during recording is logged")
-    info = inspect(legik, rec)
+    check("solved with ccd from now on go to" in open(log).read(), "a set_algorithm switch during recording is logged")
+    # The switch finished the first file (the old algorithm's joint labels); the frames from the
+    # switch on went to a new file named after the new algorithm, which the kill cut short.
+    second = os.path.join(scratch, "killed.ccd.c3d")
+    first_info, info = inspect(legik, rec), inspect(legik, second)
+    stream = [l for l in first_info["labels"] if not l.endswith("_fabrik")]
+    first_joints = first_info["labels"][len(stream):]
+    check(first_joints and all(l.endswith("_fabrik") for l in first_joints) and
+          not any(l.endswith("_ccd") for l in first_info["labels"]),
+          f"the first recording's joints are labelled with the algorithm it was solved with ({first_joints[:3]})")
+    joints = info["labels"][len(stream):]
+    check(info["labels"][:len(stream)] == stream and joints and all(l.endswith("_ccd") for l in joints),
+          f"the recording after the switch labels its joints _ccd ({joints[:3]})")
+    total = first_info["frames"] + info["frames"]
     check(flushed > 0, f"SIGKILL: at least one flush before the kill ({flushed} frames)")
-    check(info["frames"] >= flushed, f"SIGKILL: the file reads back up to the last flush ({info['frames']} >= {flushed})")
-    check(info["frames"] <= flushed + 130, f"SIGKILL: no more than the flush after the last metrics ({info['frames']})")
-    check(not info["warnings"], f"SIGKILL: our reader sees a consistent file {info['warnings']}")
-    c = c3d_check.read(rec)
-    check(not c["problems"], f"SIGKILL: independent reader: header/parameters consistent {c['problems']}")
-    check(c["frames"] == info["frames"] and c["labels"] == info["labels"], "SIGKILL: both readers agree")
-    print(f"SIGKILL: {info['frames']} frames read back ({flushed} flushed at the last /metrics)", flush=True)
+    check(total >= flushed, f"SIGKILL: the files read back up to the last flush ({total} >= {flushed})")
+    check(total <= flushed + 130, f"SIGKILL: no more than the flush after the last metrics ({total})")
+    for path, i in ((rec, first_info), (second, info)):
+        check(not i["warnings"], f"SIGKILL: our reader sees a consistent {os.path.basename(path)} {i['warnings']}")
+        c = c3d_check.read(path)
+        check(not c["problems"], f"SIGKILL: independent reader: {os.path.basename(path)} consistent {c['problems']}")
+        check(c["frames"] == i["frames"] and c["labels"] == i["labels"], f"SIGKILL: both readers agree on {path}")
+    print(f"SIGKILL: {first_info['frames']} + {info['frames']} frames read back from the two files "
+          f"({flushed} flushed at the last /metrics)", flush=True)
 
 
 def bad_paths(legikd, scratch):
