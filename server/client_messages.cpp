@@ -1,5 +1,6 @@
 #include "server/client_messages.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -10,9 +11,20 @@
 
 namespace legik::server {
 
+bool ControlRateLimit::allow(Clock::time_point now) noexcept {
+  if (last_) {
+    const double elapsed = std::chrono::duration<double>(now - *last_).count();
+    tokens_ = std::min(burst_, tokens_ + std::max(0.0, elapsed) * rate_);
+  }
+  last_ = now;
+  if (tokens_ < 1.0) return false;
+  tokens_ -= 1.0;
+  return true;
+}
+
 ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
                                   SourceControl* control, Subscription& sub,
-                                  AlgorithmControl* algorithms) {
+                                  AlgorithmControl* algorithms, ControlRateLimit* limit) {
   ClientReply reply;
   nlohmann::json j;
   try {
@@ -40,6 +52,14 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
     }
     return reply;
   }
+  // Queries are cheap; anything that changes the source or rebuilds the solver spends a token.
+  if (limit != nullptr && name != "algorithms" && name != "replay" && !limit->allow(ControlRateLimit::Clock::now())) {
+    reply.rate_limited = true;
+    reply.text = error_message("rate_limited", fmt::format("too many control messages: at most {} per second "
+                                                           "(this one, '{}', was not carried out)",
+                                                           limit->rate(), name));
+    return reply;
+  }
   try {
     if (algorithms != nullptr && (name == "algorithms" || name == "set_algorithm")) {
       reply.text = name == "algorithms" ? algorithms->algorithms() : algorithms->set_algorithm(j);
@@ -51,6 +71,10 @@ ClientReply handle_client_message(std::string_view text, const StreamInfo& info,
         return reply;
       }
     }
+  } catch (const RateLimited& e) {
+    reply.rate_limited = true;
+    reply.text = error_message("rate_limited", e.what());
+    return reply;
   } catch (const std::exception& e) {
     reply.text = error_message("bad_request", e.what());
     return reply;

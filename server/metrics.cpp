@@ -124,6 +124,9 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   counter_text(out, "legik_http_connections_rejected_total", "counter",
                "TCP connections closed at accept: HTTP connection limit, or per-address limit.",
                c.http_connections_rejected);
+  counter_text(out, "legik_client_rate_limited_total", "counter",
+               "Client control messages refused as too frequent (rate_limited error, not carried out).",
+               c.client_rate_limited);
   counter_text(out, "legik_client_drops_total", "counter",
                "Frames dropped from slow clients' queues.", c.client_drops);
   counter_text(out, "legik_udp_datagrams_total", "counter", "UDP datagrams sent.", c.udp_datagrams);

@@ -51,6 +51,7 @@ struct Counters {
   std::uint64_t clients_rejected = 0;  //!< refused: limit, origin, subprotocol
   std::uint64_t http_rejected_host = 0;        //!< requests refused for their Host header (421)
   std::uint64_t http_connections_rejected = 0; //!< connections closed at accept (HTTP limits)
+  std::uint64_t client_rate_limited = 0; //!< control messages refused as too frequent (not carried out)
   std::uint64_t client_drops = 0;      //!< frames dropped from slow clients' queues (all clients)
   std::uint64_t udp_datagrams = 0;     //!< datagrams sent
   std::uint64_t udp_errors = 0;        //!< datagram sends that failed

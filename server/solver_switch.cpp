@@ -7,32 +7,15 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "server/switch_request.hpp"
 #include "solver/leg_model.hpp"
 #include "solver/solver.hpp"
 
 namespace legik::server {
-namespace {
 
-// The optional string `key` of `msg`, else `fallback`; a present non-string is an error.
-std::string string_or(const nlohmann::json& msg, const char* key, const std::string& fallback) {
-  const auto it = msg.find(key);
-  if (it == msg.end()) return fallback;
-  if (!it->is_string()) throw std::invalid_argument(fmt::format("'{}' must be a string", key));
-  return it->get<std::string>();
-}
-
-void require_one_of(const std::string& value, const std::vector<std::string_view>& names,
-                    const char* key) {
-  if (std::find(names.begin(), names.end(), value) == names.end()) {
-    throw std::invalid_argument(
-        fmt::format("unknown {} '{}' (expected one of: {})", key, value, fmt::join(names, ", ")));
-  }
-}
-
-}  // namespace
-
-SwitchableSolver::SwitchableSolver(SolverFactory factory, std::unique_ptr<FrameSolver> initial)
-    : factory_(std::move(factory)), current_(std::move(initial)) {
+SwitchableSolver::SwitchableSolver(SolverFactory factory, std::unique_ptr<FrameSolver> initial,
+                                   std::chrono::milliseconds min_interval)
+    : factory_(std::move(factory)), current_(std::move(initial)), min_interval_(min_interval) {
   if (!current_ || current_->chains().empty()) throw std::invalid_argument("no chains to solve");
 }
 
@@ -58,17 +41,15 @@ std::string SwitchableSolver::algorithms() const {
 }
 
 std::string SwitchableSolver::set_algorithm(const nlohmann::json& msg) {
-  if (!msg.contains("algorithm") && !msg.contains("variant")) {
-    throw std::invalid_argument("set_algorithm needs 'algorithm' or 'variant'");
-  }
   const ChainInfo& now = current_->chains().front();
-  const std::string algorithm = string_or(msg, "algorithm", now.algorithm);
-  const std::string variant = string_or(msg, "variant", now.variant);
-  require_one_of(algorithm, solver_names(), "algorithm");
-  require_one_of(variant, thesis_variant_names(), "variant");
-  if (variant != now.variant && now.model != "thesis") {
-    throw std::invalid_argument(fmt::format("variants apply to the thesis model only (this stream "
-                                            "runs the {} model)", now.model));
+  const auto& variant_list = thesis_variant_names();
+  const SwitchRequest r = parse_switch_request(msg, now, solver_names(), variant_list);
+  const std::string& algorithm = r.algorithm;
+  const std::string& variant = r.variant;
+  const auto t = std::chrono::steady_clock::now();
+  if (last_switch_ && t - *last_switch_ < min_interval_) {
+    throw RateLimited(fmt::format("switching too often: at most one set_algorithm per {} ms (the chains keep {}/{})",
+                                  min_interval_.count(), now.algorithm, now.variant));
   }
   std::unique_ptr<FrameSolver> next;
   try {
@@ -86,6 +67,7 @@ std::string SwitchableSolver::set_algorithm(const nlohmann::json& msg) {
         algorithm, variant));
   }
   current_ = std::move(next);
+  last_switch_ = t;
   if (on_switched_) on_switched_();
   return algorithms();
 }

@@ -5,7 +5,9 @@
 // io_context thread only (the pipeline solves on the same thread, so a switch never lands
 // inside a solve).
 
+#include <chrono>
 #include <functional>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,8 +24,12 @@ using SolverFactory =
 
 class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
  public:
+  static constexpr std::chrono::milliseconds kMinSwitchInterval{500};
+
   //! `initial` is the solver the stream starts with (non-null); `factory` builds the others.
-  SwitchableSolver(SolverFactory factory, std::unique_ptr<FrameSolver> initial);
+  //! `min_interval`: the shortest time between two switches (kMinSwitchInterval in legikd).
+  SwitchableSolver(SolverFactory factory, std::unique_ptr<FrameSolver> initial,
+                   std::chrono::milliseconds min_interval = kMinSwitchInterval);
 
   [[nodiscard]] const std::vector<ChainInfo>& chains() const noexcept override;
   void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept override;
@@ -34,6 +40,8 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   //! {"op":"set_algorithm","algorithm":"ccd","variant":"constrained"}: at least one of the two.
   //! Throws std::invalid_argument naming the bad key or value, or a switch that would change
   //! the chains' joints; the current solver is then kept.
+  //! A switch rebuilds and recalibrates the solver on the server thread: at most one per
+  //! min_interval (all clients together); one sooner throws RateLimited.
   std::string set_algorithm(const nlohmann::json& msg) override;
   //! Called after every successful switch (the app refreshes hello and the stream info).
   void on_switched(std::function<void()> callback) { on_switched_ = std::move(callback); }
@@ -42,6 +50,8 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   SolverFactory factory_;
   std::unique_ptr<FrameSolver> current_;
   std::function<void()> on_switched_;
+  std::chrono::milliseconds min_interval_;
+  std::optional<std::chrono::steady_clock::time_point> last_switch_;
 };
 
 }  // namespace legik::server

@@ -188,9 +188,10 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     if (ec) return finish(ec, "read");
     const auto data = rx_.cdata();
     const std::string_view text(static_cast<const char*>(data.data()), data.size());
-    ClientReply reply = handle_client_message(text, ctx_.info, ctx_.control, sub_, ctx_.algorithms);
+    ClientReply reply = handle_client_message(text, ctx_.info, ctx_.control, sub_, ctx_.algorithms, &control_limit_);
     rx_.consume(rx_.size());
     if (reply.malformed) ++ctx_.metrics.counters.malformed_input;
+    if (reply.rate_limited) ++ctx_.metrics.counters.client_rate_limited;
     send(std::make_shared<const std::string>(std::move(reply.text)), false);
     if (pending_replies() >= kMaxPendingReplies) {
       read_paused_ = true;  // on_write resumes once the client has read some
@@ -259,6 +260,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   beast::flat_buffer rx_;
   ServerContext& ctx_;
   Subscription sub_;
+  ControlRateLimit control_limit_;  //!< this client's control messages (20/s, bursts of 40)
   ClientStats stats_;
   SendQueue queue_;
   bool writing_ = false;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdio>
+#include <cstdlib>
 
 #include "solver/constraints.hpp"
 #include "solver/forward_kinematics.hpp"
@@ -208,6 +210,7 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
     step_ = ldlt_.solve(-gradient_);
     trial_ = q_ + step_;
     const double trial_cost = residuals(chain, targets, trial_, r_plus_);
+    if (std::getenv("LEGIK_TRACE")) std::fprintf(stderr, "L %d cost %.6e trial %.6e lambda %.1e step %.2e\n", iterations, cost, trial_cost, lambda, step_.lpNorm<Eigen::Infinity>());
     if (trial_cost < cost) {
       // Done when the step no longer moves a joint measurably (1e-7 rad ~ 0.05 um at 0.5 m) or
       // the cost falls by less than 1 % of what a tip error at the tolerance would cost and by

@@ -35,6 +35,7 @@ target_link_libraries(fuzz_config PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 # WebSocket client messages: parsing, subscriptions, the replay source's controls, frame filtering.
 legik_add_fuzzer(fuzz_client_messages SOURCES fuzz_client_messages.cpp
                  ${PROJECT_SOURCE_DIR}/server/client_messages.cpp
+                 ${PROJECT_SOURCE_DIR}/server/switch_request.cpp
                  ${PROJECT_SOURCE_DIR}/server/subscription.cpp
                  ${PROJECT_SOURCE_DIR}/server/result_json.cpp
                  ${PROJECT_SOURCE_DIR}/server/replay_source.cpp

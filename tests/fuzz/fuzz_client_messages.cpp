@@ -1,6 +1,7 @@
 // libFuzzer target for WebSocket client messages: each input is one text message handled as
 // legikd handles it (handle_client_message: JSON, op dispatch, subscribe parsing, the replay
-// source's controls), followed by publishing a frame under the client's subscription.
+// source's controls, set_algorithm's request parsing and the per-client control rate limit),
+// followed by publishing a frame under the client's subscription.
 // Invariants: nothing throws; every reply is a JSON object with a string "op"; malformed JSON is
 // an error reply; a `subscribed` reply, sent back as a subscribe request, selects the same
 // frames (round trip); the filtered frame is valid JSON.
@@ -17,12 +18,33 @@
 #include "server/metrics.hpp"
 #include "server/replay_source.hpp"
 #include "server/result_json.hpp"
+#include "server/switch_request.hpp"
 #include "tests/server/stream_fixture.hpp"
 
 namespace ls = legik::server;
 using nlohmann::json;
 
 namespace {
+
+// set_algorithm as SwitchableSolver parses it (the solver rebuild itself is not fuzzed: it is
+// the leg models' code, driven by two validated names).
+class Algorithms final : public ls::AlgorithmControl {
+ public:
+  explicit Algorithms(const ls::StreamInfo& info) : info_(info) {}
+  [[nodiscard]] std::string algorithms() const override { return R"({"op":"algorithms"})"; }
+  std::string set_algorithm(const json& msg) override {
+    static constexpr std::string_view kAlgorithms[] = {"fabrik", "analytic", "ccd", "lsq"};
+    static constexpr std::string_view kVariants[] = {"unconstrained", "sacrum", "constrained", "prior"};
+    const ls::SwitchRequest r = ls::parse_switch_request(msg, info_.chains.front(), kAlgorithms, kVariants);
+    if (r.algorithm.empty() || r.variant.empty()) std::abort();
+    if (++switches_ % 3 == 0) throw ls::RateLimited("switching too often");
+    return json{{"op", "algorithms"}, {"algorithm", r.algorithm}, {"variant", r.variant}}.dump();
+  }
+
+ private:
+  const ls::StreamInfo& info_;
+  int switches_ = 0;
+};
 
 struct World {
   World() {
@@ -40,6 +62,8 @@ struct World {
   ls::Metrics metrics;
   ls::StreamInfo info = legik::test::two_chain_stream();
   std::unique_ptr<ls::ReplaySource> replay;
+  Algorithms algorithms{info};
+  ls::ControlRateLimit limit{1e5, 1.0};  // mostly allowed at fuzzing speed, sometimes limited
   ls::FrameWriter writer;
   ls::FrameRecord frame = legik::test::sample_frame(7);
 };
@@ -69,9 +93,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static World w;
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   ls::Subscription sub = ls::default_subscription(w.info);
-  const ls::ClientReply reply = ls::handle_client_message(text, w.info, w.replay.get(), sub);
+  const ls::ClientReply reply =
+      ls::handle_client_message(text, w.info, w.replay.get(), sub, &w.algorithms, &w.limit);
   const json r = parse_reply(reply.text);
   if (reply.malformed && r["op"] != "error") std::abort();
+  if (reply.rate_limited && (r["op"] != "error" || r["code"] != "rate_limited")) std::abort();
   if (reply.subscribed) {
     if (r["op"] != "subscribed" || sub.divisor == 0) std::abort();
     json again = r;

@@ -305,6 +305,59 @@ async def never_reader_at_max(port):
     check(h["clients"] == 0, "the never-reading client is gone once its socket closes")
 
 
+async def control_flood(port, requests=400):
+    """A client sending set_algorithm and speed as fast as it can: past its budget it gets
+    rate_limited errors (nothing is carried out), switches are at most two a second, and another
+    client's frames keep coming, gap-free, at the source rate."""
+    async with websockets.connect(URI.format(port), max_queue=None) as watcher, \
+            websockets.connect(URI.format(port), max_queue=None) as flooder:
+        await next_of(watcher, "hello")
+        await next_of(flooder, "hello")
+        seqs, replies = [], {}
+
+        async def watch(until):
+            while time.monotonic() < until:
+                try:
+                    msg = await recv_json(watcher, max(0.01, until - time.monotonic()))
+                except asyncio.TimeoutError:
+                    break
+                if msg["op"] == "frame":
+                    seqs.append((time.monotonic(), msg["seq"]))
+
+        t0 = time.monotonic()
+        watching = asyncio.create_task(watch(t0 + 4.0))
+        for i in range(requests):
+            if i % 2:
+                await flooder.send(json.dumps({"op": "speed", "speed": 1}))
+            else:
+                await flooder.send(json.dumps({"op": "set_algorithm", "algorithm": ("ccd", "fabrik")[(i // 2) % 2]}))
+        got = 0
+        while got < requests:
+            msg = await recv_json(flooder, 10)
+            if msg["op"] == "frame":
+                continue
+            got += 1
+            key = msg.get("code", msg["op"])
+            replies[key] = replies.get(key, 0) + 1
+        flood_s = time.monotonic() - t0
+        await watching
+        limited = replies.get("rate_limited", 0)
+        switched = replies.get("algorithms", 0)
+        print(f"figures: control flood of {requests} messages in {flood_s:.2f} s: replies {replies}", flush=True)
+        check(limited > 0 and limited + switched + replies.get("replay", 0) == requests,
+              f"every control message answered; past the budget with rate_limited ({replies})")
+        check(switched <= 1 + 40 // 2 + int(flood_s / 0.5) + 1,
+              f"at most one switch per 500 ms ({switched} switches in {flood_s:.2f} s)")
+        during = [s for t, s in seqs if t0 + 0.5 <= t <= t0 + 3.5]
+        gaps = sum(1 for a, b in zip(during, during[1:]) if b != a + 1)
+        rate = (len(during) - 1) / 3.0 if during else 0.0
+        check(gaps == 0 and rate > 0.8 * 120, f"another client's frames stay gap-free at the 120 Hz source rate "
+                                              f"({rate:.0f} frames/s, {gaps} gaps)")
+    m = get(port, "/metrics")
+    value = next((float(l.split()[1]) for l in m.splitlines() if l.startswith("legik_client_rate_limited_total ")), 0)
+    check(value == limited, f"legik_client_rate_limited_total counts them ({value:.0f} of {limited})")
+
+
 async def client_limit(port):
     clients = []
     try:
@@ -430,6 +483,7 @@ async def run(legikd, scratch):
                            ("flood", flood(port)), ("churn", churn(port, proc)),
                            ("never_reader", never_reader(port, proc)),
                            ("never_reader_at_max", never_reader_at_max(port)),
+                           ("control_flood", control_flood(port)),
                            ("client_limit", client_limit(port))):
             try:
                 await asyncio.wait_for(test, 90)

@@ -88,6 +88,48 @@ TEST(ClientMessages, ControlOpsGoToTheSource) {
   EXPECT_EQ(j["message"], "'speed' must be a number");
 }
 
+// A client flooding control messages gets rate_limited errors past its budget; the ops are not
+// carried out, and subscribe and the queries are never limited.
+TEST(ClientMessages, ControlMessagesPastTheClientsBudgetAreRateLimited) {
+  const StreamInfo info = test::two_chain_stream();
+  Subscription sub;
+  FakeControl control;
+  FakeAlgorithms algorithms;
+  ControlRateLimit limit(/*rate=*/1.0, /*burst=*/3.0);
+  int limited = 0;
+  for (int i = 0; i < 10; ++i) {
+    const ClientReply r = handle_client_message(R"({"op":"set_algorithm","algorithm":"ccd"})", info, &control, sub,
+                                                &algorithms, &limit);
+    if (r.rate_limited) {
+      ++limited;
+      EXPECT_EQ(nlohmann::json::parse(r.text)["code"], "rate_limited");
+    }
+  }
+  EXPECT_EQ(algorithms.switches, 3) << "the burst is carried out, the rest is not";
+  EXPECT_EQ(limited, 7);
+  EXPECT_TRUE(handle_client_message(R"({"op":"pause"})", info, &control, sub, &algorithms, &limit).rate_limited);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_FALSE(handle_client_message(R"({"op":"subscribe","rate_hz":30})", info, &control, sub, &algorithms, &limit)
+                     .rate_limited);
+    EXPECT_FALSE(handle_client_message(R"({"op":"algorithms"})", info, &control, sub, &algorithms, &limit).rate_limited);
+  }
+}
+
+TEST(ClientMessages, ControlRateLimitRefillsAtItsRate) {
+  using namespace std::chrono_literals;
+  ControlRateLimit limit(/*rate=*/10.0, /*burst=*/2.0);
+  const auto t0 = ControlRateLimit::Clock::now();
+  EXPECT_TRUE(limit.allow(t0));
+  EXPECT_TRUE(limit.allow(t0));
+  EXPECT_FALSE(limit.allow(t0));
+  EXPECT_FALSE(limit.allow(t0 + 50ms));   // half a token
+  EXPECT_TRUE(limit.allow(t0 + 110ms));   // one token after 100 ms at 10/s
+  EXPECT_FALSE(limit.allow(t0 + 111ms));
+  EXPECT_TRUE(limit.allow(t0 + 10s));     // refills to the burst, no more
+  EXPECT_TRUE(limit.allow(t0 + 10s));
+  EXPECT_FALSE(limit.allow(t0 + 10s));
+}
+
 TEST(ClientMessages, AlgorithmOpsGoToTheSolver) {
   Subscription sub;
   FakeAlgorithms algorithms;

@@ -1,6 +1,7 @@
 #include "server/solver_switch.hpp"
 
 #include <stdexcept>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -26,9 +27,10 @@ class SolverSwitchTest : public ::testing::Test {
     return make_leg_solver(c, trial_, nullptr, unused);
   }
 
-  SwitchableSolver make() {
+  //! No minimum interval between switches unless asked (RateLimitsSwitchesAcrossClients).
+  SwitchableSolver make(std::chrono::milliseconds min_interval = std::chrono::milliseconds(0)) {
     return SwitchableSolver([this](const std::string& a, const std::string& v) { return build(a, v); },
-                            build("fabrik", "unconstrained"));
+                            build("fabrik", "unconstrained"), min_interval);
   }
 
   // Solves frame `k` of the trial; returns the chains' solved joints.
@@ -78,6 +80,26 @@ TEST_F(SolverSwitchTest, TheNewAlgorithmSolvesDifferently) {
   double diff = 0.0;
   for (std::size_t j = 0; j < fabrik[0].joint_count; ++j) diff += (fabrik[0].pos[j] - lsq[0].pos[j]).norm();
   EXPECT_GT(diff, 0.0) << "lsq with limits gave exactly fabrik's unconstrained pose";
+}
+
+// A switch rebuilds and recalibrates the model on the server thread: a flood of them (from any
+// number of clients) is refused with rate_limited, without a rebuild, until the interval passed.
+TEST_F(SolverSwitchTest, RateLimitsSwitches) {
+  SwitchableSolver s = make(std::chrono::milliseconds(300));
+  (void)s.set_algorithm({{"algorithm", "ccd"}});
+  const int before = built_;
+  Subscription sub = default_subscription(StreamInfo{});
+  const ClientReply r = handle_client_message(R"({"op":"set_algorithm","algorithm":"lsq"})", StreamInfo{}, nullptr,
+                                              sub, &s);
+  EXPECT_TRUE(r.rate_limited);
+  const auto j = nlohmann::json::parse(r.text);
+  EXPECT_EQ(j["code"], "rate_limited");
+  EXPECT_NE(j["message"].get<std::string>().find("at most one set_algorithm per 300 ms"), std::string::npos) << r.text;
+  EXPECT_EQ(built_, before) << "a refused switch must not rebuild the model";
+  EXPECT_EQ(s.chains()[0].algorithm, "ccd");
+  std::this_thread::sleep_for(std::chrono::milliseconds(320));
+  (void)s.set_algorithm({{"algorithm", "lsq"}});
+  EXPECT_EQ(s.chains()[0].algorithm, "lsq");
 }
 
 TEST_F(SolverSwitchTest, UnknownNamesAreErrorsAndKeepTheSolver) {
