@@ -146,12 +146,13 @@ legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp su
                LIBS legik::server)
 # legikd's live NatNet source: natnet-sim -> legikd --natnet -> python3-websockets (issue 6), and
 # the NatNet fault tests of issue 8 (garbage flood, emulator restarts). Loopback, ephemeral ports.
-foreach(mode stream garbage restart)
+foreach(mode stream garbage restart multicast)
   add_test(NAME e2e_natnet_${mode}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet.py
                    $<TARGET_FILE:legik> $<TARGET_FILE:legikd>
                    ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_${mode} ${mode})
-  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90 LABELS e2e)
+  # multicast runs in a network namespace of its own; exit 77 = skipped (no namespaces here).
+  set_tests_properties(e2e_natnet_${mode} PROPERTIES TIMEOUT 90 LABELS e2e SKIP_RETURN_CODE 77)
 endforeach()
 legik_add_test(test_recorder SOURCES server/test_recorder.cpp LIBS legik::server)
 # End-to-end: legikd --record (SIGTERM, SIGKILL, bad paths, disk errors) and determinism against

@@ -46,12 +46,13 @@ def wait_for(pred, timeout, step=0.02):
     return pred()
 
 
-def start_sim(legik, scratch, tag, version, first_frame, command_port=0):
+def start_sim(legik, scratch, tag, version, first_frame, command_port=0, multicast=None):
     ready = os.path.join(scratch, f"sim-{tag}.ready")
     if os.path.exists(ready):
         os.remove(ready)
-    args = [legik, "natnet-sim", "synthetic", "--unicast", "--local", "127.0.0.1",
-            "--command-port", str(command_port), "--data-port", "0", "--rate", "100",
+    delivery = ["--multicast", multicast[0]] if multicast else ["--unicast"]
+    args = [legik, "natnet-sim", "synthetic", *delivery, "--local", "127.0.0.1",
+            "--command-port", str(command_port), "--data-port", str(multicast[1] if multicast else 0), "--rate", "100",
             "--natnet-version", version, "--up-axis", "y", "--loop",
             "--first-frame", str(first_frame), "--ready-file", ready]
     proc = subprocess.Popen(args, stderr=open(os.path.join(scratch, f"sim-{tag}.log"), "w"))
@@ -69,12 +70,13 @@ def start_sim(legik, scratch, tag, version, first_frame, command_port=0):
     return proc, got[0], time.monotonic()
 
 
-def start_legikd(legikd, scratch, command_port, calibration_s):
+def start_legikd(legikd, scratch, command_port, calibration_s, multicast=None):
     config = os.path.join(scratch, "legikd.json")
+    natnet = {"server": f"127.0.0.1:{command_port}", "unicast": multicast is None, "local": "127.0.0.1", "up": "y"}
+    if multicast:
+        natnet.update({"multicast_group": multicast[0], "data_port": multicast[1]})
     with open(config, "w") as f:
-        json.dump({"source": {"kind": "natnet",
-                              "natnet": {"server": f"127.0.0.1:{command_port}", "unicast": True,
-                                         "local": "127.0.0.1", "up": "y"}},
+        json.dump({"source": {"kind": "natnet", "natnet": natnet},
                    "calibration": {"seconds": calibration_s},
                    "outputs": {"listen": "127.0.0.1:0"},
                    "logging": {"level": "info", "status_interval_s": 1}}, f)
@@ -365,11 +367,66 @@ def run_restart(legik, legikd, scratch):
         print(f"reconnect times: {', '.join(f'{t * 1000:.0f} ms' for t in times)}")
 
 
+NETNS_SKIP = 77  # CTest SKIP_RETURN_CODE
+
+
+def enter_network_namespace():
+    """Re-runs this script in a new network namespace (its own loopback, multicast routed to it),
+    so the multicast test never touches the machine's interfaces. Returns only inside it."""
+    if os.environ.get("LEGIK_IN_NETNS") == "1":
+        for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
+                    ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"]):
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"in the test's network namespace: {' '.join(cmd)}: {r.stderr.strip()}")
+        return
+    probe = subprocess.run(["unshare", "--net", "true"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        reason = f"cannot create a network namespace (unshare --net: {probe.stderr.strip() or probe.returncode})"
+        if os.environ.get("LEGIK_REQUIRE_NETNS") == "1":
+            print(f"FAIL: {reason} and LEGIK_REQUIRE_NETNS=1", flush=True)
+            sys.exit(1)
+        print(f"SKIP: {reason}; the multicast NatNet test needs one (it sends multicast only on the "
+              f"loopback of a namespace of its own)", flush=True)
+        sys.exit(NETNS_SKIP)
+    env = dict(os.environ, LEGIK_IN_NETNS="1")
+    r = subprocess.run(["unshare", "--net", sys.executable, *sys.argv], env=env)
+    sys.exit(r.returncode)
+
+
+def run_multicast(legik, legikd, scratch):
+    """legikd follows `legik natnet-sim --multicast` on a loopback-only group (default NatNet
+    ports: the namespace is the test's own)."""
+    group = ("239.255.77.1", 1511)
+    sim, command_port, _ = start_sim(legik, scratch, "m", "3.1", 500, command_port=1510, multicast=group)
+    proc, port, _, data_port = start_legikd(legikd, scratch, command_port, 1.0, multicast=group)
+    check(data_port == group[1], f"legikd's data socket is on the group's port ({data_port})")
+    reader = StreamReader(port)
+    got = wait_for(lambda: reader.first_solved_after(0), 15)
+    check(got is not None, "solved frames from the multicast stream")
+    time.sleep(1.0)
+    reader.close()
+    after = [f for _, f in reader.frames if solved(f)]
+    numbers = [f["source_frame"] for f in after]
+    check(len(after) > 50 and all(b > a for a, b in zip(numbers, numbers[1:])),
+          f"multicast frames keep coming in order ({len(after)} solved)")
+    hello = reader.hello or {}
+    check("NatNet 3.1" in hello.get("source", {}).get("name", ""), f"hello names NatNet 3.1 ({hello.get('source')})")
+    check(metric(port, "legik_natnet_malformed_total") == 0, "no malformed datagrams")
+    print(f"multicast {group[0]}:{group[1]}: {len(after)} solved frames, first at source frame "
+          f"{numbers[0] if numbers else None}", flush=True)
+    stop_legikd(proc)
+    sim.terminate()
+
+
 def main():
     legik, legikd, scratch, mode = sys.argv[1:5]
+    if mode == "multicast":
+        enter_network_namespace()
     os.makedirs(scratch, exist_ok=True)
     try:
-        {"stream": run_stream, "garbage": run_garbage, "restart": run_restart}[mode](legik, legikd, scratch)
+        {"stream": run_stream, "garbage": run_garbage, "restart": run_restart,
+         "multicast": run_multicast}[mode](legik, legikd, scratch)
     finally:
         for p in PROCS:
             if p.poll() is None:
