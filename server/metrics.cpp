@@ -133,6 +133,22 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "NatNet server info answers (connects and reconnects).", c.natnet_handshakes);
   counter_text(out, "legik_natnet_model_defs_total", "counter", "NatNet model definitions received.",
                c.natnet_model_defs);
+  const NatNetServerStats& ns = c.natnet_server;
+  counter_text(out, "legik_natnet_server_packets_total", "counter",
+               "Datagrams the NatNet server output sent (frames and command replies).", ns.packets);
+  counter_text(out, "legik_natnet_server_frames_total", "counter",
+               "Frames the NatNet server output sent (one per unicast client).", ns.frames);
+  counter_text(out, "legik_natnet_server_requests_total", "counter",
+               "Command datagrams the NatNet server output parsed.", ns.requests);
+  counter_text(out, "legik_natnet_server_bad_requests_total", "counter",
+               "Command datagrams the NatNet server output could not parse (garbage, truncated).",
+               ns.bad_requests);
+  counter_text(out, "legik_natnet_server_send_errors_total", "counter",
+               "NatNet server output sends that failed.", ns.send_errors);
+  counter_text(out, "legik_natnet_server_clients", "gauge", "NatNet server output clients connected.",
+               ns.clients);
+  counter_text(out, "legik_natnet_server_clients_timed_out_total", "counter",
+               "NatNet server output clients dropped after their keep-alive timeout.", ns.clients_timed_out);
   counter_text(out, "legik_record_frames_total", "counter", "Frames in the recording (flushed).", c.record_frames);
   counter_text(out, "legik_record_dropped_total", "counter", "Frames not recorded.", c.record_dropped);
   counter_text(out, "legik_record_errors_total", "counter", "Recording flushes that failed.", c.record_errors);

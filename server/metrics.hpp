@@ -36,6 +36,17 @@ class LatencyHistogram {
   double max_ = 0.0;
 };
 
+//! A NatNet server's counters (server/natnet_server.hpp): legikd's `outputs.natnet`, natnet-sim.
+struct NatNetServerStats {
+  std::uint64_t packets = 0;          //!< datagrams sent: frames and command replies
+  std::uint64_t frames = 0;           //!< frames sent (one per client in unicast, one per group)
+  std::uint64_t requests = 0;         //!< command datagrams that parsed
+  std::uint64_t bad_requests = 0;     //!< command datagrams that did not parse (garbage, truncated)
+  std::uint64_t send_errors = 0;      //!< sends that failed (refused, would block)
+  std::uint64_t clients = 0;          //!< clients connected now (gauge)
+  std::uint64_t clients_timed_out = 0;  //!< clients dropped after their keep-alive timeout
+};
+
 //! Totals since start (counters only go up; `clients` is a gauge).
 struct Counters {
   std::uint64_t frames_in = 0;         //!< frames received from the source
@@ -57,6 +68,7 @@ struct Counters {
   std::uint64_t natnet_kernel_drops = 0; //!< NatNet datagrams the kernel dropped (socket buffer full)
   std::uint64_t natnet_handshakes = 0; //!< NatNet SERVERINFO answers (connects and reconnects)
   std::uint64_t natnet_model_defs = 0; //!< NatNet model definitions received
+  NatNetServerStats natnet_server{};  //!< outputs.natnet (legikd as a NatNet server)
   std::uint64_t record_frames = 0;     //!< frames in the recording (last completed flush)
   std::uint64_t record_dropped = 0;    //!< frames not recorded (buffer full while writing, backlog)
   std::uint64_t record_errors = 0;     //!< recording flushes that failed (disk errors)

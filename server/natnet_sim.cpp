@@ -7,11 +7,9 @@
 #include <fstream>
 #include <stdexcept>
 
-#include <boost/asio/ip/multicast.hpp>
 #include <boost/asio/signal_set.hpp>
 
 #include "protocol/natnet_encoder.hpp"
-#include "protocol/natnet_parser.hpp"
 #include "solver/synthetic_trial.hpp"
 
 namespace legik::server {
@@ -19,32 +17,17 @@ namespace {
 
 namespace asio = boost::asio;
 namespace nn = natnet;
-using udp = asio::ip::udp;
 
-constexpr std::size_t kMaxClients = 64;  // oldest client dropped beyond this
-constexpr std::uint64_t kTicksPerSecond = 1'000'000'000;
-
-asio::ip::address loopback_address(const std::string& text) {
-  boost::system::error_code ec;
-  const auto address = asio::ip::make_address(text, ec);
-  if (ec || !address.is_v4() || !address.is_loopback()) {
-    throw std::runtime_error("--local " + text + ": the emulator serves loopback only (127.x.x.x)");
-  }
-  return address;
-}
-
-udp::socket bind_socket(asio::io_context& io, const asio::ip::address& address,
-                        std::uint16_t port, const char* what) {
-  udp::socket socket(io);
-  boost::system::error_code ec;
-  socket.open(udp::v4(), ec);
-  if (!ec) socket.bind({address, port}, ec);
-  if (ec) {
-    throw std::runtime_error(std::string("cannot bind the ") + what + " socket to " +
-                             address.to_string() + ":" + std::to_string(port) + ": " +
-                             ec.message());
-  }
-  return socket;
+// The emulator serves loopback only (NatNetServer allows more when asked; natnet-sim never asks).
+NatNetServerOptions server_options(const NatNetSimOptions& o) {
+  NatNetServerOptions s;
+  s.local_address = o.local_address;
+  s.command_port = o.command_port;
+  s.data_port = o.data_port;
+  s.multicast_group = o.multicast_group;
+  s.version = o.version;
+  s.app = nn::Sender{"Motive", {3, 1, 0, 0}, {}};
+  return s;
 }
 
 nn::AxisConversion axes_from(const std::string& up_axis) {
@@ -95,10 +78,7 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
       options_(options),
       axes_(axes_from(options.up_axis)),
       set_name_(std::filesystem::path(trial_.source).stem().string()),
-      command_socket_(bind_socket(io, loopback_address(options.local_address),
-                                  options.command_port, "command")),
-      data_socket_(bind_socket(io, loopback_address(options.local_address), options.data_port,
-                               "data")),
+      server_(io, server_options(options), stats_),
       timer_(io) {
   if (set_name_.empty()) set_name_ = "trial";
   if (trial_.frame_count == 0 || trial_.labels.empty()) {
@@ -109,22 +89,11 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
     throw std::runtime_error(trial_.source + ": no frame rate (give --rate)");
   }
   period_ = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate));
-  if (!options_.multicast_group.empty()) {
-    boost::system::error_code ec;
-    const auto group = asio::ip::make_address(options_.multicast_group, ec);
-    if (ec || !group.is_multicast() || !group.is_v4()) {
-      throw std::runtime_error("--multicast " + options_.multicast_group +
-                               ": not an IPv4 multicast group");
-    }
-    multicast_ = true;
-    multicast_target_ = {group, options_.data_port == 0 ? nn::kDefaultDataPort
-                                                        : options_.data_port};
-    // Keep group traffic on the loopback interface.
-    data_socket_.set_option(asio::ip::multicast::outbound_interface(
-        loopback_address(options_.local_address).to_v4()));
-    data_socket_.set_option(asio::ip::multicast::enable_loopback(true));
-    data_socket_.set_option(asio::ip::multicast::hops(1));
-  }
+  server_.on_request([this](const std::string& command) { return handle_request(command); });
+  server_.on_model_def([this](std::vector<std::byte>& out) { write_model_def(out); });
+  server_.on_frame_request([this](std::vector<std::byte>& out) {
+    if (nn::encode_frame(frame_, server_.version(), out)) out.clear();
+  });
   first_number_ = options_.first_frame >= 0 ? options_.first_frame : trial_.first_frame;
   frame_number_ = first_number_;
   build_frame();
@@ -133,139 +102,53 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
   }
 }
 
-std::uint16_t NatNetSim::command_port() const { return command_socket_.local_endpoint().port(); }
-std::uint16_t NatNetSim::data_port() const {
-  return multicast_ ? multicast_target_.port() : data_socket_.local_endpoint().port();
-}
-
-std::uint64_t NatNetSim::ticks() const {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
-                                                           start_time_)
-          .count());
-}
+std::uint16_t NatNetSim::command_port() const { return server_.command_port(); }
+std::uint16_t NatNetSim::data_port() const { return server_.data_port(); }
 
 void NatNetSim::start() {
   start_time_ = std::chrono::steady_clock::now();
   next_frame_ = start_time_;
-  receive_command();
+  server_.start();
   schedule_frame();
 }
 
 void NatNetSim::stop() {
   finished_ = true;
   timer_.cancel();
-  boost::system::error_code ignored;
-  command_socket_.close(ignored);
-  data_socket_.close(ignored);
+  server_.stop();
 }
 
-nn::ServerInfo NatNetSim::server_info() const {
-  nn::ServerInfo info;
-  info.sender.name = "Motive";
-  info.sender.app_version = {3, 1, 0, 0};
-  info.sender.natnet_version = {options_.version.major, options_.version.minor, 0, 0};
-  info.has_connection_info = nn::has(options_.version, nn::Feature::ServerInfoConnection);
-  info.high_res_clock_frequency = kTicksPerSecond;
-  info.data_port = data_port();
-  info.is_multicast = multicast_;
-  if (multicast_) info.multicast_address = multicast_target_.address().to_v4().to_bytes();
-  return info;
-}
-
-void NatNetSim::receive_command() {
-  command_socket_.async_receive_from(
-      asio::buffer(receive_buffer_), sender_,
-      [this](const boost::system::error_code& ec, std::size_t bytes) {
-        if (ec == asio::error::operation_aborted || finished_) return;
-        if (!ec) on_command(bytes);
-        receive_command();
-      });
-}
-
-void NatNetSim::on_command(std::size_t bytes) {
-  nn::Message message;
-  const auto packet = std::span<const std::byte>(receive_buffer_.data(), bytes);
-  const nn::ParseResult r = nn::parse_message(packet, options_.version, message,
-                                              nn::ParseMode::Lenient);
-  if (r.error) {
-    std::fprintf(stderr, "natnet-sim: ignored a bad packet from %s: %s\n",
-                 sender_.address().to_string().c_str(), r.error.message().c_str());
-    return;
-  }
-  handle(message, sender_);
-}
-
-void NatNetSim::handle(const nn::Message& message, const udp::endpoint& from) {
-  switch (nn::message_id(message)) {
-    case nn::MessageId::Connect:
-      add_client(from);
-      reply(server_info(), from);
-      break;
-    case nn::MessageId::Discovery: reply(server_info(), from); break;
-    case nn::MessageId::KeepAlive: add_client(from); break;
-    case nn::MessageId::Disconnect:
-      clients_.erase(std::remove(clients_.begin(), clients_.end(), from), clients_.end());
-      break;
-    case nn::MessageId::RequestModelDef:
-      if (capture_ && !capture_->model_def.empty()) {
-        boost::system::error_code ignored;
-        command_socket_.send_to(asio::buffer(capture_->model_def), from, 0, ignored);
-      } else {
-        reply(nn::trial_model_def(trial_, set_name_), from);
-      }
-      break;
-    case nn::MessageId::RequestFrameOfData: reply(frame_, from); break;
-    case nn::MessageId::EchoRequest:
-      reply(nn::EchoResponse{std::get<nn::EchoRequest>(message).client_timestamp, ticks()}, from);
-      break;
-    case nn::MessageId::Request:
-      handle_request(std::get<nn::Request>(message).command, from);
-      break;
-    default: break;  // server-to-client messages: nothing to answer
+void NatNetSim::write_model_def(std::vector<std::byte>& out) const {
+  if (capture_ && !capture_->model_def.empty()) {
+    out = capture_->model_def;  // verbatim
+  } else if (nn::encode_model_def(nn::trial_model_def(trial_, set_name_), server_.version(), out)) {
+    out.clear();
   }
 }
 
-void NatNetSim::handle_request(const std::string& command, const udp::endpoint& from) {
+std::optional<nn::Message> NatNetSim::handle_request(const std::string& command) {
   if (command == "FrameRate") {
-    reply(nn::Response::from_float(static_cast<float>(1e9 / static_cast<double>(period_.count()))),
-          from);
-  } else if (command == "AnalogSamplesPerMocapFrame") {
-    reply(nn::Response::from_int32(0), from);
-  } else if (command == "Bitstream") {
-    reply(nn::Response::from_string("Bitstream," + options_.version.to_string()), from);
-  } else if (auto v = bitstream_request(command); v && !multicast_) {
+    return nn::Response::from_float(static_cast<float>(1e9 / static_cast<double>(period_.count())));
+  }
+  if (command == "AnalogSamplesPerMocapFrame") return nn::Response::from_int32(0);
+  if (command == "Bitstream") return nn::Response::from_string("Bitstream," + server_.version().to_string());
+  if (auto v = bitstream_request(command); v && !server_.multicast()) {
+    server_.set_version(*v);
     options_.version = *v;
     bitstream_changed_ = true;
-    reply(nn::Response::from_int32(0), from);
-  } else if (command == "TimelinePlay" || command == "TimelineStop") {
+    return nn::Response::from_int32(0);
+  }
+  if (command == "TimelinePlay" || command == "TimelineStop") {
     paused_ = command == "TimelineStop";
-    reply(nn::Response::from_int32(0), from);
-  } else {
-    // Motive answers an unknown command with an sSender-shaped payload.
-    nn::UnrecognizedRequest unknown;
-    std::vector<std::byte> bytes;
-    if (!nn::encode_message(nn::Discovery{server_info().sender}, options_.version, bytes)) {
-      unknown.payload.assign(bytes.begin() + nn::kHeaderBytes, bytes.end());
-    }
-    reply(unknown, from);
+    return nn::Response::from_int32(0);
   }
-}
-
-void NatNetSim::reply(const nn::Message& message, const udp::endpoint& to) {
+  // Motive answers an unknown command with an sSender-shaped payload.
+  nn::UnrecognizedRequest unknown;
   std::vector<std::byte> bytes;
-  if (auto ec = nn::encode_message(message, options_.version, bytes)) {
-    std::fprintf(stderr, "natnet-sim: cannot encode a reply: %s\n", ec.message().c_str());
-    return;
+  if (!nn::encode_message(nn::Discovery{server_.server_info().sender}, server_.version(), bytes)) {
+    unknown.payload.assign(bytes.begin() + nn::kHeaderBytes, bytes.end());
   }
-  boost::system::error_code ec;
-  command_socket_.send_to(asio::buffer(bytes), to, 0, ec);
-}
-
-void NatNetSim::add_client(const udp::endpoint& client) {
-  if (std::find(clients_.begin(), clients_.end(), client) != clients_.end()) return;
-  if (clients_.size() == kMaxClients) clients_.erase(clients_.begin());
-  clients_.push_back(client);
+  return unknown;
 }
 
 std::chrono::nanoseconds NatNetSim::next_period() const {
@@ -291,7 +174,7 @@ void NatNetSim::build_frame() {
   frame_.frame_number = static_cast<std::int32_t>(frame_number_);
   frame_.timestamp = static_cast<double>(period_.count()) * 1e-9 *
                      static_cast<double>(frame_number_ - first_number_);
-  const std::uint64_t now = ticks();
+  const std::uint64_t now = server_.ticks();
   frame_.camera_mid_exposure = now;
   frame_.camera_data_received = now;
   frame_.transmit = now;
@@ -312,12 +195,7 @@ void NatNetSim::send_frame() {
     std::fprintf(stderr, "natnet-sim: frame %lld not sent: %s\n",
                  static_cast<long long>(frame_number_), ec.message().c_str());
   } else {
-    boost::system::error_code ignored;
-    if (multicast_) {
-      data_socket_.send_to(asio::buffer(out_), multicast_target_, 0, ignored);
-    } else {
-      for (const auto& client : clients_) data_socket_.send_to(asio::buffer(out_), client, 0, ignored);
-    }
+    server_.send_frame(out_);
   }
   ++frames_sent_;
   ++frame_number_;

@@ -1,8 +1,8 @@
 #pragma once
 
-// A Motive emulator on loopback: answers the NatNet command port and streams a Trial as
-// NAT_FRAMEOFDATA, unicast to every client that connected (to the address its CONNECT came
-// from, as Motive serves NaturalPoint's sample clients) or to a multicast group on loopback.
+// A Motive emulator on loopback: streams a Trial as NAT_FRAMEOFDATA through the NatNet server of
+// server/natnet_server.hpp (the one legikd's NatNet output runs too), which answers the command
+// port and sends to every client that connected or to a multicast group on loopback.
 
 #include <array>
 #include <chrono>
@@ -20,6 +20,7 @@
 #include "protocol/natnet_version.hpp"
 #include "protocol/trial.hpp"
 #include "server/natnet_capture.hpp"
+#include "server/natnet_server.hpp"
 
 namespace legik::server {
 
@@ -54,24 +55,16 @@ class NatNetSim {
   //! The port frames go to in multicast mode, else the data socket's own (source) port.
   [[nodiscard]] std::uint16_t data_port() const;
   [[nodiscard]] std::uint64_t frames_sent() const noexcept { return frames_sent_; }
-  [[nodiscard]] std::size_t client_count() const noexcept { return clients_.size(); }
+  [[nodiscard]] std::size_t client_count() const noexcept { return server_.client_count(); }
   [[nodiscard]] bool finished() const noexcept { return finished_; }
   [[nodiscard]] const std::string& set_name() const noexcept { return set_name_; }
 
  private:
-  using udp = boost::asio::ip::udp;
-
-  void receive_command();
-  void on_command(std::size_t bytes);
-  void handle(const natnet::Message& message, const udp::endpoint& from);
-  void handle_request(const std::string& command, const udp::endpoint& from);
-  void reply(const natnet::Message& message, const udp::endpoint& to);
-  void add_client(const udp::endpoint& client);
+  [[nodiscard]] std::optional<natnet::Message> handle_request(const std::string& command);
+  void write_model_def(std::vector<std::byte>& out) const;
   void schedule_frame();
   void send_frame();
   void build_frame();
-  [[nodiscard]] natnet::ServerInfo server_info() const;
-  [[nodiscard]] std::uint64_t ticks() const;
   [[nodiscard]] std::chrono::nanoseconds next_period() const;
 
   Trial trial_;
@@ -79,17 +72,12 @@ class NatNetSim {
   NatNetSimOptions options_;
   natnet::AxisConversion axes_ = natnet::AxisConversion::None;
   std::string set_name_;
-  udp::socket command_socket_;
-  udp::socket data_socket_;
-  udp::endpoint multicast_target_;
-  bool multicast_ = false;
+  NatNetServerStats stats_;
+  NatNetServer server_;
   boost::asio::steady_timer timer_;
   std::chrono::steady_clock::time_point start_time_;
   std::chrono::steady_clock::time_point next_frame_;
   std::chrono::nanoseconds period_{};
-  std::array<std::byte, 65536> receive_buffer_{};
-  udp::endpoint sender_;
-  std::vector<udp::endpoint> clients_;
   natnet::Frame frame_;
   std::vector<std::byte> out_;
   std::size_t trial_index_ = 0;
