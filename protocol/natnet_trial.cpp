@@ -22,7 +22,11 @@ Vec3f convert_axes(const Marker& m, AxisConversion axes) noexcept {
 
 void trial_frame(const Trial& trial, std::size_t k, const std::string& set_name,
                  AxisConversion axes, Frame& frame) {
-  const auto markers = trial.frame(k);
+  marker_frame(trial.frame(k), set_name, axes, frame);
+}
+
+void marker_frame(std::span<const Marker> markers, const std::string& set_name, AxisConversion axes,
+                  Frame& frame) {
   frame.marker_sets.resize(1);
   auto& set = frame.marker_sets[0];
   set.name.assign(set_name);

@@ -4,6 +4,7 @@
 // set carrying the trial's labels, plus labeled markers (model 1, marker index + 1).
 
 #include <cstddef>
+#include <span>
 #include <string>
 
 #include "protocol/natnet_types.hpp"
@@ -28,6 +29,11 @@ inline constexpr std::int32_t kTrialModelId = 1;
 //! timestamp and stamps are left to the caller.
 void trial_frame(const Trial& trial, std::size_t k, const std::string& set_name,
                  AxisConversion axes, Frame& frame);
+
+//! The same for one frame's markers (indexed as the labels), e.g. a live source's: what legikd's
+//! NatNet output passes through. Clears every other block of `frame` too.
+void marker_frame(std::span<const Marker> markers, const std::string& set_name, AxisConversion axes,
+                  Frame& frame);
 
 //! The inverse of the axis conversion (for checking what a client received).
 [[nodiscard]] Vec3f convert_axes(const Marker& m, AxisConversion axes) noexcept;

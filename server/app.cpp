@@ -122,6 +122,23 @@ App::App(const ServerConfig& config) : config_(config) {
                    t.rate_hz > 0.0 ? fmt::format("{} Hz", t.rate_hz) : std::string("every frame"), t.scale);
     }
   }
+  if (config_.outputs.natnet.enabled) {
+    NatNetOutputStream stream;
+    stream.chains = info_.chains;
+    stream.labels = trial.labels;
+    stream.set_name = config_.outputs.natnet.skeleton_name;
+    stream.rate_hz = info_.source.rate_hz;
+    stream.to_bone_frame = up_rotation(output_up, UpAxis::Y);
+    stream.marker_axes = source_up == UpAxis::Z ? natnet::AxisConversion::ZUpToYUp : natnet::AxisConversion::None;
+    natnet_ = std::make_unique<NatNetPublisher>(io_, metrics_, config_.outputs.natnet, std::move(stream));
+    pipeline_->add_publisher(*natnet_);
+    const NatNetOutputConfig& n = config_.outputs.natnet;
+    spdlog::info("NatNet server on {}: command port {}, data port {}, NatNet {}, {}, skeleton {} ({} names, {} "
+                 "coordinates)",
+                 n.local, natnet_->server().command_port(), natnet_->server().data_port(), n.natnet_version,
+                 n.multicast_group.empty() ? "unicast" : "multicast " + n.multicast_group, n.skeleton_name,
+                 n.naming, n.coordinates);
+  }
   const std::vector<std::string> labels = trial.labels;
   if (!source_) {
     auto replay = std::make_unique<ReplaySource>(
@@ -209,6 +226,7 @@ void App::stop() {
   stopping_ = true;
   ctx_->stopping = true;
   source_->stop();
+  if (natnet_) natnet_->stop();
   listener_->stop();
   tick_.cancel();
   signals_.cancel();

@@ -1,6 +1,6 @@
 #pragma once
 
-// legikd assembled: source -> pipeline -> WebSocket/UDP/VMC publishers, HTTP, metrics, signals and
+// legikd assembled: source -> pipeline -> WebSocket/UDP/VMC/NatNet publishers, HTTP, metrics, signals and
 // the once-a-second tick, all on one io_context thread.
 
 #include <csignal>
@@ -14,6 +14,7 @@
 #include "protocol/trial.hpp"
 #include "server/frame_solver.hpp"
 #include "server/metrics.hpp"
+#include "server/natnet_publisher.hpp"
 #include "server/net.hpp"
 #include "server/pipeline.hpp"
 #include "server/frame_source.hpp"
@@ -65,6 +66,7 @@ class App {
   WsPublisher ws_{info_, metrics_};
   std::unique_ptr<UdpPublisher> udp_;
   std::unique_ptr<VmcPublisher> vmc_;
+  std::unique_ptr<NatNetPublisher> natnet_;
   std::unique_ptr<Recorder> recorder_;  //!< --record; created last (its file exists only if legikd starts)
   std::unique_ptr<Pipeline> pipeline_;
   std::unique_ptr<FrameSource> source_;

@@ -33,6 +33,8 @@ struct Flags {
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
   std::vector<std::string> udp, origins, vmc;
   bool vmc_allow_remote = false;
+  std::string natnet_server;
+  bool natnet_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
 };
 
@@ -57,6 +59,9 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--udp", f.udp, "UDP JSON destination HOST:PORT (repeatable)");
   app.add_option("--vmc", f.vmc, "VMC (OSC) target HOST[:PORT], default port 39539 (repeatable)");
   app.add_flag("--vmc-allow-remote", f.vmc_allow_remote, "allow --vmc targets that are not on loopback");
+  app.add_option("--natnet-server", f.natnet_server,
+                 "serve NatNet (as Motive) on LOCAL[:COMMAND_PORT]; data port = command port + 1 (default 1510/1511)");
+  app.add_flag("--natnet-allow-remote", f.natnet_allow_remote, "allow a --natnet-server address that is not loopback");
   app.add_option("--record", f.record, "record markers and joints to a C3D file");
   app.add_option("--budget-us", f.budget_us, "per-frame budget in microseconds (default 1000)");
   app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
@@ -129,6 +134,8 @@ ServerConfig make_config(const Flags& f) {
       c.outputs.vmc.push_back(v);
     }
   }
+  if (!f.natnet_server.empty()) legik::server::apply_natnet_server_flag(f.natnet_server, c.outputs.natnet);
+  if (f.natnet_allow_remote) c.outputs.natnet.allow_remote = true;
   if (!f.up.empty()) c.outputs.up = f.up;
   if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
   if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
@@ -158,7 +165,7 @@ int serve(const ServerConfig& config) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON and VMC out)"};
+  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON, VMC and NatNet out)"};
   cli.set_version_flag("--version,-V", std::string("legikd ") + legik::kVersion);
   Flags flags;
   add_flags(cli, flags);

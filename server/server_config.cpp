@@ -145,9 +145,37 @@ void read_vmc(const json& j, std::vector<VmcTargetConfig>& out) {
   }
 }
 
+// `outputs.natnet`: an object (every key optional), or null for off.
+void read_natnet_output(const json& j, NatNetOutputConfig& n) {
+  const std::string p = "/outputs/natnet";
+  if (j.is_null()) {
+    n = NatNetOutputConfig{};
+    return;
+  }
+  object_at(j, p, {"local", "command_port", "data_port", "multicast_group", "natnet_version", "skeleton_name",
+                   "naming", "coordinates", "client_timeout_s", "allow_remote"});
+  n.enabled = true;
+  if (j.contains("local")) n.local = get_string(j["local"], p + "/local");
+  if (j.contains("command_port")) n.command_port = get_count(j["command_port"], p + "/command_port", 0, 65535);
+  if (j.contains("data_port")) n.data_port = get_count(j["data_port"], p + "/data_port", 0, 65535);
+  if (j.contains("multicast_group")) n.multicast_group = get_string(j["multicast_group"], p + "/multicast_group");
+  if (j.contains("natnet_version")) {
+    n.natnet_version = get_string(j["natnet_version"], p + "/natnet_version", {"3.0", "3.1", "4.0", "4.1", "4.2"});
+  }
+  if (j.contains("skeleton_name")) n.skeleton_name = get_string(j["skeleton_name"], p + "/skeleton_name");
+  if (j.contains("naming")) n.naming = get_string(j["naming"], p + "/naming", {"motive", "fbx", "bvh"});
+  if (j.contains("coordinates")) {
+    n.coordinates = get_string(j["coordinates"], p + "/coordinates", {"local", "global"});
+  }
+  if (j.contains("client_timeout_s")) {
+    n.client_timeout_s = get_number(j["client_timeout_s"], p + "/client_timeout_s", 0.1, 3600.0);
+  }
+  if (j.contains("allow_remote")) n.allow_remote = get_bool(j["allow_remote"], p + "/allow_remote");
+}
+
 void read_outputs(const json& j, OutputsConfig& o) {
   object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
-                           "record", "vmc"});
+                           "record", "vmc", "natnet"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -157,6 +185,7 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
   if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
   if (j.contains("vmc")) read_vmc(j["vmc"], o.vmc);
+  if (j.contains("natnet")) read_natnet_output(j["natnet"], o.natnet);
 }
 
 void read_logging(const json& j, LoggingConfig& l) {
@@ -191,6 +220,19 @@ void split_host_port(const std::string& text, const std::string& path, std::stri
     throw ConfigError(path, "\"" + text + "\": port must be 0..65535");
   }
   port = static_cast<unsigned short>(value);
+}
+
+void apply_natnet_server_flag(const std::string& text, NatNetOutputConfig& c) {
+  c.enabled = true;
+  c.local = text;
+  if (text.find(':') != std::string::npos) {
+    unsigned short port = 0;
+    split_host_port(text, "--natnet-server", c.local, port);
+    if (port == 0 || port == 65535) throw ConfigError("--natnet-server", "\"" + text + "\": command port must be 1..65534");
+    c.command_port = port;
+    c.data_port = port + 1U;
+  }
+  if (c.local == "localhost") c.local = "127.0.0.1";
 }
 
 std::string vmc_target(const std::string& text, const std::string& path) {
@@ -268,6 +310,29 @@ void validate(const ServerConfig& c) {
     }
     if (!(t.scale > 0.0)) throw ConfigError("/outputs/vmc/" + std::to_string(i) + "/scale", "must be > 0");
   }
+  if (c.outputs.natnet.enabled) {
+    const NatNetOutputConfig& n = c.outputs.natnet;
+    const std::string p = "/outputs/natnet";
+    in_addr addr{};
+    if (inet_pton(AF_INET, n.local.c_str(), &addr) != 1) {
+      throw ConfigError(p + "/local", "\"" + n.local + "\" is not an IPv4 address (e.g. 127.0.0.1)");
+    }
+    if ((ntohl(addr.s_addr) >> 24) != 127 && !n.allow_remote) {
+      throw ConfigError(p + "/local", "\"" + n.local + "\" is not a loopback address; set \"allow_remote\": true "
+                                      "(--natnet-allow-remote) to serve NatNet clients on other hosts");
+    }
+    if (n.command_port != 0 && n.command_port == n.data_port) {
+      throw ConfigError(p + "/data_port", "must differ from command_port");
+    }
+    if (!n.multicast_group.empty()) {
+      if (inet_pton(AF_INET, n.multicast_group.c_str(), &addr) != 1 || (ntohl(addr.s_addr) >> 28) != 0xE) {
+        throw ConfigError(p + "/multicast_group", "\"" + n.multicast_group + "\" is not an IPv4 multicast group");
+      }
+    }
+    if (n.skeleton_name.empty() || n.skeleton_name.size() > 200) {
+      throw ConfigError(p + "/skeleton_name", "must be 1..200 characters");
+    }
+  }
   if (c.source.kind == "natnet") {
     // HOST or HOST:PORT; the addresses themselves are checked when the sockets open.
     const std::string& server = c.source.natnet_server;
@@ -307,6 +372,15 @@ json to_json(const ServerConfig& c) {
                   {"up", c.outputs.up},
                   {"record", c.outputs.record},
                   {"vmc", json::array()}};
+  const NatNetOutputConfig& n = c.outputs.natnet;
+  j["outputs"]["natnet"] = nullptr;
+  if (n.enabled) {
+    j["outputs"]["natnet"] = {{"local", n.local}, {"command_port", n.command_port}, {"data_port", n.data_port},
+                              {"multicast_group", n.multicast_group}, {"natnet_version", n.natnet_version},
+                              {"skeleton_name", n.skeleton_name}, {"naming", n.naming},
+                              {"coordinates", n.coordinates}, {"client_timeout_s", n.client_timeout_s},
+                              {"allow_remote", n.allow_remote}};
+  }
   for (const VmcTargetConfig& t : c.outputs.vmc) {
     j["outputs"]["vmc"].push_back({{"target", t.target}, {"bundle", t.bundle}, {"rate_hz", t.rate_hz},
                                    {"scale", t.scale}, {"allow_remote", t.allow_remote}});

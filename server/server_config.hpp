@@ -51,6 +51,21 @@ struct VmcTargetConfig {
   bool allow_remote = false;  //!< a target that is not on loopback must say so
 };
 
+//! legikd as a NatNet server (Motive's side): `outputs.natnet` (docs/avatar-outputs.md).
+struct NatNetOutputConfig {
+  bool enabled = false;                 //!< the key (or --natnet-server) is present
+  std::string local = "127.0.0.1";      //!< IPv4 address both sockets bind to
+  std::size_t command_port = 1510;      //!< 0 = any free port
+  std::size_t data_port = 1511;         //!< 0 = any free port; the multicast port in multicast mode
+  std::string multicast_group;          //!< empty: unicast to each client that sent CONNECT
+  std::string natnet_version = "3.1";   //!< the stream version announced: 3.0, 3.1, 4.0 ... 4.2
+  std::string skeleton_name = "legik"; //!< bones are named <skeleton_name>_<bone>
+  std::string naming = "motive";        //!< motive | fbx | bvh (until a client sends SetProperty)
+  std::string coordinates = "local";    //!< local | global (until a client sends SetProperty)
+  double client_timeout_s = 10.0;       //!< a client silent for this long is dropped
+  bool allow_remote = false;            //!< a non-loopback `local` must say so
+};
+
 struct OutputsConfig {
   std::string listen = "127.0.0.1:8080";    //!< HOST:PORT of HTTP + WebSocket; port 0 = any free
   std::vector<std::string> udp;             //!< HOST:PORT destinations of UDP JSON
@@ -61,6 +76,7 @@ struct OutputsConfig {
   std::string up = "source";                //!< "source" (keep the source's axes), "+y" or "+z"
   std::string record;                       //!< C3D file to record markers + joints to; "" = off
   std::vector<VmcTargetConfig> vmc;         //!< VMC (OSC) targets
+  NatNetOutputConfig natnet;                //!< NatNet server output
 };
 
 struct LoggingConfig {
@@ -88,6 +104,10 @@ void validate(const ServerConfig& config);
 //! A VMC target's "HOST" or "HOST:PORT" (default port 39539) as "HOST:PORT"; localhost is
 //! 127.0.0.1. Throws ConfigError at `path` for a bad port.
 [[nodiscard]] std::string vmc_target(const std::string& text, const std::string& path);
+
+//! `--natnet-server LOCAL[:COMMAND_PORT]` applied to `c`: enabled, the local address, and when a
+//! port is given the command port and the data port one above it. Throws ConfigError.
+void apply_natnet_server_flag(const std::string& text, NatNetOutputConfig& c);
 
 //! "HOST:PORT" with a numeric port 0..65535; throws ConfigError at `path` otherwise.
 void split_host_port(const std::string& text, const std::string& path, std::string& host,

@@ -9,17 +9,6 @@
 #include "server/udp_publisher.hpp"
 
 namespace legik::server {
-namespace {
-
-BoneModel bone_model(const std::vector<ChainInfo>& chains) {
-  if (chains.size() != 2) {
-    throw std::invalid_argument(fmt::format("VMC output: needs the two leg chains, the stream has {}", chains.size()));
-  }
-  return BoneModel({leg_bone_joints(chains[0].roles), leg_bone_joints(chains[1].roles)});
-}
-
-}  // namespace
-
 Vec3 to_unity(const Vec3& p) noexcept { return {-p.x(), p.y(), p.z()}; }
 
 Quat to_unity(const Quat& q) noexcept { return {q.w(), q.x(), -q.y(), -q.z()}; }
@@ -49,8 +38,8 @@ std::vector<VmcTarget> vmc_targets(const std::vector<VmcTargetConfig>& config, d
 
 VmcPublisher::VmcPublisher(asio::io_context& io, Metrics& metrics, const std::vector<ChainInfo>& chains,
                            const Mat3& to_bone_frame, std::vector<VmcTarget> targets)
-    : metrics_(metrics), model_(bone_model(chains)), to_bone_frame_(to_bone_frame),
-      targets_(std::move(targets)), start_ns_(realtime_ns()) {
+    : metrics_(metrics), bones_(chains, to_bone_frame, "VMC"), targets_(std::move(targets)),
+      start_ns_(realtime_ns()) {
   for (const VmcTarget& t : targets_) {
     auto s = std::make_unique<udp::socket>(io, udp::v4());
     s->non_blocking(true);
@@ -65,14 +54,7 @@ void VmcPublisher::publish(const FrameRecord& frame) {
   bool due = false;
   for (const VmcTarget& t : targets_) due = due || frame.seq % t.every == 0;
   if (!due || frame.chains.size() < 2) return;
-  std::array<LegChainPose, 2> legs;
-  for (std::size_t leg = 0; leg < 2; ++leg) {
-    const ChainFrame& c = frame.chains[leg];
-    const std::size_t n = std::min(c.joint_count, kMaxChainJoints);
-    for (std::size_t j = 0; j < n; ++j) joints_[leg][j] = to_bone_frame_ * c.pos[j];
-    legs[leg] = {std::span<const Vec3>(joints_[leg].data(), n), c.status != SolveStatus::InvalidInput};
-  }
-  model_.pose(legs, bones_);
+  bones_.update(frame);
   const auto time_s = static_cast<float>(static_cast<double>(frame.t.pub_ns - start_ns_) * 1e-9);
   for (std::size_t i = 0; i < targets_.size(); ++i) {
     if (frame.seq % targets_[i].every == 0) send_frame(i, time_s);
@@ -106,7 +88,7 @@ void VmcPublisher::send_frame(std::size_t target, float time_s) {
   write_bone("/VMC/Ext/Root/Pos", "root", Vec3::Zero(), Quat::Identity(), 1.0);
   next();
   for (Bone b : all_bones()) {
-    const BonePose& p = bones_[static_cast<std::size_t>(b)];
+    const BonePose& p = bones_.bones()[static_cast<std::size_t>(b)];
     if (!p.local_tracked) continue;
     write_bone("/VMC/Ext/Bone/Pos", bone_name(b), p.local_pos, p.local_rot, t.scale);
     next();

@@ -18,6 +18,7 @@
 #include "server/net.hpp"
 #include "server/server_config.hpp"
 #include "server/source_frame.hpp"
+#include "server/stream_bones.hpp"
 #include "solver/bone_model.hpp"
 
 namespace legik::server {
@@ -53,7 +54,7 @@ class VmcPublisher final : public FramePublisher {
   //! Never blocks and never allocates; a failed send is counted (legik_vmc_errors_total).
   void publish(const FrameRecord& frame) override;
 
-  [[nodiscard]] const BoneFrame& bones() const noexcept { return bones_; }
+  [[nodiscard]] const BoneFrame& bones() const noexcept { return bones_.bones(); }
   [[nodiscard]] udp::endpoint local_endpoint(std::size_t target) const {
     return sockets_[target]->local_endpoint();
   }
@@ -65,12 +66,9 @@ class VmcPublisher final : public FramePublisher {
   void flush(std::size_t target);
 
   Metrics& metrics_;
-  BoneModel model_;
-  Mat3 to_bone_frame_;
+  StreamBones bones_;
   std::vector<VmcTarget> targets_;
   std::vector<std::unique_ptr<udp::socket>> sockets_;
-  std::array<JointArray<Vec3>, 2> joints_{};
-  BoneFrame bones_{};
   std::array<std::byte, kVmcMaxPacket> buffer_{};
   OscWriter osc_{buffer_};
   std::int64_t start_ns_ = 0;

@@ -114,6 +114,12 @@ add_test(NAME e2e_vmc
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_vmc.py
                  $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_vmc)
 set_tests_properties(e2e_vmc PROPERTIES TIMEOUT 60 LABELS e2e)
+# legikd as a NatNet server (--natnet-server): a NatNet 3.1 client written in the test from
+# docs/natnet-protocol.md, then `legik natnet listen` (our parser) against legikd at 4.1.
+add_test(NAME e2e_natnet_server
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet_server.py
+                 $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_server)
+set_tests_properties(e2e_natnet_server PROPERTIES TIMEOUT 90 LABELS e2e)
 # WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
 add_test(NAME e2e_ws_faults
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>
