@@ -190,5 +190,59 @@ TEST(ServerConfigVmc, BadTargetsNameTheirPath) {
   EXPECT_EQ(error_of(R"({"outputs": {"vmc": "127.0.0.1:1"}})"), "/outputs/vmc: expected an array of targets");
 }
 
+TEST(ServerConfigNatNetOutput, OffUnlessGivenAndDefaultsAsMotive) {
+  EXPECT_FALSE(parse_server_config("{}").outputs.natnet.enabled);
+  EXPECT_FALSE(parse_server_config(R"({"outputs": {"natnet": null}})").outputs.natnet.enabled);
+  const NatNetOutputConfig n = parse_server_config(R"({"outputs": {"natnet": {}}})").outputs.natnet;
+  EXPECT_TRUE(n.enabled);
+  EXPECT_EQ(n.local, "127.0.0.1");
+  EXPECT_EQ(n.command_port, 1510U);
+  EXPECT_EQ(n.data_port, 1511U);
+  EXPECT_EQ(n.natnet_version, "3.1");
+  EXPECT_EQ(n.naming, "motive");
+  EXPECT_EQ(n.coordinates, "local");
+  EXPECT_TRUE(n.multicast_group.empty());
+  const ServerConfig c = parse_server_config(R"({"outputs": {"natnet": {"local": "127.0.0.2", "command_port": 3510,
+      "data_port": 3511, "natnet_version": "4.1", "skeleton_name": "Avatar", "naming": "bvh",
+      "coordinates": "global", "client_timeout_s": 2.5, "multicast_group": "239.255.42.100"}}})");
+  EXPECT_EQ(c.outputs.natnet.skeleton_name, "Avatar");
+  EXPECT_EQ(c.outputs.natnet.natnet_version, "4.1");
+  EXPECT_DOUBLE_EQ(c.outputs.natnet.client_timeout_s, 2.5);
+  const std::string printed = to_json(c).dump();
+  EXPECT_EQ(to_json(parse_server_config(printed)).dump(), printed);
+}
+
+TEST(ServerConfigNatNetOutput, FlagGivesTheDataPortAboveTheCommandPort) {
+  NatNetOutputConfig n;
+  apply_natnet_server_flag("127.0.0.3:4000", n);
+  EXPECT_TRUE(n.enabled);
+  EXPECT_EQ(n.local, "127.0.0.3");
+  EXPECT_EQ(n.command_port, 4000U);
+  EXPECT_EQ(n.data_port, 4001U);
+  NatNetOutputConfig d;
+  apply_natnet_server_flag("localhost", d);
+  EXPECT_EQ(d.local, "127.0.0.1");
+  EXPECT_EQ(d.command_port, 1510U);
+  EXPECT_EQ(d.data_port, 1511U);
+  EXPECT_THROW(apply_natnet_server_flag("127.0.0.1:65535", d), ConfigError);
+}
+
+TEST(ServerConfigNatNetOutput, BadValuesNameTheirPath) {
+  EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"local": "192.168.1.5"}}})"),
+            "/outputs/natnet/local: \"192.168.1.5\" is not a loopback address; set \"allow_remote\": true "
+            "(--natnet-allow-remote) to serve NatNet clients on other hosts");
+  EXPECT_TRUE(parse_server_config(R"({"outputs": {"natnet": {"local": "0.0.0.0", "allow_remote": true}}})")
+                  .outputs.natnet.allow_remote);
+  EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"natnet_version": "2.9"}}})"),
+            "/outputs/natnet/natnet_version: unknown value \"2.9\" (expected one of: 3.0, 3.1, 4.0, 4.1, 4.2)");
+  EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"naming": "unity"}}})"),
+            "/outputs/natnet/naming: unknown value \"unity\" (expected one of: motive, fbx, bvh)");
+  EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"command_port": 1600, "data_port": 1600}}})"),
+            "/outputs/natnet/data_port: must differ from command_port");
+  EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"multicast_group": "10.0.0.1"}}})"),
+            "/outputs/natnet/multicast_group: \"10.0.0.1\" is not an IPv4 multicast group");
+  EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"port": 1}}})").rfind("/outputs/natnet/port: unknown key", 0), 0U);
+}
+
 }  // namespace
 }  // namespace legik::server
