@@ -80,7 +80,6 @@ std::optional<nn::Message> NatNetPublisher::on_request(const std::string& comman
 void NatNetPublisher::publish(const FrameRecord& frame) {
   const BoneFrame& bones = bones_.update(frame);
   if (skeleton_.learn_rest(bones)) models_changed_frames_ = kModelsChangedFrames;
-  if (server_.client_count() == 0 && !server_.multicast()) return;
   nn::marker_frame(frame.markers, stream_.set_name, stream_.marker_axes, frame_);
   frame_.skeletons.resize(1);
   skeleton_.fill(bones, frame_.skeletons[0]);
@@ -99,6 +98,7 @@ void NatNetPublisher::publish(const FrameRecord& frame) {
   frame_.camera_data_received = before_now(frame.t.rx_ns);
   frame_.transmit = now;
   frame_.params = models_changed_frames_ > 0 ? nn::kFrameModelsChanged : std::int16_t{0};
+  if (server_.client_count() == 0 && !server_.multicast()) return;  // kept for REQUEST_FRAMEOFDATA
   if (models_changed_frames_ > 0) --models_changed_frames_;
   if (nn::encode_frame(frame_, server_.version(), out_)) {
     ++metrics_.counters.natnet_server.send_errors;

@@ -44,7 +44,8 @@ class NatNetPublisher final : public FramePublisher {
   //! starts answering commands.
   NatNetPublisher(asio::io_context& io, Metrics& metrics, const NatNetOutputConfig& config,
                   NatNetOutputStream stream);
-  //! Encodes the frame once and sends it to every client (nothing is encoded without one).
+  //! Builds the NatNet frame; encodes it once and sends it to every client (or the group) when
+  //! there is one. Allocates only while the frame's shape grows (its vectors keep their capacity).
   void publish(const FrameRecord& frame) override;
   void stop() { server_.stop(); }
 
