@@ -23,6 +23,7 @@ Vec3f convert_axes(const Marker& m, AxisConversion axes) noexcept {
 void trial_frame(const Trial& trial, std::size_t k, const std::string& set_name,
                  AxisConversion axes, Frame& frame) {
   marker_frame(trial.frame(k), set_name, axes, frame);
+  frame.skeletons.clear();
 }
 
 void marker_frame(std::span<const Marker> markers, const std::string& set_name, AxisConversion axes,
@@ -44,7 +45,6 @@ void marker_frame(std::span<const Marker> markers, const std::string& set_name, 
   }
   frame.other_markers.clear();
   frame.rigid_bodies.clear();
-  frame.skeletons.clear();
   frame.assets.clear();
   frame.force_plates.clear();
   frame.devices.clear();

@@ -31,7 +31,8 @@ void trial_frame(const Trial& trial, std::size_t k, const std::string& set_name,
                  AxisConversion axes, Frame& frame);
 
 //! The same for one frame's markers (indexed as the labels), e.g. a live source's: what legikd's
-//! NatNet output passes through. Clears every other block of `frame` too.
+//! NatNet output passes through. Clears every other block of `frame` too, except the skeletons
+//! (which the caller fills, reusing their capacity).
 void marker_frame(std::span<const Marker> markers, const std::string& set_name, AxisConversion axes,
                   Frame& frame);
 

@@ -175,33 +175,28 @@ void NatNetServer::reply(const nn::Message& message, const udp::endpoint& to) {
   send_command(out_, to);
 }
 
-void NatNetServer::send_command(std::span<const std::byte> datagram, const udp::endpoint& to) {
+// Non-blocking: a full socket buffer or a refusing client costs that datagram only (counted).
+bool NatNetServer::send(udp::socket& socket, std::span<const std::byte> datagram, const udp::endpoint& to) {
   boost::system::error_code ec;
-  command_socket_.send_to(asio::buffer(datagram.data(), datagram.size()), to, 0, ec);
-  if (ec) {
-    ++stats_.send_errors;
-  } else {
-    ++stats_.packets;
-  }
+  socket.send_to(asio::buffer(datagram.data(), datagram.size()), to, 0, ec);
+  ++(ec ? stats_.send_errors : stats_.packets);
+  return !ec;
+}
+
+void NatNetServer::send_command(std::span<const std::byte> datagram, const udp::endpoint& to) {
+  send(command_socket_, datagram, to);
 }
 
 void NatNetServer::send_frame(std::span<const std::byte> datagram) {
   if (stopped_) return;
   expire_clients();
-  const auto send = [&](const udp::endpoint& to) {
-    boost::system::error_code ec;
-    data_socket_.send_to(asio::buffer(datagram.data(), datagram.size()), to, 0, ec);
-    if (ec) {
-      ++stats_.send_errors;
-    } else {
-      ++stats_.packets;
-      ++stats_.frames;
-    }
+  const auto send_to = [&](const udp::endpoint& to) {
+    if (send(data_socket_, datagram, to)) ++stats_.frames;
   };
   if (multicast_) {
-    send(multicast_target_);
+    send_to(multicast_target_);
   } else {
-    for (const Client& c : clients_) send(c.endpoint);
+    for (const Client& c : clients_) send_to(c.endpoint);
   }
 }
 

@@ -95,6 +95,7 @@ class NatNetServer {
   void handle(const natnet::Message& message, const udp::endpoint& from);
   void reply(const natnet::Message& message, const udp::endpoint& to);
   void send_command(std::span<const std::byte> datagram, const udp::endpoint& to);
+  bool send(udp::socket& socket, std::span<const std::byte> datagram, const udp::endpoint& to);
   void add_client(const udp::endpoint& client);
   void touch(const udp::endpoint& client);
   void remove_client(const udp::endpoint& client);

@@ -132,6 +132,8 @@ add_test(NAME security_no_shell_outs
          COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/security/no_shell_outs.sh ${PROJECT_SOURCE_DIR})
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
 legik_add_test(test_natnet_skeleton SOURCES server/test_natnet_skeleton.cpp LIBS legik::server)
+legik_add_test(test_natnet_publisher SOURCES server/test_natnet_publisher.cpp support/alloc_guard.cpp
+               LIBS legik::server)
 legik_add_test(test_vmc_publisher SOURCES server/test_vmc_publisher.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_http_routes SOURCES server/test_http_routes.cpp LIBS legik::server)
 legik_add_test(test_client_messages SOURCES server/test_client_messages.cpp LIBS legik::server)

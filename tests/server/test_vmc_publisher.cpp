@@ -10,43 +10,15 @@
 #include <gtest/gtest.h>
 
 #include "server/output_axes.hpp"
-#include "solver/synthetic_trial.hpp"
 #include "tests/server/udp_receive.hpp"
+#include "tests/server/walk_frames.hpp"
 #include "tests/support/alloc_guard.hpp"
 
 namespace legik::server {
 namespace {
 
-std::vector<ChainInfo> leg_chains() {
-  std::vector<ChainInfo> chains(2);
-  chains[0].name = "left";
-  chains[1].name = "right";
-  for (ChainInfo& c : chains) c.roles = {"origin", "knee", "heel", "toe"};
-  return chains;
-}
-
-// A frame of the synthetic walk: the true hip, knee, ankle and toe centres (Z up) as chains.
-FrameRecord walk_frame(std::uint64_t seq) {
-  static const Trial trial = [] {
-    SynthOptions o;
-    o.seconds = 1.0;
-    return make_synthetic_trial(o);
-  }();
-  FrameRecord f;
-  f.seq = seq;
-  f.chains.resize(2);
-  for (std::size_t leg = 0; leg < 2; ++leg) {
-    const std::string s = leg == 0 ? "L" : "R";
-    ChainFrame& c = f.chains[leg];
-    c.joint_count = 4;
-    c.status = SolveStatus::Converged;
-    std::size_t j = 0;
-    for (const char* name : {"HJC", "KJC", "AJC", "TJC"}) {
-      c.pos[j++] = to_vec(trial.frame(seq % trial.frame_count)[*trial.find(s + name)]);
-    }
-  }
-  return f;
-}
+using test::leg_chains;
+using test::walk_frame;
 
 struct VmcTest : ::testing::Test {
   asio::io_context io;
