@@ -248,8 +248,9 @@ int run_natnet_sim(const NatNetSimOptions& options) {
   while (!sim.finished() && io.run_one() > 0) {
   }
   signals.cancel();
-  std::fprintf(stderr, "natnet-sim: sent %llu frames to %zu client(s)\n",
-               static_cast<unsigned long long>(sim.frames_sent()), sim.client_count());
+  std::fprintf(stderr, "natnet-sim: sent %llu frames to %zu client(s), %llu bad request(s) ignored\n",
+               static_cast<unsigned long long>(sim.frames_sent()), sim.client_count(),
+               static_cast<unsigned long long>(sim.stats().bad_requests));
   return 0;
 }
 

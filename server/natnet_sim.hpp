@@ -56,6 +56,8 @@ class NatNetSim {
   [[nodiscard]] std::uint16_t data_port() const;
   [[nodiscard]] std::uint64_t frames_sent() const noexcept { return frames_sent_; }
   [[nodiscard]] std::size_t client_count() const noexcept { return server_.client_count(); }
+  //! The command port's counters (bad requests are ignored, as Motive does).
+  [[nodiscard]] const NatNetServerStats& stats() const noexcept { return stats_; }
   [[nodiscard]] bool finished() const noexcept { return finished_; }
   [[nodiscard]] const std::string& set_name() const noexcept { return set_name_; }
 
