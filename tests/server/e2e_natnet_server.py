@@ -6,7 +6,8 @@ naming (motive/fbx/bvh) and the skeleton coordinates (local/global) with SetProp
 decodes the frames strictly (every byte walked, end-of-data 0). Unknown commands get RESPONSE 0,
 ECHOREQUEST an ECHORESPONSE, KEEPALIVE nothing; garbage and truncated datagrams on the command
 port are counted in /metrics and legikd keeps serving; a silent client is dropped after its
-keep-alive timeout. Then our own parser (`legik natnet listen`) decodes legikd at NatNet 4.1.
+keep-alive timeout. Then our own parser (`legik natnet listen`) decodes legikd at NatNet 4.1, and
+joins legikd's multicast group inside a private network namespace (skipped without unshare -n).
 
 usage: e2e_natnet_server.py LEGIKD LEGIK SCRATCH_DIR
 Loopback only, ephemeral ports; every wait is bounded; legikd is killed on any failure.
@@ -225,6 +226,7 @@ def main():
             proc.kill()
     check(proc.returncode == 0, f"legikd exits 0 on SIGTERM (got {proc.returncode})")
     check_our_parser(legikd, legik, scratch)
+    check_multicast(legikd, legik, scratch)
     finish("NatNet server")
 
 
@@ -381,6 +383,30 @@ def check_our_parser(legikd, legik, scratch):
     check("NatNet 4.1" in out.stderr.decode(), "our client learnt NatNet 4.1 from legikd's SERVERINFO")
     sk = lines[-1].get("skeletons", []) if lines else []
     check(len(sk) == 1 and len(sk[0].get("bones", [])) == 21, "our parser sees the skeleton's 21 bones at 4.1")
+
+
+def check_multicast(legikd, legik, scratch):
+    """Multicast inside a private network namespace of its own (lo only, the group routed to lo,
+    natnet-protocol.md §10): legikd sends to the group, `legik natnet listen` joins it."""
+    if subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode != 0:
+        print("skip: multicast (cannot create a network namespace here: needs unshare -n)", flush=True)
+        return
+    config = os.path.join(scratch, "natnet_server_multicast.json")
+    with open(config, "w") as f:
+        json.dump({"outputs": {"natnet": {"multicast_group": "239.255.42.100"}}}, f)
+    out = os.path.join(scratch, "multicast.jsonl")
+    script = (
+        "ip link set lo up && ip link set lo multicast on && ip route add 239.0.0.0/8 dev lo || exit 9; "
+        f"timeout 30 {legikd} --config {config} --listen 127.0.0.1:0 --status-interval 0 >/dev/null 2>&1 & L=$!; "
+        f"timeout 20 {legik} natnet listen --command-port 1510 --multicast 239.255.42.100 --data-port 1511 "
+        f"--count 5 --json --timeout 10 > {out}; R=$?; kill $L; wait $L; exit $R")
+    r = subprocess.run(["timeout", "40", "unshare", "-n", "sh", "-c", script], capture_output=True, timeout=60)
+    lines = []
+    if os.path.exists(out):
+        lines = [json.loads(l) for l in open(out) if l.strip()]
+    check(r.returncode == 0 and len(lines) == 5, f"multicast: legik natnet listen joins 239.255.42.100 and decodes "
+          f"5 frames from legikd (exit {r.returncode})")
+    check(bool(lines) and len(lines[-1]["skeletons"][0]["bones"]) == 21, "multicast frames carry the 21 bones")
 
 
 if __name__ == "__main__":
