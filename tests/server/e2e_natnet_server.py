@@ -218,6 +218,7 @@ def main():
                         "--natnet-server", f"127.0.0.1:{port}"])
     try:
         run_checks(proc, http, port)
+        check_start_errors(legikd, port)
     finally:
         proc.terminate()
         try:
@@ -361,6 +362,19 @@ def run_checks(proc, http, port):
           metric(m, "legik_natnet_server_clients_timed_out_total") == 1,
           "the silent client is dropped after its keep-alive timeout, the live one is kept")
     check(client.frame() is not None, "the live client still gets frames")
+
+
+def check_start_errors(legikd, port):
+    """A non-loopback address without the allow flag, and a port already taken, stop legikd at
+    start with exit 2 and a message naming them (nothing is bound off loopback: --print-config
+    checks the config only)."""
+    r = subprocess.run([legikd, "--natnet-server", "192.0.2.1", "--print-config"], capture_output=True, timeout=30)
+    check(r.returncode == 2 and b"/outputs/natnet/local" in r.stderr and b"--natnet-allow-remote" in r.stderr,
+          f"--natnet-server off loopback needs --natnet-allow-remote (exit {r.returncode})")
+    r = subprocess.run([legikd, "--listen", "127.0.0.1:0", "--status-interval", "0",
+                        "--natnet-server", f"127.0.0.1:{port}"], capture_output=True, timeout=60)
+    check(r.returncode == 2 and f"127.0.0.1:{port}".encode() in r.stderr,
+          f"a command port in use stops a second legikd with exit 2 naming it ({r.stderr.decode().strip()})")
 
 
 def check_our_parser(legikd, legik, scratch):
