@@ -8,6 +8,8 @@ ECHOREQUEST an ECHORESPONSE, KEEPALIVE nothing; garbage and truncated datagrams 
 port are counted in /metrics and legikd keeps serving; a silent client is dropped after its
 keep-alive timeout. Then our own parser (`legik natnet listen`) decodes legikd at NatNet 4.1, and
 joins legikd's multicast group inside a private network namespace (skipped without unshare -n).
+Last legikd as a proxy: natnet-sim -> legikd's live NatNet source -> its NatNet server, with the
+valid bit cleared while it calibrates.
 
 usage: e2e_natnet_server.py LEGIKD LEGIK SCRATCH_DIR
 Loopback only, ephemeral ports; every wait is bounded; legikd is killed on any failure.
@@ -228,6 +230,7 @@ def main():
     check(proc.returncode == 0, f"legikd exits 0 on SIGTERM (got {proc.returncode})")
     check_our_parser(legikd, legik, scratch)
     check_multicast(legikd, legik, scratch)
+    check_proxy(legikd, legik, scratch)
     finish("NatNet server")
 
 
@@ -421,6 +424,63 @@ def check_multicast(legikd, legik, scratch):
     check(r.returncode == 0 and len(lines) == 5, f"multicast: legik natnet listen joins 239.255.42.100 and decodes "
           f"5 frames from legikd (exit {r.returncode})")
     check(bool(lines) and len(lines[-1]["skeletons"][0]["bones"]) == 21, "multicast frames carry the 21 bones")
+
+
+def check_proxy(legikd, legik, scratch):
+    """Motive -> legikd -> a NatNet client: `legik natnet-sim` (Y up) feeds legikd's live NatNet
+    source; while legikd calibrates (1 s) the skeleton's bones go out with the tracking-valid bit
+    cleared, then tracked, and the learnt rest pose flags "tracked models changed"."""
+    ready = os.path.join(scratch, "proxy-sim.ready")
+    if os.path.exists(ready):
+        os.remove(ready)
+    sim = subprocess.Popen([legik, "natnet-sim", "synthetic", "--unicast", "--local", "127.0.0.1",
+                            "--command-port", "0", "--data-port", "0", "--rate", "100", "--up-axis", "y",
+                            "--loop", "--ready-file", ready], stderr=subprocess.DEVNULL)
+    legik_proc = None
+    try:
+        deadline = time.time() + 20
+        while time.time() < deadline and not (os.path.exists(ready) and len(open(ready).read().split()) == 2):
+            time.sleep(0.05)
+        sim_port = int(open(ready).read().split()[0])
+        port = free_port_pair()
+        config = os.path.join(scratch, "natnet_proxy.json")
+        with open(config, "w") as f:
+            json.dump({"source": {"kind": "natnet", "natnet": {"server": f"127.0.0.1:{sim_port}", "unicast": True,
+                                                              "local": "127.0.0.1", "up": "y"}},
+                       "calibration": {"seconds": 1.0}}, f)
+        legik_proc, _ = start([legikd, "--config", config, "--listen", "127.0.0.1:0", "--status-interval", "0",
+                               "--natnet-server", f"127.0.0.1:{port}"], stderr=subprocess.DEVNULL)
+        client = Client(port)
+        client.send(NAT_CONNECT)
+        check(client.recv(NAT_SERVERINFO) is not None, "proxy: a client connects to legikd fed by natnet-sim")
+        untracked = tracked = changed = 0
+        deadline = time.time() + 15
+        while time.time() < deadline and tracked < 20:
+            f = client.frame(1.0)
+            if not f or not f["skeletons"]:
+                continue
+            valid = [b["params"] & 1 for b in f["skeletons"][0]["bones"]]
+            if not any(valid):
+                untracked += 1
+            elif all(valid[i] for i in (0, 13, 14, 15, 16, 17, 18)):
+                tracked += 1
+                changed += 1 if f["params"] & 0x02 else 0
+        check(untracked > 0, f"proxy: while legikd calibrates every bone has the valid bit cleared ({untracked} frames)")
+        check(tracked >= 20, f"proxy: after calibration the legs are tracked ({tracked} frames)")
+        check(changed > 0, "proxy: the learnt rest pose sets 'tracked models changed'")
+        client.send(NAT_REQUEST_MODELDEF)
+        payload = client.recv(NAT_MODELDEF)
+        sets, skeletons = model_def_31(payload) if payload else ({}, [])
+        check(len(skeletons) == 1 and sets and len(next(iter(sets.values()))) >= 10,
+              "proxy: MODELDEF passes the source's marker set through with the skeleton")
+    finally:
+        for p in (legik_proc, sim):
+            if p is not None:
+                p.terminate()
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
 
 
 if __name__ == "__main__":
