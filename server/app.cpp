@@ -118,13 +118,13 @@ App::App(const ServerConfig& config) : config_(config) {
     for (const auto& d : config_.outputs.udp) destinations.push_back(parse_udp_destination(d));
     udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
     pipeline_->add_publisher(*udp_);
-    metrics_.outputs.push_back({"udp", config_.outputs.udp, &Counters::udp_datagrams, &Counters::udp_errors});
+    metrics_.outputs.push_back({"udp", config_.outputs.udp, &metrics_.counters.udp_datagrams, &metrics_.counters.udp_errors});
   }
   if (!config_.outputs.vmc.empty()) {
     vmc_ = std::make_unique<VmcPublisher>(io_, metrics_, info_.chains, up_rotation(output_up, UpAxis::Y),
                                           vmc_targets(config_.outputs.vmc, info_.source.rate_hz));
     pipeline_->add_publisher(*vmc_);
-    OutputInfo listed{"vmc", {}, &Counters::vmc_packets, &Counters::vmc_errors};
+    OutputInfo listed{"vmc", {}, &metrics_.counters.vmc_packets, &metrics_.counters.vmc_errors};
     for (const VmcTargetConfig& t : config_.outputs.vmc) listed.targets.push_back(vmc_target(t.target, "vmc"));
     metrics_.outputs.push_back(std::move(listed));
     for (const VmcTargetConfig& t : config_.outputs.vmc) {
@@ -132,6 +132,27 @@ App::App(const ServerConfig& config) : config_(config) {
                    t.bundle ? "bundles" : "plain messages",
                    t.rate_hz > 0.0 ? fmt::format("{} Hz", t.rate_hz) : std::string("every frame"), t.scale);
     }
+  }
+  if (config_.outputs.natnet.enabled) {
+    NatNetOutputStream stream;
+    stream.chains = info_.chains;
+    stream.labels = trial.labels;
+    stream.set_name = config_.outputs.natnet.skeleton_name;
+    stream.rate_hz = info_.source.rate_hz;
+    stream.to_bone_frame = up_rotation(output_up, UpAxis::Y);
+    stream.marker_axes = source_up == UpAxis::Z ? natnet::AxisConversion::ZUpToYUp : natnet::AxisConversion::None;
+    natnet_ = std::make_unique<NatNetPublisher>(io_, metrics_, config_.outputs.natnet, std::move(stream));
+    pipeline_->add_publisher(*natnet_);
+    const NatNetOutputConfig& n = config_.outputs.natnet;
+    metrics_.outputs.push_back({"natnet",
+                                {fmt::format("{}:{} (data {})", n.local, natnet_->server().command_port(),
+                                             natnet_->server().data_port())},
+                                &metrics_.counters.natnet_server.packets, &metrics_.counters.natnet_server.send_errors});
+    spdlog::info("NatNet server on {}: command port {}, data port {}, NatNet {}, {}, skeleton {} ({} names, {} "
+                 "coordinates)",
+                 n.local, natnet_->server().command_port(), natnet_->server().data_port(), n.natnet_version,
+                 n.multicast_group.empty() ? "unicast" : "multicast " + n.multicast_group, n.skeleton_name,
+                 n.naming, n.coordinates);
   }
   const std::vector<std::string> labels = trial.labels;
   if (!source_) {
@@ -167,7 +188,7 @@ App::App(const ServerConfig& config) : config_(config) {
     record_options_ = options;
     recorder_ = std::make_unique<Recorder>(config_.outputs.record, labels, info_.chains, rate, options);
     pipeline_->add_publisher(*recorder_);
-    metrics_.outputs.push_back({"recording", {recorder_->path()}, &Counters::record_frames, &Counters::record_errors});
+    metrics_.outputs.push_back({"recording", {recorder_->path()}, &metrics_.counters.record_frames, &metrics_.counters.record_errors});
     spdlog::info("recording to {} ({} points)", recorder_->path(), recorder_->point_count());
   }
 }
@@ -275,6 +296,7 @@ void App::stop() {
   stopping_ = true;
   ctx_->stopping = true;
   source_->stop();
+  if (natnet_) natnet_->stop();
   listener_->stop();
   tick_.cancel();
   signals_.cancel();

@@ -143,6 +143,22 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
                "NatNet server info answers (connects and reconnects).", c.natnet_handshakes);
   counter_text(out, "legik_natnet_model_defs_total", "counter", "NatNet model definitions received.",
                c.natnet_model_defs);
+  const NatNetServerStats& ns = c.natnet_server;
+  counter_text(out, "legik_natnet_server_packets_total", "counter",
+               "Datagrams the NatNet server output sent (frames and command replies).", ns.packets);
+  counter_text(out, "legik_natnet_server_frames_total", "counter",
+               "Frames the NatNet server output sent (one per unicast client).", ns.frames);
+  counter_text(out, "legik_natnet_server_requests_total", "counter",
+               "Command datagrams the NatNet server output parsed.", ns.requests);
+  counter_text(out, "legik_natnet_server_bad_requests_total", "counter",
+               "Command datagrams the NatNet server output could not parse (garbage, truncated).",
+               ns.bad_requests);
+  counter_text(out, "legik_natnet_server_send_errors_total", "counter",
+               "NatNet server output sends that failed.", ns.send_errors);
+  counter_text(out, "legik_natnet_server_clients", "gauge", "NatNet server output clients connected.",
+               ns.clients);
+  counter_text(out, "legik_natnet_server_clients_timed_out_total", "counter",
+               "NatNet server output clients dropped after their keep-alive timeout.", ns.clients_timed_out);
   counter_text(out, "legik_record_frames_total", "counter", "Frames in the recording (flushed).", c.record_frames);
   counter_text(out, "legik_record_dropped_total", "counter", "Frames not recorded.", c.record_dropped);
   counter_text(out, "legik_record_errors_total", "counter", "Recording flushes that failed.", c.record_errors);
@@ -156,12 +172,12 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   fmt::format_to(o, "# HELP legik_output_packets_total Packets each output sent (udp, vmc, natnet).\n"
                     "# TYPE legik_output_packets_total counter\n");
   for (const OutputInfo& x : m.outputs) {
-    if (x.packets != nullptr) fmt::format_to(o, "legik_output_packets_total{{output=\"{}\"}} {}\n", x.kind, c.*x.packets);
+    if (x.packets != nullptr) fmt::format_to(o, "legik_output_packets_total{{output=\"{}\"}} {}\n", x.kind, *x.packets);
   }
   fmt::format_to(o, "# HELP legik_output_errors_total Sends that failed, per output.\n"
                     "# TYPE legik_output_errors_total counter\n");
   for (const OutputInfo& x : m.outputs) {
-    if (x.errors != nullptr) fmt::format_to(o, "legik_output_errors_total{{output=\"{}\"}} {}\n", x.kind, c.*x.errors);
+    if (x.errors != nullptr) fmt::format_to(o, "legik_output_errors_total{{output=\"{}\"}} {}\n", x.kind, *x.errors);
   }
   histogram_text(out, "legik_solve_seconds", "Per-frame solve time.", m.solve_us);
   histogram_text(out, "legik_total_seconds", "Receive to publish time.", m.total_us);
@@ -193,8 +209,8 @@ std::string stats_message(const Metrics& m, const ClientStats& you) {
       if (t > 0) out.push_back(',');
       append_json_string(out, x.targets[t]);
     }
-    fmt::format_to(fmt::appender(out), "],\"packets\":{},\"errors\":{}}}", x.packets ? c.*x.packets : 0,
-                   x.errors ? c.*x.errors : 0);
+    fmt::format_to(fmt::appender(out), "],\"packets\":{},\"errors\":{}}}", x.packets ? *x.packets : 0,
+                   x.errors ? *x.errors : 0);
   }
   fmt::format_to(fmt::appender(out), "]}}");
   return fmt::to_string(out);

@@ -37,6 +37,17 @@ class LatencyHistogram {
   double max_ = 0.0;
 };
 
+//! A NatNet server's counters (server/natnet_server.hpp): legikd's `outputs.natnet`, natnet-sim.
+struct NatNetServerStats {
+  std::uint64_t packets = 0;          //!< datagrams sent: frames and command replies
+  std::uint64_t frames = 0;           //!< frames sent (one per client in unicast, one per group)
+  std::uint64_t requests = 0;         //!< command datagrams that parsed
+  std::uint64_t bad_requests = 0;     //!< command datagrams that did not parse (garbage, truncated)
+  std::uint64_t send_errors = 0;      //!< sends that failed (refused, would block)
+  std::uint64_t clients = 0;          //!< clients connected now (gauge)
+  std::uint64_t clients_timed_out = 0;  //!< clients dropped after their keep-alive timeout
+};
+
 //! Totals since start (counters only go up; `clients` is a gauge).
 struct Counters {
   std::uint64_t frames_in = 0;         //!< frames received from the source
@@ -61,6 +72,7 @@ struct Counters {
   std::uint64_t natnet_kernel_drops = 0; //!< NatNet datagrams the kernel dropped (socket buffer full)
   std::uint64_t natnet_handshakes = 0; //!< NatNet SERVERINFO answers (connects and reconnects)
   std::uint64_t natnet_model_defs = 0; //!< NatNet model definitions received
+  NatNetServerStats natnet_server{};  //!< outputs.natnet (legikd as a NatNet server)
   std::uint64_t record_frames = 0;     //!< frames in the recording (last completed flush)
   std::uint64_t record_dropped = 0;    //!< frames not recorded (buffer full while writing, backlog)
   std::uint64_t record_errors = 0;     //!< recording flushes that failed (disk errors)
@@ -77,8 +89,10 @@ struct ClientStats {
 struct OutputInfo {
   std::string kind;                  //!< "udp", "vmc", "natnet", "recording"
   std::vector<std::string> targets;  //!< where it sends (or, for a server, where it listens)
-  std::uint64_t Counters::*packets = nullptr;  //!< its packets (datagrams, frames) sent
-  std::uint64_t Counters::*errors = nullptr;   //!< its failed sends (may be null)
+  //! Its packets (datagrams, frames) sent and failed sends (may be null): counters of the
+  //! Metrics that lists it (which is never copied).
+  const std::uint64_t* packets = nullptr;
+  const std::uint64_t* errors = nullptr;
 };
 
 //! Everything the server measures. Owned by the app, shared by reference (io_context thread).

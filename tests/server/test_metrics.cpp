@@ -103,8 +103,8 @@ TEST(Metrics, OutputsAreListedWithTheirPacketAndErrorCounts) {
   m.counters.vmc_packets = 120;
   m.counters.vmc_errors = 3;
   m.counters.udp_datagrams = 7;
-  m.outputs.push_back({"vmc", {"127.0.0.1:39539", "127.0.0.2:39540"}, &Counters::vmc_packets, &Counters::vmc_errors});
-  m.outputs.push_back({"udp", {"127.0.0.1:9000"}, &Counters::udp_datagrams, nullptr});
+  m.outputs.push_back({"vmc", {"127.0.0.1:39539", "127.0.0.2:39540"}, &m.counters.vmc_packets, &m.counters.vmc_errors});
+  m.outputs.push_back({"udp", {"127.0.0.1:9000"}, &m.counters.udp_datagrams, nullptr});
   const auto j = nlohmann::json::parse(stats_message(m, {1, 0, 0}));
   ASSERT_EQ(j["outputs"].size(), 2u);
   EXPECT_EQ(j["outputs"][0]["kind"], "vmc");
