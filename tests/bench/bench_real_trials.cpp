@@ -5,7 +5,7 @@
 // solves alone, per leg solve the iteration p50 / p99 / max, the fraction of leg solves that hit
 // the iteration cap and an iteration histogram. Prints a Markdown table.
 //
-//   bench_real_trials [--repeat N] FILES...
+//   bench_real_trials [--repeat N] [--model M] [--variant V] [--algorithm A] FILES...
 //
 // Every frame of the trial is timed (the calibration window too: legikd solves it as well); the
 // time of a frame is its minimum over the repeats.
@@ -98,7 +98,9 @@ Row run_one(const Trial& trial, const ChainConfig& config, int repeat) {
 
 std::vector<std::string> applicable_models(const ChainConfig& base, const Trial& trial) {
   std::vector<std::string> out;
-  if (detection_failure(base, trial).empty()) out.emplace_back("thesis");
+  ChainConfig thesis = base;
+  thesis.model = "thesis";
+  if (detection_failure(thesis, trial).empty()) out.emplace_back("thesis");
   ChainConfig tracked = base;
   tracked.model = "tracked";
   if (detection_failure(tracked, trial).empty()) out.emplace_back("tracked");
@@ -120,6 +122,10 @@ int main(int argc, char** argv) {
   int repeat = 3;
   app.add_option("FILES", files, "trials (C3D or TRC)")->required()->check(CLI::ExistingFile);
   app.add_option("--repeat", repeat, "solve each trial this many times (default 3)")->check(CLI::Range(1, 100));
+  std::string only_model, only_variant, only_algorithm;
+  app.add_option("--model", only_model, "only this model (thesis | tracked; default: every one that applies)");
+  app.add_option("--variant", only_variant, "only this thesis variant (default: every one)");
+  app.add_option("--algorithm", only_algorithm, "only this algorithm (default: every one)");
   CLI11_PARSE(app, argc, argv);
 
   const ChainConfig base{};  // legik bench's defaults (no --config, no chain options)
@@ -138,10 +144,16 @@ int main(int argc, char** argv) {
       continue;
     }
     for (const auto& model : bench::applicable_models(base, trial)) {
+      if (!only_model.empty() && model != only_model) continue;
+      // Model and variant are set for every row: the defaults are "auto" (resolve_model), which
+      // would pick the model and variant from the labels. The tracked model has no variants.
       const std::vector<std::string_view> variants =
-          model == "tracked" ? std::vector<std::string_view>{base.variant} : variant_names();
+          model == "tracked" ? std::vector<std::string_view>{"unconstrained"} : variant_names();
       for (const auto variant : variants) {
+        if (variant == "auto") continue;  // a name for one of the others (resolve_model)
+        if (!only_variant.empty() && model != "tracked" && variant != only_variant) continue;
         for (const auto algorithm : algorithm_names()) {
+          if (!only_algorithm.empty() && algorithm != only_algorithm) continue;
           ChainConfig config = base;
           config.model = model;
           config.variant = std::string(variant);
