@@ -25,9 +25,43 @@ bool any_visible(const Chain& chain, const ChainTargets& t) noexcept {
   return false;
 }
 
+Mat3 skew(const Vec3& v) noexcept {
+  Mat3 m;
+  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return m;
+}
+
 bool lsq_inputs_valid(const Chain& chain, const ChainTargets& t) noexcept {
   return chain.valid() && all_finite(t.root) && frame_valid(t.frame) &&
          (all_finite(t.tip) || any_visible(chain, t));
+}
+
+//! step = -A^-1 g for the symmetric positive definite leading n x n block of A (lower triangle
+//! used; overwritten by its Cholesky factor). Entries past n of step are zeroed.
+void solve_normal(Eigen::Matrix<double, LsqSolver::kMaxParams, LsqSolver::kMaxParams>& a, int n,
+                  const LsqSolver::Params& g, LsqSolver::Params& step) noexcept {
+  for (int j = 0; j < n; ++j) {
+    double d = a(j, j);
+    for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    d = std::sqrt(std::max(d, 1e-300));
+    a(j, j) = d;
+    for (int i = j + 1; i < n; ++i) {
+      double v = a(i, j);
+      for (int k = 0; k < j; ++k) v -= a(i, k) * a(j, k);
+      a(i, j) = v / d;
+    }
+  }
+  step.setZero();
+  for (int i = 0; i < n; ++i) {  // L y = -g
+    double v = -g[i];
+    for (int k = 0; k < i; ++k) v -= a(i, k) * step[k];
+    step[i] = v / a(i, i);
+  }
+  for (int i = n; i-- > 0;) {  // L^T x = y
+    double v = step[i];
+    for (int k = i + 1; k < n; ++k) v -= a(k, i) * step[k];
+    step[i] = v / a(i, i);
+  }
 }
 
 }  // namespace
@@ -182,39 +216,49 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
   int iterations = 0;
   const double min_decrease = 1e-2 * options_.lsq_tip_weight * options_.tolerance * options_.tolerance;
   bool fresh = true;  // q_ moved: the Jacobian must be recomputed
+  const bool limited = has_constraints(chain);
   while (iterations < options_.max_iterations && cost > 1e-24) {
     ++iterations;
     const int m = residual_count_;
     if (fresh) {
-      jacobian_.setZero();
-      // Forward differences from r_ (the residuals at q_): one evaluation per parameter.
-      for (int k = 0; k < param_count_; ++k) {
-        trial_ = q_;
-        trial_[k] += kStep;
-        residuals(chain, targets, trial_, r_plus_);
-        jacobian_.col(k).head(m) = (r_plus_.head(m) - r_.head(m)) / kStep;
+      if (!analytic_jacobian(chain, targets)) {
+        // Forward differences from r_ (the residuals at q_): one evaluation per parameter.
+        for (int k = 0; k < param_count_; ++k) {
+          trial_ = q_;
+          trial_[k] += kStep;
+          residuals(chain, targets, trial_, r_plus_);
+          jacobian_.col(k).head(m) = (r_plus_.head(m) - r_.head(m)) / kStep;
+        }
       }
       residual_count_ = m;
-      hessian_.noalias() = jacobian_.transpose() * jacobian_;
-      gradient_.noalias() = jacobian_.transpose() * r_;
-      if (gradient_.lpNorm<Eigen::Infinity>() < 1e-14) break;
+      // Only the used m x p block: the fixed-size maxima (59 x 14) took Eigen's general matrix
+      // product and a 14 x 14 factorisation, most of a step's time (perf, issue 13).
+      const int p = param_count_;
+      for (int a = 0; a < p; ++a) {
+        gradient_[a] = jacobian_.col(a).head(m).dot(r_.head(m));
+        for (int b = 0; b <= a; ++b) {
+          hessian_(a, b) = jacobian_.col(a).head(m).dot(jacobian_.col(b).head(m));
+        }
+      }
+      if (gradient_.head(p).lpNorm<Eigen::Infinity>() < 1e-14) break;
       fresh = false;
     }
-    normal_ = hessian_;
-    for (int k = 0; k < kMaxParams; ++k) {
-      normal_(k, k) += lambda * normal_(k, k) + (k < param_count_ ? 1e-12 : 1.0);
+    for (int a = 0; a < param_count_; ++a) {
+      for (int b = 0; b < a; ++b) normal_(a, b) = hessian_(a, b);
+      normal_(a, a) = hessian_(a, a) * (1.0 + lambda) + 1e-12;
     }
-    ldlt_.compute(normal_);
-    step_ = ldlt_.solve(-gradient_);
+    solve_normal(normal_, param_count_, gradient_, step_);
     trial_ = q_ + step_;
     const double trial_cost = residuals(chain, targets, trial_, r_plus_);
     if (trial_cost < cost) {
       // Done when the step no longer moves a joint measurably (1e-7 rad ~ 0.05 um at 0.5 m) or
-      // the cost falls by less than 1 % of what a tip error at the tolerance would cost and by
-      // less than 0.1 % of itself.
+      // the cost falls by less than 0.1 % of itself and (without limits) by less than 1 % of
+      // what a tip error at the tolerance would cost. With limits the soft-limit rows give the
+      // cost kinks, and steps that gained 0.01 % each ran to the step cap on the real trials
+      // (issue 13): there the relative decrease alone ends the solve.
       const double decrease = cost - trial_cost;
       const bool tiny = step_.lpNorm<Eigen::Infinity>() < kMinStep ||
-                        (decrease < min_decrease && decrease < 1e-3 * cost);
+                        (decrease < 1e-3 * cost && (limited || decrease < min_decrease));
       q_ = trial_;
       r_ = r_plus_;
       cost = trial_cost;
@@ -222,13 +266,117 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
       lambda = std::max(lambda / 3.0, 1e-9);
       if (tiny) break;
     } else {
-      residuals(chain, targets, q_, r_);  // restore the row layout of the current point
-      lambda *= 4.0;
+      lambda *= 4.0;  // r_ still holds the residuals at q_ (the row layout never changes)
       if (lambda > 1e9) break;
     }
     if (deadline_passed(options_, clock)) break;  // q_ is the best point so far
   }
   return iterations;
+}
+
+bool LsqSolver::analytic_jacobian(const Chain& chain, const ChainTargets& targets) noexcept {
+  // d_i = cos(t) r_i + sin(t)/t (x R_i + y U_i), t = |(x, y)|, with r_i the parent direction
+  // (d_{i-1}, or -up of the frame) and (R_i, U_i) = swing_basis(r_i): R_u = L - (L.r) r,
+  // R = R_u / |R_u|, U = R x r (L the frame's lateral axis). So dd_i/dq_i is local, and
+  // dd_i/dq_k = (dd_i/dr_i) dd_{i-1}/dq_k for a parameter k of an earlier segment.
+  const std::size_t segments = chain.joint_count - 1;
+  const Vec3 lateral = targets.frame.col(0);
+  JointArray<Mat3> d_dr{};               // dd_i/dr_i
+  std::array<Vec3, kMaxParams> local{};  // dd_s/dq_k for k of segment s
+  for (std::size_t i = 0; i < segments; ++i) {
+    const Vec3 r = segment_reference(directions_, i, targets.frame);
+    const Vec3 r_u = lateral - lateral.dot(r) * r;
+    const double n = r_u.norm();
+    if (!(n > 1e-3)) return false;  // near swing_basis's fallback axis: forward differences
+    const Vec3 right = r_u / n;
+    const Vec3 up = right.cross(r);
+    const auto o = static_cast<std::size_t>(offset_[i]);
+    double x = 0.0;
+    double y = 0.0;
+    if (chain.kinds[i] == JointKind::Hinge) {
+      const double psi = q_[offset_[i]];
+      y = -psi;
+      local[o] = -std::sin(psi) * r - std::cos(psi) * up;
+    } else {
+      x = q_[offset_[i]];
+      y = q_[offset_[i] + 1];
+    }
+    const double t = std::sqrt(x * x + y * y);
+    const double c = std::cos(t);
+    const double sn = std::sin(t);
+    const double k = t > 1e-8 ? sn / t : 1.0;  // sin(t) / t; also d cos(t)/dx = -k x
+    if (chain.kinds[i] != JointKind::Hinge) {
+      // (dk/dt) / t = (t cos t - sin t) / t^3 (-> -1/3 at 0)
+      const double kp = t > 1e-4 ? (t * c - sn) / (t * t * t) : -1.0 / 3.0;
+      const Vec3 swing_dir = x * right + y * up;
+      local[o] = -k * x * r + kp * x * swing_dir + k * right;
+      local[o + 1] = -k * y * r + kp * y * swing_dir + k * up;
+    }
+    if (i > 0) {  // segment 0's reference is the frame's: fixed
+      const Mat3 dright_du = (Mat3::Identity() - right * right.transpose()) / n;
+      const Mat3 du_dr = -r * lateral.transpose() - lateral.dot(r) * Mat3::Identity();
+      const Mat3 dright = dright_du * du_dr;
+      const Mat3 dup = -skew(r) * dright + skew(right);
+      d_dr[i] = c * Mat3::Identity() + k * (x * dright + y * dup);
+    }
+  }
+  // dp_j/dq_k = sum over segments i < j of length_i dd_i/dq_k.
+  JointArray<Vec3> dp{};
+  int row = 0;
+  const bool has_tip = all_finite(targets.tip);
+  const double tip_w = std::sqrt(options_.lsq_tip_weight);
+  for (std::size_t s = 0; s < segments; ++s) {
+    const int count = chain.kinds[s] == JointKind::Hinge ? 1 : 2;
+    for (int c = 0; c < count; ++c) {
+      const int k = offset_[s] + c;
+      Vec3 g = local[static_cast<std::size_t>(k)];
+      for (std::size_t j = 0; j <= s; ++j) dp[j].setZero();
+      for (std::size_t i = s; i < segments; ++i) {
+        if (i > s) g = d_dr[i] * g;
+        dp[i + 1] = dp[i] + chain.lengths[i] * g;
+      }
+      row = 0;
+      if (has_tip) {
+        jacobian_.col(k).segment<3>(row) = tip_w * dp[segments];
+        row += 3;
+      }
+      for (std::size_t j = 1; j < chain.joint_count; ++j) {
+        if (!visible(targets, j)) continue;
+        jacobian_.col(k).segment<3>(row) = std::sqrt(targets.weight[j]) * dp[j];
+        row += 3;
+      }
+    }
+  }
+  // Soft limits (rows of q only): the distance to the cone's nearest point has the unit vector
+  // from that point as its gradient; a hinge's excess is linear in its angle.
+  const double limit_w = std::sqrt(options_.lsq_limit_weight);
+  jacobian_.block(row, 0, residual_count_ - row, param_count_).setZero();
+  for (std::size_t i = 0; i < segments; ++i) {
+    const JointLimit& l = chain.limits[i];
+    const int o = offset_[i];
+    if (chain.kinds[i] == JointKind::Hinge) {
+      const HingeRange range = hinge_range(l);
+      if (q_[o] < range.min_rad) jacobian_(row, o) = -limit_w;
+      if (q_[o] > range.max_rad) jacobian_(row, o) = limit_w;
+    } else if (l.active) {
+      const Vec2 swing = q_.segment<2>(o);
+      const Vec2 out = swing - clamp_swing_to_cone(swing, l);
+      const double e = out.norm();
+      if (e > 0.0) {
+        jacobian_(row, o) = limit_w * out.x() / e;
+        jacobian_(row, o + 1) = limit_w * out.y() / e;
+      }
+    }
+    ++row;
+  }
+  const auto diagonal = [&](double weight) {
+    const double w = std::sqrt(weight);
+    for (int k = 0; k < param_count_; ++k) jacobian_(row + k, k) = w;
+    row += param_count_;
+  };
+  if (has_previous_ && !has_seed_) diagonal(options_.lsq_prior_weight);
+  if (has_seed_) diagonal(options_.lsq_seed_weight);
+  return true;
 }
 
 }  // namespace legik

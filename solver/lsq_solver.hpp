@@ -2,16 +2,14 @@
 
 #include <string_view>
 
-#include <Eigen/Cholesky>
-
 #include "solver/fabrik_solver.hpp"
 #include "solver/solve_support.hpp"
 #include "solver/solver.hpp"
 
 namespace legik {
 
-//! Weighted least squares over joint angles (Levenberg-Marquardt, fixed-size Eigen, numeric
-//! forward-difference Jacobian). Parameters: the swing of each Ball segment (2) and the flexion
+//! Weighted least squares over joint angles (Levenberg-Marquardt, fixed-size Eigen, analytic
+//! Jacobian). Parameters: the swing of each Ball segment (2) and the flexion
 //! of each Hinge segment (1), relative to the parent segment (chain.hpp), so lengths are exact by
 //! construction. Cost, all terms squared:
 //! - lsq_tip_weight * |tip - targets.tip| (when the tip target is finite),
@@ -53,6 +51,9 @@ class LsqSolver final : public Solver {
   //! Fills r(q) (first `count` rows used); returns the squared norm.
   double residuals(const Chain& chain, const ChainTargets& targets, const Params& q,
                    Residuals& r) noexcept;
+  //! The Jacobian of residuals() at q_ (directions_ must be at q_), analytic; false (nothing
+  //! written) near swing_basis's fallback axis, where forward differences take over.
+  bool analytic_jacobian(const Chain& chain, const ChainTargets& targets) noexcept;
   int minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock) noexcept;
   //! The start solve's options: lsq's own, without a warm start (lsq passes its start pose).
   static SolverOptions fabrik_options(SolverOptions options) noexcept {
@@ -81,13 +82,12 @@ class LsqSolver final : public Solver {
   ChainResult fabrik_result_{};
   Eigen::Matrix<double, kMaxResiduals, kMaxParams> jacobian_ =
       Eigen::Matrix<double, kMaxResiduals, kMaxParams>::Zero();
-  Eigen::Matrix<double, kMaxParams, kMaxParams> hessian_ =  //!< J^T J at q_
+  Eigen::Matrix<double, kMaxParams, kMaxParams> hessian_ =  //!< J^T J at q_ (lower triangle)
       Eigen::Matrix<double, kMaxParams, kMaxParams>::Zero();
-  Eigen::Matrix<double, kMaxParams, kMaxParams> normal_ =  //!< damped J^T J
+  Eigen::Matrix<double, kMaxParams, kMaxParams> normal_ =  //!< damped J^T J, then its factor
       Eigen::Matrix<double, kMaxParams, kMaxParams>::Zero();
   Params gradient_ = Params::Zero();
   Params step_ = Params::Zero();
-  Eigen::LDLT<Eigen::Matrix<double, kMaxParams, kMaxParams>> ldlt_{kMaxParams};
 };
 
 }  // namespace legik
