@@ -22,6 +22,11 @@ constexpr double kTinyStepSq = 1e-30;  // squared metres
 // fraction of itself in SolverOptions::stall_iterations iterations.
 constexpr double kMinProgress = 0.01;
 constexpr double kFarFromTarget = 100.0;  // tolerances
+// ... or when it fell by less than (1 - kSlowRate) of itself in those iterations and, at that
+// rate, would not reach the tolerance within the iteration cap (it creeps along a limit).
+constexpr double kSlowRate = 0.95;
+constexpr int kSlowFrom = 6;
+constexpr double kSlowAbove = 20.0;  // tolerances: closer, a slow run is left to converge  // iterations of the solve before the slow-rate rule applies
 
 }  // namespace
 
@@ -82,6 +87,8 @@ IterativeSolver::RunEnd IterativeSolver::run_from_directions(const Chain& chain,
   // iterations since then.
   double mark = best_residual_;
   int idle = 0;
+  double window_start = best_residual_;  // the best residual stall_iterations iterations ago
+  int window = 0;
   while (best_residual_ > options_.tolerance && iterations < options_.max_iterations) {
     const JointArray<Vec3> before = joints_;
     iterate(chain, targets);
@@ -101,15 +108,29 @@ IterativeSolver::RunEnd IterativeSolver::run_from_directions(const Chain& chain,
     if (stalled >= options_.stall_iterations) return RunEnd::Stalled;
     if (constrained_) {
       // With limits the iteration can circle or creep toward a pose the limits never let reach
-      // the target: stop when the best residual, still kFarFromTarget tolerances away, has not
-      // fallen by kMinProgress of itself for stall_iterations iterations (the best pose is kept).
-      // Close to the target a slow run is left to converge.
+      // the target (on the real trials: millimetres from it, along a limit boundary, for the
+      // whole cap). Stop when the best residual, still kFarFromTarget tolerances away, has not
+      // fallen by kMinProgress of itself for stall_iterations iterations, or when it falls
+      // slowly (kSlowRate) and, at the rate it fell over the last stall_iterations iterations,
+      // would not reach the tolerance within the iteration cap (the best pose is kept).
       if (best_residual_ < (1.0 - kMinProgress) * mark ||
           best_residual_ < kFarFromTarget * options_.tolerance) {
         mark = best_residual_;
         idle = 0;
       } else if (++idle >= options_.stall_iterations) {
         return RunEnd::OutOfReach;
+      }
+      if (++window >= options_.stall_iterations) {
+        const double rate = best_residual_ / window_start;
+        const double windows_left = static_cast<double>(options_.max_iterations - iterations) /
+                                    static_cast<double>(window);
+        if (iterations >= kSlowFrom && best_residual_ > kSlowAbove * options_.tolerance &&
+            rate > kSlowRate &&
+            best_residual_ * std::pow(rate, windows_left) > options_.tolerance) {
+          return RunEnd::OutOfReach;
+        }
+        window = 0;
+        window_start = best_residual_;
       }
     }
   }

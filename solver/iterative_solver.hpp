@@ -32,8 +32,10 @@ class IterativeSolver : public Solver {
   //! Constrains and places directions_, then runs iterate() until the tolerance, the cap, a
   //! stall or SolverOptions::deadline_us on `clock`; counts into `iterations` and keeps the best
   //! pose. On a constrained chain a run whose best residual stops falling (by 1 % of itself in
-  //! stall_iterations iterations) while still 100 tolerances from the target ends OutOfReach:
-  //! the target is outside what the limits reach (no restart).
+  //! stall_iterations iterations) while still 100 tolerances from the target, or falls slowly (by
+  //! less than 10 % in stall_iterations iterations) and at that rate would not reach the
+  //! tolerance within the iteration cap, ends OutOfReach: the target is outside what the limits
+  //! reach, or the run creeps along a limit (no restart).
   RunEnd run_from_directions(const Chain& chain, const ChainTargets& targets,
                              const Stopwatch& clock, int& iterations) noexcept;
   void keep_if_best(double residual) noexcept;
