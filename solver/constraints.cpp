@@ -89,7 +89,7 @@ Vec3 segment_reference(const JointArray<Vec3>& directions, std::size_t segment,
 Vec2 swing_of(const Vec3& direction, const Vec3& reference, const SwingBasis& basis) noexcept {
   const double x = direction.dot(basis.right);
   const double y = direction.dot(basis.up);
-  const double s = std::hypot(x, y);
+  const double s = std::sqrt(x * x + y * y);  // no over/underflow to guard: |x|, |y| <= 1
   const double theta = std::atan2(s, direction.dot(reference));
   if (s < 1e-300) return {0.0, theta};  // straight (0) or exactly reversed (pi, taken as "up")
   return {theta * x / s, theta * y / s};
@@ -135,7 +135,7 @@ Vec3 project_hinge(const Vec3& direction, const Vec3& reference, const SwingBasi
                    double min_rad, double max_rad) noexcept {
   const double c = direction.dot(reference);
   const double s = -direction.dot(basis.up);
-  const double h = std::hypot(c, s);
+  const double h = std::sqrt(c * c + s * s);  // |c|, |s| <= 1: std::hypot's care not needed
   // A direction along the hinge axis has no in-plane part: take the straight pose (psi = 0).
   if (h < 1e-12) return hinge_direction(std::clamp(0.0, min_rad, max_rad), reference, basis);
   const double psi = std::atan2(s, c);
