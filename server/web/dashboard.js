@@ -220,7 +220,10 @@ class Dashboard {
   }
 
   showChainAlgorithms(chains) {
-    const text = chains.filter((c) => c.algorithm).map((c) => `${c.name} ${c.algorithm}/${c.variant}`).join(" · ");
+    // The tracked model has no thesis variant: only the thesis model names one.
+    const text = chains.filter((c) => c.algorithm)
+      .map((c) => (c.model === "tracked" ? `${c.name} ${c.algorithm}` : `${c.name} ${c.algorithm}/${c.variant}`))
+      .join(" · ");
     if (text) setText("chain-algorithms", text);
     const first = chains.find((c) => c.model);
     // The tracked model has no thesis variant; the thesis model names its variant.

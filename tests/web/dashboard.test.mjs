@@ -203,7 +203,8 @@ async function algorithmSwitch(page, frames) {
   const switchStart = Date.now();
   while (frames.last.chains.some((c) => c.algorithm !== "ccd") && Date.now() - switchStart < 10000) await sleep(50);
   check(frames.last.chains.every((c) => c.algorithm === "ccd"), "frames name the new algorithm");
-  await waitText(page, "#chain-algorithms", (t) => t.includes("left ccd/unconstrained"), "the page shows it");
+  await waitText(page, "#chain-algorithms", (t) => t.includes("left ccd") && !t.includes("/"),
+    "the page shows it (the tracked model: no variant)");
   check((await text(page, "#last-message")) === "", "no error reply");
   await laterClientsGetTheNewHello(page, frames);
   // The tracked model has no thesis variants: the picker is disabled. A switch the server
