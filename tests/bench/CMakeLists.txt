@@ -36,8 +36,9 @@ endif()
 add_executable(bench_latency bench_latency.cpp latency_client.cpp legikd_process.cpp)
 target_include_directories(bench_latency PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_latency PRIVATE CLI11::CLI11 fmt::fmt Threads::Threads)
-target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>")
-add_dependencies(bench_latency legikd)
+target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>"
+                                                 LEGIK_BENCH_LOOPBACK_PATH="$<TARGET_FILE:bench_loopback>")
+add_dependencies(bench_latency legikd bench_loopback)
 legik_target(bench_latency)
 
 # The platform floor under bench_latency: one message fanned out to N loopback TCP connections

@@ -19,6 +19,9 @@
 #include <exception>
 #include <string>
 #include <vector>
+#include <unistd.h>
+#include <stdexcept>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -39,6 +42,9 @@ struct Options {
   bool per_client = false;
   std::size_t client_threads = 1;  // 0: one per client
   std::vector<std::string> legikd_args;  // "{sink}" is replaced by the UDP sink's port
+  bool with_floor = false;               // run bench_loopback's bare sender per cell, print the ratio
+  bool json = false;                     // {"cells":[...]} on stdout (the table goes to stderr)
+  std::string loopback = LEGIK_BENCH_LOOPBACK_PATH;
   unsigned short natnet_connect = 0;     // legikd's NatNet server command port, 0 = none
 };
 
@@ -83,7 +89,12 @@ void print_header() {
   std::fflush(stdout);
 }
 
-void print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
+struct CellFigures {
+  Quantiles server;  //!< rx -> publish in legikd
+  Quantiles total;   //!< rx -> arrival at the clients (kernel receive timestamp)
+};
+
+CellFigures print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
                const legik::bench::ProcessSample& before, const legik::bench::ProcessSample& after,
                double client_cpu, bool per_client) {
   std::uint64_t frames = 0, lost = 0, worst = 0, skipped = 0, untimed = 0;
@@ -126,9 +137,42 @@ void print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
               static_cast<unsigned long long>(worst), static_cast<unsigned long long>(skipped),
               100.0 * cpu, 100.0 * client_cpu, after.rss_kb / 1024.0, after.hwm_kb / 1024.0);
   std::fflush(stdout);
+  return {quantiles(server), quantiles(total)};
 }
 
-void run_rate(const Options& o, double rate) {
+//! The platform floor of one cell: bench_loopback's bare sender fanning a message of the same
+//! size out to `n` loopback connections at `rate`, run now (the same machine state).
+Quantiles run_floor(const std::string& exe, std::size_t n, double rate, double seconds) {
+  const std::string cmd = fmt::format("'{}' --clients {} --rate {} --seconds {}", exe, n, rate, seconds);
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) throw std::runtime_error("cannot run " + cmd);
+  char line[8192];
+  Quantiles q;
+  bool found = false;
+  const std::string prefix = fmt::format("| {} | ", n);
+  while (std::fgets(line, sizeof line, p) != nullptr) {
+    const std::string s(line);
+    if (s.rfind(prefix, 0) != 0) continue;
+    // | n | threads | rate | messages | p50 / p99 / max | ...
+    std::size_t col = 0, pos = 0;
+    for (int bar = 0; bar < 4 && pos != std::string::npos; ++bar) pos = s.find('|', pos + 1);
+    if (pos == std::string::npos) break;
+    col = pos + 1;
+    found = std::sscanf(s.c_str() + col, " %lf / %lf / %lf", &q.p50, &q.p99, &q.max) == 3;
+  }
+  const int rc = ::pclose(p);
+  if (!found || rc != 0) throw std::runtime_error(fmt::format("{}: no result row (exit {})", cmd, rc));
+  return q;
+}
+
+struct Cell {
+  double rate = 0.0;
+  std::size_t clients = 0;
+  CellFigures legikd;
+  std::optional<Quantiles> floor;
+};
+
+void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
   legik::bench::UdpSink sink(o.natnet_connect);
   legik::bench::LegikdProcess server(o.legikd, rate, with_sink(o.legikd_args, sink.port()));
   for (const std::size_t n : o.clients) {
@@ -146,7 +190,16 @@ void run_rate(const Options& o, double rate) {
     });
     const auto after = server.sample();
     const auto self_after = legik::bench::self_sample();
-    print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after), o.per_client);
+    Cell c{rate, n, print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after),
+                              o.per_client), std::nullopt};
+    if (o.with_floor) {
+      c.floor = run_floor(o.loopback, n, rate, o.seconds);
+      std::fprintf(stderr, "bench_latency: %.0f Hz, %zu clients: legikd rx→arrival p50/p99 %.0f/%.0f µs, floor "
+                   "(bench_loopback, same cell, just after) %.0f/%.0f µs: ratio %.2f / %.2f\n", rate, n,
+                   c.legikd.total.p50, c.legikd.total.p99, c.floor->p50, c.floor->p99,
+                   c.legikd.total.p50 / std::max(1.0, c.floor->p50), c.legikd.total.p99 / std::max(1.0, c.floor->p99));
+    }
+    cells.push_back(c);
     if (!o.legikd_args.empty() || o.natnet_connect != 0) {
       std::fprintf(stderr, "bench_latency: %.0f Hz, %zu clients: the UDP sink received %llu datagrams, %llu bytes so far\n",
                    rate, n, static_cast<unsigned long long>(sink.datagrams()), static_cast<unsigned long long>(sink.bytes()));
@@ -156,11 +209,29 @@ void run_rate(const Options& o, double rate) {
 
 }  // namespace
 
+void print_json(const std::vector<Cell>& cells, FILE* out) {
+  const auto q = [](const Quantiles& x) { return fmt::format("{{\"p50_us\":{:.1f},\"p99_us\":{:.1f},\"max_us\":{:.1f}}}", x.p50, x.p99, x.max); };
+  std::string s = "{\"cells\":[";
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const Cell& c = cells[i];
+    s += fmt::format("{}{{\"clients\":{},\"rate_hz\":{},\"legikd\":{},\"rx_to_publish\":{}", i ? "," : "", c.clients,
+                     c.rate, q(c.legikd.total), q(c.legikd.server));
+    if (c.floor) {
+      s += fmt::format(",\"floor\":{},\"ratio_p50\":{:.3f},\"ratio_p99\":{:.3f}", q(*c.floor),
+                       c.legikd.total.p50 / std::max(1.0, c.floor->p50), c.legikd.total.p99 / std::max(1.0, c.floor->p99));
+    }
+    s += "}";
+  }
+  s += "]}\n";
+  std::fputs(s.c_str(), out);
+  std::fflush(out);
+}
+
 int main(int argc, char** argv) {
   CLI::App cli{"bench_latency: legikd's added latency with 1..64 WebSocket clients on loopback"};
   Options o;
   cli.add_option("--legikd", o.legikd, "the legikd executable")->capture_default_str();
-  cli.add_option("--rates", o.rates, "source rates in Hz")->delimiter(',')->capture_default_str();
+  cli.add_option("--rates,--rate", o.rates, "source rates in Hz")->delimiter(',')->capture_default_str();
   cli.add_option("--clients", o.clients, "client counts")->delimiter(',')->capture_default_str();
   cli.add_option("--seconds", o.seconds, "measured seconds per cell")->check(CLI::Range(0.5, 60.0))->capture_default_str();
   cli.add_option("--warmup", o.warmup, "unmeasured seconds per cell after connecting")->check(CLI::Range(0.0, 10.0))->capture_default_str();
@@ -168,6 +239,11 @@ int main(int argc, char** argv) {
                  "client threads, each an epoll loop over its share of the clients (0: one per client)")
       ->capture_default_str();
   cli.add_flag("--per-client", o.per_client, "print each client's p50/p99 (sorted) to stderr");
+  cli.add_flag("--with-floor", o.with_floor,
+               "after each cell, run bench_loopback's bare sender for the same clients, rate and seconds and "
+               "print legikd's figures as a ratio to that floor");
+  cli.add_flag("--json", o.json, "print {\"cells\":[...]} on stdout (the table goes to stderr)");
+  cli.add_option("--loopback", o.loopback, "the bench_loopback executable (--with-floor)")->capture_default_str();
   cli.add_option("--legikd-arg", o.legikd_args,
                  "an extra legikd argument (repeatable); {sink} is the port of a UDP sink this bench drains, "
                  "e.g. --legikd-arg=--vmc --legikd-arg=127.0.0.1:{sink}")
@@ -185,9 +261,15 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   }
+  // stdout, kept for the JSON before the table is sent to stderr.
+  FILE* json_out = o.json ? ::fdopen(::dup(STDOUT_FILENO), "w") : stdout;
   try {
+    // With --json the Markdown table goes to stderr and stdout carries the JSON alone.
+    if (o.json && ::dup2(STDERR_FILENO, STDOUT_FILENO) < 0) throw std::runtime_error("dup2 failed");
     print_header();
-    for (const double r : o.rates) run_rate(o, r);
+    std::vector<Cell> cells;
+    for (const double r : o.rates) run_rate(o, r, cells);
+    if (o.json) print_json(cells, json_out);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_latency: %s\n", e.what());
     return 2;
