@@ -47,15 +47,25 @@ std::string SwitchableSolver::set_algorithm(const nlohmann::json& msg) {
   const std::string& algorithm = r.algorithm;
   const std::string& variant = r.variant;
   const auto t = std::chrono::steady_clock::now();
-  if (last_switch_ && t - *last_switch_ < min_interval_) {
-    throw RateLimited(fmt::format("switching too often: at most one set_algorithm per {} ms (the chains keep {}/{})",
-                                  min_interval_.count(), now.algorithm, now.variant));
+  if (next_switch_ && t < *next_switch_) {
+    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(*next_switch_ - t).count();
+    throw RateLimited(fmt::format("switching too often: the next set_algorithm is accepted in {} ms (a switch "
+                                  "rebuilds the model on the server thread; the last took {} ms); the chains "
+                                  "keep {}/{}", wait, last_build_ms_, now.algorithm, now.variant));
   }
   std::unique_ptr<FrameSolver> next;
   try {
     next = factory_(algorithm, variant);
   } catch (const std::exception& e) {
     throw std::invalid_argument(fmt::format("cannot switch to {}/{}: {}", algorithm, variant, e.what()));
+  }
+  // The rebuild ran on the server thread: the next one waits at least min_interval and at least
+  // 9 times as long as this one took, so rebuilds take at most a tenth of its time, however slow
+  // the machine or the build (a sanitizer build is ~10x slower).
+  const auto built = std::chrono::steady_clock::now();
+  last_build_ms_ = std::chrono::duration_cast<std::chrono::milliseconds>(built - t).count();
+  if (min_interval_.count() > 0) {  // 0: no limit (tests)
+    next_switch_ = built + std::max<std::chrono::steady_clock::duration>(min_interval_, 9 * (built - t));
   }
   const auto& a = current_->chains();
   const auto& b = next->chains();
@@ -67,7 +77,6 @@ std::string SwitchableSolver::set_algorithm(const nlohmann::json& msg) {
         algorithm, variant));
   }
   current_ = std::move(next);
-  last_switch_ = t;
   if (on_switched_) on_switched_();
   return algorithms();
 }

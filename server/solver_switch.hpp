@@ -27,7 +27,8 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   static constexpr std::chrono::milliseconds kMinSwitchInterval{500};
 
   //! `initial` is the solver the stream starts with (non-null); `factory` builds the others.
-  //! `min_interval`: the shortest time between two switches (kMinSwitchInterval in legikd).
+  //! `min_interval`: the shortest time between two switches (kMinSwitchInterval in legikd; 0: no
+  //! limit at all).
   SwitchableSolver(SolverFactory factory, std::unique_ptr<FrameSolver> initial,
                    std::chrono::milliseconds min_interval = kMinSwitchInterval);
 
@@ -40,9 +41,14 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   //! {"op":"set_algorithm","algorithm":"ccd","variant":"constrained"}: at least one of the two.
   //! Throws std::invalid_argument naming the bad key or value, or a switch that would change
   //! the chains' joints; the current solver is then kept.
-  //! A switch rebuilds and recalibrates the solver on the server thread: at most one per
-  //! min_interval (all clients together); one sooner throws RateLimited.
+  //! A switch rebuilds and recalibrates the solver on the server thread: the next one is
+  //! accepted no sooner than min_interval and 9 rebuild durations after it (all clients
+  //! together: rebuilds take at most a tenth of the thread); one sooner throws RateLimited.
   std::string set_algorithm(const nlohmann::json& msg) override;
+  //! When the next switch is accepted (none before the first switch).
+  [[nodiscard]] std::optional<std::chrono::steady_clock::time_point> next_switch() const noexcept {
+    return next_switch_;
+  }
   //! Called after every successful switch (the app refreshes hello and the stream info).
   void on_switched(std::function<void()> callback) { on_switched_ = std::move(callback); }
 
@@ -51,7 +57,8 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   std::unique_ptr<FrameSolver> current_;
   std::function<void()> on_switched_;
   std::chrono::milliseconds min_interval_;
-  std::optional<std::chrono::steady_clock::time_point> last_switch_;
+  std::optional<std::chrono::steady_clock::time_point> next_switch_;  //!< none before the first switch
+  long long last_build_ms_ = 0;
 };
 
 }  // namespace legik::server

@@ -94,10 +94,13 @@ TEST_F(SolverSwitchTest, RateLimitsSwitches) {
   EXPECT_TRUE(r.rate_limited);
   const auto j = nlohmann::json::parse(r.text);
   EXPECT_EQ(j["code"], "rate_limited");
-  EXPECT_NE(j["message"].get<std::string>().find("at most one set_algorithm per 300 ms"), std::string::npos) << r.text;
+  EXPECT_NE(j["message"].get<std::string>().find("the next set_algorithm is accepted in"), std::string::npos) << r.text;
+  ASSERT_TRUE(s.next_switch().has_value());
+  EXPECT_GE(*s.next_switch() - std::chrono::steady_clock::now(), std::chrono::milliseconds(200))
+      << "at least the minimum interval (300 ms) after the switch";
   EXPECT_EQ(built_, before) << "a refused switch must not rebuild the model";
   EXPECT_EQ(s.chains()[0].algorithm, "ccd");
-  std::this_thread::sleep_for(std::chrono::milliseconds(320));
+  std::this_thread::sleep_until(*s.next_switch() + std::chrono::milliseconds(5));
   (void)s.set_algorithm({{"algorithm", "lsq"}});
   EXPECT_EQ(s.chains()[0].algorithm, "lsq");
 }
