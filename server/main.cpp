@@ -35,6 +35,8 @@ struct Flags {
   bool vmc_allow_remote = false;
   std::string natnet_server;
   bool natnet_allow_remote = false;
+  std::string nats;
+  bool nats_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
 };
 
@@ -62,6 +64,8 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--natnet-server", f.natnet_server,
                  "serve NatNet (as Motive) on LOCAL[:COMMAND_PORT]; data port = command port + 1 (default 1510/1511)");
   app.add_flag("--natnet-allow-remote", f.natnet_allow_remote, "allow a --natnet-server address that is not loopback");
+  app.add_option("--nats", f.nats, "publish to the NATS broker at URL (nats://HOST[:PORT]; docs/scale.md)");
+  app.add_flag("--nats-allow-remote", f.nats_allow_remote, "allow a --nats broker that is not on loopback");
   app.add_option("--record", f.record, "record markers and joints to a C3D file");
   app.add_option("--budget-us", f.budget_us, "per-frame budget in microseconds (default 1000)");
   app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
@@ -138,6 +142,11 @@ ServerConfig make_config(const Flags& f) {
   }
   if (!f.natnet_server.empty()) legik::server::apply_natnet_server_flag(f.natnet_server, c.outputs.natnet);
   if (f.natnet_allow_remote) c.outputs.natnet.allow_remote = true;
+  if (!f.nats.empty()) {
+    c.outputs.nats.enabled = true;
+    c.outputs.nats.url = f.nats;
+  }
+  if (f.nats_allow_remote) c.outputs.nats.allow_remote = true;
   if (!f.up.empty()) c.outputs.up = f.up;
   if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
   if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
@@ -167,7 +176,7 @@ int serve(const ServerConfig& config) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON, VMC and NatNet out)"};
+  CLI::App cli{"legikd: real-time lower-body IK server (WebSocket/UDP JSON, VMC, NatNet and NATS out)"};
   cli.set_version_flag("--version,-V", std::string("legikd ") + legik::kVersion);
   Flags flags;
   add_flags(cli, flags);

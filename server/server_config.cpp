@@ -173,9 +173,63 @@ void read_natnet_output(const json& j, NatNetOutputConfig& n) {
   if (j.contains("allow_remote")) n.allow_remote = get_bool(j["allow_remote"], p + "/allow_remote");
 }
 
+// `outputs.nats`: an object (every key optional), or null for off.
+void read_nats_output(const json& j, NatsOutputConfig& n) {
+  const std::string p = "/outputs/nats";
+  if (j.is_null()) {
+    n = NatsOutputConfig{};
+    return;
+  }
+  object_at(j, p, {"url", "subject_prefix", "rate_hz", "user", "password", "token", "tls", "ca_file", "queue",
+                   "allow_remote"});
+  n.enabled = true;
+  if (j.contains("url")) n.url = get_string(j["url"], p + "/url");
+  if (j.contains("subject_prefix")) n.subject_prefix = get_string(j["subject_prefix"], p + "/subject_prefix");
+  if (j.contains("rate_hz")) n.rate_hz = get_number(j["rate_hz"], p + "/rate_hz", 0.0, 10000.0);
+  if (j.contains("user")) n.user = get_string(j["user"], p + "/user");
+  if (j.contains("password")) n.password = get_string(j["password"], p + "/password");
+  if (j.contains("token")) n.token = get_string(j["token"], p + "/token");
+  if (j.contains("tls")) n.tls = get_bool(j["tls"], p + "/tls");
+  if (j.contains("ca_file")) n.ca_file = get_string(j["ca_file"], p + "/ca_file");
+  if (j.contains("queue")) n.queue = get_count(j["queue"], p + "/queue", 1, 4096);
+  if (j.contains("allow_remote")) n.allow_remote = get_bool(j["allow_remote"], p + "/allow_remote");
+}
+
+// A subject prefix: dot-separated tokens of printable ASCII without spaces or wildcards.
+bool valid_subject_prefix(const std::string& s) {
+  if (s.empty() || s.front() == '.' || s.back() == '.' || s.find("..") != std::string::npos) return false;
+  return std::all_of(s.begin(), s.end(), [](char ch) { return ch > ' ' && ch < 127 && ch != '*' && ch != '>'; });
+}
+
+void validate_nats(const NatsOutputConfig& n) {
+  const std::string p = "/outputs/nats";
+  std::string host;
+  unsigned short port = 0;
+  split_nats_url(n.url, p + "/url", host, port);
+  in_addr addr{};
+  const bool loopback =
+      host == "localhost" || (inet_pton(AF_INET, host.c_str(), &addr) == 1 && (ntohl(addr.s_addr) >> 24) == 127);
+  if (!loopback && !n.allow_remote) {
+    throw ConfigError(p + "/url", "\"" + host + "\" is not a loopback address; set \"allow_remote\": true "
+                                  "(--nats-allow-remote) to publish the stream to a broker on another host");
+  }
+  if (!n.subject_prefix.empty() && !valid_subject_prefix(n.subject_prefix)) {
+    throw ConfigError(p + "/subject_prefix", "\"" + n.subject_prefix +
+                                                 "\" is not a subject prefix (dot-separated tokens, no spaces, "
+                                                 "no * or >)");
+  }
+  if (n.user.empty() != n.password.empty()) {
+    throw ConfigError(p + (n.user.empty() ? "/user" : "/password"), "user and password go together");
+  }
+  if (!n.token.empty() && !n.user.empty()) throw ConfigError(p + "/token", "give a token or user/password, not both");
+  if (!n.ca_file.empty() && !n.tls && n.url.rfind("tls://", 0) != 0) {
+    throw ConfigError(p + "/ca_file", "needs \"tls\": true (or a tls:// URL)");
+  }
+}
+
 void read_outputs(const json& j, OutputsConfig& o) {
   object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
-                           "record", "vmc", "natnet", "allowed_hosts", "max_http_connections",
+                           "record", "vmc", "natnet", "nats", "allowed_hosts", "max_http_connections",
                            "max_http_per_address"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
@@ -194,6 +248,7 @@ void read_outputs(const json& j, OutputsConfig& o) {
   }
   if (j.contains("vmc")) read_vmc(j["vmc"], o.vmc);
   if (j.contains("natnet")) read_natnet_output(j["natnet"], o.natnet);
+  if (j.contains("nats")) read_nats_output(j["nats"], o.nats);
 }
 
 void read_logging(const json& j, LoggingConfig& l) {
@@ -228,6 +283,21 @@ void split_host_port(const std::string& text, const std::string& path, std::stri
     throw ConfigError(path, "\"" + text + "\": port must be 0..65535");
   }
   port = static_cast<unsigned short>(value);
+}
+
+void split_nats_url(const std::string& url, const std::string& path, std::string& host, unsigned short& port) {
+  std::string rest;
+  for (const char* scheme : {"nats://", "tls://"}) {
+    if (url.rfind(scheme, 0) == 0) rest = url.substr(std::string_view(scheme).size());
+  }
+  if (rest.empty() || rest.find_first_of("/@,? ") != std::string::npos) {
+    throw ConfigError(path, "\"" + url + "\" must be nats://HOST[:PORT] or tls://HOST[:PORT] (credentials go in "
+                            "user/password or token)");
+  }
+  host = rest;
+  port = 4222;
+  if (rest.find(':') != std::string::npos) split_host_port(rest, path, host, port);
+  if (host.empty() || port == 0) throw ConfigError(path, "\"" + url + "\": needs a host and a port 1..65535");
 }
 
 void apply_natnet_server_flag(const std::string& text, NatNetOutputConfig& c) {
@@ -341,6 +411,7 @@ void validate(const ServerConfig& c) {
       throw ConfigError(p + "/skeleton_name", "must be 1..200 characters");
     }
   }
+  if (c.outputs.nats.enabled) validate_nats(c.outputs.nats);
   if (c.source.kind == "natnet") {
     // HOST or HOST:PORT; the addresses themselves are checked when the sockets open.
     const std::string& server = c.source.natnet_server;
@@ -391,6 +462,13 @@ json to_json(const ServerConfig& c) {
                               {"skeleton_name", n.skeleton_name}, {"naming", n.naming},
                               {"coordinates", n.coordinates}, {"client_timeout_s", n.client_timeout_s},
                               {"allow_remote", n.allow_remote}};
+  }
+  const NatsOutputConfig& q = c.outputs.nats;
+  j["outputs"]["nats"] = nullptr;
+  if (q.enabled) {
+    j["outputs"]["nats"] = {{"url", q.url}, {"subject_prefix", q.subject_prefix}, {"rate_hz", q.rate_hz},
+                            {"user", q.user}, {"password", q.password}, {"token", q.token}, {"tls", q.tls},
+                            {"ca_file", q.ca_file}, {"queue", q.queue}, {"allow_remote", q.allow_remote}};
   }
   for (const VmcTargetConfig& t : c.outputs.vmc) {
     j["outputs"]["vmc"].push_back({{"target", t.target}, {"bundle", t.bundle}, {"rate_hz", t.rate_hz},

@@ -66,6 +66,20 @@ struct NatNetOutputConfig {
   bool allow_remote = false;            //!< a non-loopback `local` must say so
 };
 
+//! NATS output (docs/scale.md): `outputs.nats` or --nats URL.
+struct NatsOutputConfig {
+  bool enabled = false;                        //!< the key (or --nats) is present
+  std::string url = "nats://127.0.0.1:4222";   //!< nats://HOST:PORT or tls://HOST:PORT
+  std::string subject_prefix;                  //!< "" = legik.<host>.<session>
+  double rate_hz = 0.0;                        //!< 0 = every frame; else an integer divisor of the source rate
+  std::string user, password;                  //!< user/password authentication (both or neither)
+  std::string token;                           //!< token authentication (instead of user/password)
+  bool tls = false;                            //!< require TLS (also implied by a tls:// URL)
+  std::string ca_file;                         //!< PEM CA certificates that sign the broker's (TLS)
+  std::size_t queue = 64;                      //!< frames waiting for the sender thread; more are dropped
+  bool allow_remote = false;                   //!< a broker that is not on loopback must say so
+};
+
 struct OutputsConfig {
   std::string listen = "127.0.0.1:8080";    //!< HOST:PORT of HTTP + WebSocket; port 0 = any free
   std::vector<std::string> udp;             //!< HOST:PORT destinations of UDP JSON
@@ -81,6 +95,7 @@ struct OutputsConfig {
   std::string record;                       //!< C3D file to record markers + joints to; "" = off
   std::vector<VmcTargetConfig> vmc;         //!< VMC (OSC) targets
   NatNetOutputConfig natnet;                //!< NatNet server output
+  NatsOutputConfig nats;                    //!< NATS output
 };
 
 struct LoggingConfig {
@@ -112,6 +127,10 @@ void validate(const ServerConfig& config);
 //! `--natnet-server LOCAL[:COMMAND_PORT]` applied to `c`: enabled, the local address, and when a
 //! port is given the command port and the data port one above it. Throws ConfigError.
 void apply_natnet_server_flag(const std::string& text, NatNetOutputConfig& c);
+
+//! A NATS URL's host and port ("nats://HOST[:PORT]", "tls://HOST[:PORT]", default port 4222);
+//! throws ConfigError at `path` for anything else (credentials in the URL included).
+void split_nats_url(const std::string& url, const std::string& path, std::string& host, unsigned short& port);
 
 //! "HOST:PORT" with a numeric port 0..65535; throws ConfigError at `path` otherwise.
 void split_host_port(const std::string& text, const std::string& path, std::string& host,

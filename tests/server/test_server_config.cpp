@@ -244,5 +244,61 @@ TEST(ServerConfigNatNetOutput, BadValuesNameTheirPath) {
   EXPECT_EQ(error_of(R"({"outputs": {"natnet": {"port": 1}}})").rfind("/outputs/natnet/port: unknown key", 0), 0U);
 }
 
+TEST(ServerConfigNats, OffUnlessGivenWithLoopbackDefaults) {
+  EXPECT_FALSE(parse_server_config("{}").outputs.nats.enabled);
+  EXPECT_FALSE(parse_server_config(R"({"outputs": {"nats": null}})").outputs.nats.enabled);
+  const NatsOutputConfig n = parse_server_config(R"({"outputs": {"nats": {}}})").outputs.nats;
+  EXPECT_TRUE(n.enabled);
+  EXPECT_EQ(n.url, "nats://127.0.0.1:4222");
+  EXPECT_TRUE(n.subject_prefix.empty());
+  EXPECT_EQ(n.queue, 64U);
+  const ServerConfig c = parse_server_config(R"({"outputs": {"nats": {"url": "tls://localhost:4443",
+      "subject_prefix": "legik.stage-a", "rate_hz": 60, "token": "t0k", "tls": true, "ca_file": "ca.pem",
+      "queue": 16}}})");
+  EXPECT_EQ(c.outputs.nats.subject_prefix, "legik.stage-a");
+  EXPECT_DOUBLE_EQ(c.outputs.nats.rate_hz, 60.0);
+  EXPECT_EQ(c.outputs.nats.token, "t0k");
+  const std::string printed = to_json(c).dump();
+  EXPECT_EQ(to_json(parse_server_config(printed)).dump(), printed);
+  std::string host;
+  unsigned short port = 0;
+  split_nats_url("nats://127.0.0.1", "x", host, port);
+  EXPECT_EQ(host, "127.0.0.1");
+  EXPECT_EQ(port, 4222);
+}
+
+TEST(ServerConfigNats, DocumentedExampleLoads) {
+  const ServerConfig c = load_server_config(LEGIK_SOURCE_DIR "/config/examples/legikd-nats.json");
+  EXPECT_TRUE(c.outputs.nats.enabled);
+  EXPECT_EQ(c.outputs.nats.subject_prefix, "legik.stage-a");
+  EXPECT_EQ(c.outputs.nats.url, NatsOutputConfig{}.url);
+}
+
+TEST(ServerConfigNats, BadValuesNameTheirPath) {
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"url": "nats://10.0.0.5:4222"}}})"),
+            "/outputs/nats/url: \"10.0.0.5\" is not a loopback address; set \"allow_remote\": true "
+            "(--nats-allow-remote) to publish the stream to a broker on another host");
+  EXPECT_TRUE(parse_server_config(R"({"outputs": {"nats": {"url": "nats://broker.site:4222", "allow_remote": true}}})")
+                  .outputs.nats.allow_remote);
+  for (const char* url : {"http://127.0.0.1:4222", "nats://", "nats://u:p@127.0.0.1:4222", "nats://127.0.0.1:0",
+                          "nats://127.0.0.1:99999", "nats://a:1,nats://b:2"}) {
+    const std::string text = std::string(R"({"outputs": {"nats": {"url": ")") + url + R"("}}})";
+    EXPECT_EQ(error_of(text).rfind("/outputs/nats/url: ", 0), 0U) << url;
+  }
+  for (const char* prefix : {"a b", "a.*", "a.>", ".a", "a.", "a..b"}) {
+    const std::string text = std::string(R"({"outputs": {"nats": {"subject_prefix": ")") + prefix + R"("}}})";
+    EXPECT_EQ(error_of(text).rfind("/outputs/nats/subject_prefix: ", 0), 0U) << prefix;
+  }
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"user": "u"}}})"), "/outputs/nats/password: user and password go together");
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"user": "u", "password": "p", "token": "t"}}})"),
+            "/outputs/nats/token: give a token or user/password, not both");
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"ca_file": "ca.pem"}}})"),
+            "/outputs/nats/ca_file: needs \"tls\": true (or a tls:// URL)");
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"queue": 0}}})"), "/outputs/nats/queue: must be within [1, 4096], got 0");
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"rate_hz": -1}}})").rfind("/outputs/nats/rate_hz: ", 0), 0U);
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"tls": "yes"}}})"), "/outputs/nats/tls: expected true or false");
+  EXPECT_EQ(error_of(R"({"outputs": {"nats": {"servers": []}}})").rfind("/outputs/nats/servers: unknown key", 0), 0U);
+}
+
 }  // namespace
 }  // namespace legik::server
