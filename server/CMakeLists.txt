@@ -20,6 +20,22 @@ target_link_libraries(legik_server PUBLIC legik::protocol legik::solver legik::c
 target_compile_definitions(legik_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 target_compile_features(legik_server PUBLIC cxx_std_20)
 legik_target(legik_server)
+# The NATS output (server/nats_publisher.cpp) needs the official C client, Debian's libnats-dev.
+# Its CMake config (cnats-config.cmake) names a static library Debian does not ship, so the
+# library is found directly.
+find_path(LEGIK_NATS_INCLUDE_DIR nats/nats.h)
+find_library(LEGIK_NATS_LIBRARY nats)
+if(LEGIK_NATS_INCLUDE_DIR AND LEGIK_NATS_LIBRARY)
+  target_include_directories(legik_server SYSTEM PUBLIC ${LEGIK_NATS_INCLUDE_DIR})
+  target_link_libraries(legik_server PUBLIC ${LEGIK_NATS_LIBRARY})
+  target_compile_definitions(legik_server PUBLIC LEGIK_HAVE_NATS=1)
+  set(LEGIK_HAVE_NATS ON PARENT_SCOPE)
+else()
+  target_compile_definitions(legik_server PUBLIC LEGIK_HAVE_NATS=0)
+  set(LEGIK_HAVE_NATS OFF PARENT_SCOPE)
+  message(WARNING "libnats-dev not found: legikd is built without the NATS output (outputs.nats, --nats) and "
+                  "its tests are skipped; tools/setup.sh installs it")
+endif()
 
 add_executable(legikd main.cpp)
 target_link_libraries(legikd PRIVATE legik::server CLI11::CLI11)

@@ -32,6 +32,18 @@ tcp::endpoint listen_endpoint(const std::string& text) {
   return {address, port};
 }
 
+// `rate_hz` (0 = every frame) as "every N-th frame" of the source rate; it must divide it.
+std::uint64_t rate_divisor(double rate_hz, double source_rate_hz, const char* path) {
+  if (rate_hz <= 0.0) return 1;
+  const double ratio = source_rate_hz / rate_hz;
+  const double every = std::round(ratio);
+  if (!(every >= 1.0) || std::abs(ratio - every) > 1e-6 * ratio) {
+    throw std::invalid_argument(fmt::format("{}: {} Hz does not divide the source rate {} Hz into an integer",
+                                            path, rate_hz, source_rate_hz));
+  }
+  return static_cast<std::uint64_t>(every);
+}
+
 }  // namespace
 
 std::string new_session_id() {
@@ -176,6 +188,15 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   ctx_->source_state = [this] { return source_->state(); };
   ctx_->algorithms = algorithms;
+  if (config_.outputs.nats.enabled) {
+    const NatsOutputConfig& n = config_.outputs.nats;
+    const std::uint64_t every = rate_divisor(n.rate_hz, info_.source.rate_hz, "/outputs/nats/rate_hz");
+    const std::string prefix = n.subject_prefix.empty() ? default_nats_prefix(info_.session) : n.subject_prefix;
+    nats_ = std::make_unique<NatsPublisher>(info_, metrics_, n, prefix, every, *ctx_->hello);
+    pipeline_->add_publisher(*nats_);
+    metrics_.outputs.push_back({"nats", {n.url + " " + prefix + ".frame"}, &metrics_.counters.nats_published,
+                                &metrics_.counters.nats_errors});
+  }
   listener_ = std::make_unique<WsListener>(*ctx_);
   endpoint_ = listener_->open(listen_endpoint(config_.outputs.listen));
   if (!config_.outputs.record.empty()) {
@@ -215,6 +236,11 @@ int App::run() {
 void App::on_tick() {
   metrics_.roll_window();
   ws_.send_stats();
+  if (nats_) {
+    nats_->update_counters(metrics_.counters);
+    const Counters& c = metrics_.counters;
+    nats_->publish_stats(stats_message(metrics_, ClientStats{0, c.nats_published, c.nats_dropped}));
+  }
   if (recorder_) {
     recorder_->on_tick(metrics_);
   } else {
@@ -241,6 +267,7 @@ void App::on_tick() {
 void App::on_algorithm_switched() {
   info_.chains = solver_->chains();
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
+  if (nats_) nats_->set_hello(*ctx_->hello);
   spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
                info_.chains.front().variant);
   if (recorder_) start_next_recording();
@@ -297,6 +324,7 @@ void App::stop() {
   ctx_->stopping = true;
   source_->stop();
   if (natnet_) natnet_->stop();
+  if (nats_) nats_->update_counters(metrics_.counters);
   listener_->stop();
   tick_.cancel();
   signals_.cancel();

@@ -1,6 +1,6 @@
 #pragma once
 
-// legikd assembled: source -> pipeline -> WebSocket/UDP/VMC/NatNet publishers, HTTP, metrics, signals and
+// legikd assembled: source -> pipeline -> WebSocket/UDP/VMC/NatNet/NATS publishers, HTTP, metrics, signals and
 // the once-a-second tick, all on one io_context thread.
 
 #include <csignal>
@@ -15,6 +15,7 @@
 #include "server/frame_solver.hpp"
 #include "server/metrics.hpp"
 #include "server/natnet_publisher.hpp"
+#include "server/nats_publisher.hpp"
 #include "server/net.hpp"
 #include "server/pipeline.hpp"
 #include "server/frame_source.hpp"
@@ -68,6 +69,7 @@ class App {
   std::unique_ptr<UdpPublisher> udp_;
   std::unique_ptr<VmcPublisher> vmc_;
   std::unique_ptr<NatNetPublisher> natnet_;
+  std::unique_ptr<NatsPublisher> nats_;
   std::unique_ptr<Recorder> recorder_;  //!< --record; created last (its file exists only if legikd starts)
   std::vector<std::string> record_labels_;  //!< the stream's marker labels, for the next recording
   RecorderOptions record_options_;

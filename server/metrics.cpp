@@ -134,6 +134,15 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   counter_text(out, "legik_vmc_packets_total", "counter", "VMC (OSC) packets sent.", c.vmc_packets);
   counter_text(out, "legik_vmc_errors_total", "counter",
                "VMC sends that failed (target refused, socket buffer full).", c.vmc_errors);
+  counter_text(out, "legik_nats_published_total", "counter",
+               "NATS messages published (frames, hello, stats, hello replies).", c.nats_published);
+  counter_text(out, "legik_nats_dropped_total", "counter",
+               "Frames not published to NATS: hand-off full (broker slow) or broker away.", c.nats_dropped);
+  counter_text(out, "legik_nats_errors_total", "counter", "NATS publishes that failed and client errors.",
+               c.nats_errors);
+  counter_text(out, "legik_nats_reconnects_total", "counter", "NATS reconnections after a lost connection.",
+               c.nats_reconnects);
+  counter_text(out, "legik_nats_connected", "gauge", "1 while connected to the NATS broker.", c.nats_connected);
   counter_text(out, "legik_natnet_malformed_total", "counter",
                "NatNet datagrams that did not parse or came from another host.", c.natnet_malformed);
   counter_text(out, "legik_natnet_kernel_drops_total", "counter",

@@ -68,6 +68,11 @@ struct Counters {
   std::uint64_t udp_errors = 0;        //!< datagram sends that failed
   std::uint64_t vmc_packets = 0;       //!< VMC (OSC) packets sent: bundles, or plain messages
   std::uint64_t vmc_errors = 0;        //!< VMC sends that failed (refused, would block)
+  std::uint64_t nats_published = 0;    //!< NATS messages published: frames, hello, stats, hello replies
+  std::uint64_t nats_dropped = 0;      //!< frames not published: hand-off full (broker slow) or broker away
+  std::uint64_t nats_errors = 0;       //!< NATS publishes that failed and asynchronous client errors
+  std::uint64_t nats_reconnects = 0;   //!< NATS reconnections after a lost connection
+  std::uint64_t nats_connected = 0;    //!< 1 while connected to the NATS broker (gauge)
   std::uint64_t natnet_malformed = 0;  //!< NatNet datagrams unparsable or from another host
   std::uint64_t natnet_kernel_drops = 0; //!< NatNet datagrams the kernel dropped (socket buffer full)
   std::uint64_t natnet_handshakes = 0; //!< NatNet SERVERINFO answers (connects and reconnects)
@@ -87,7 +92,7 @@ struct ClientStats {
 
 //! One active output besides the WebSocket stream, as the dashboard and /metrics list it.
 struct OutputInfo {
-  std::string kind;                  //!< "udp", "vmc", "natnet", "recording"
+  std::string kind;                  //!< "udp", "vmc", "natnet", "nats", "recording"
   std::vector<std::string> targets;  //!< where it sends (or, for a server, where it listens)
   //! Its packets (datagrams, frames) sent and failed sends (may be null): counters of the
   //! Metrics that lists it (which is never copied).

@@ -120,6 +120,14 @@ add_test(NAME e2e_natnet_server
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_natnet_server.py
                  $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_natnet_server)
 set_tests_properties(e2e_natnet_server PROPERTIES TIMEOUT 90 LABELS e2e)
+# The NATS output against Debian's nats-server, read with the NATS text protocol spoken in the test.
+legik_add_test(test_nats_handoff SOURCES server/test_nats_handoff.cpp support/alloc_guard.cpp LIBS legik::server)
+if(LEGIK_HAVE_NATS)
+  add_test(NAME e2e_nats
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_nats.py
+                   $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_nats)
+  set_tests_properties(e2e_nats PROPERTIES TIMEOUT 90 LABELS e2e)
+endif()
 # WebSocket faults and start-up errors of a real legikd (tests/server/e2e_ws_faults.py, e2e_legikd_startup.py).
 add_test(NAME e2e_ws_faults
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_faults.py $<TARGET_FILE:legikd>

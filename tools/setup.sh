@@ -5,9 +5,9 @@ set -euo pipefail
 
 packages=(build-essential cmake ninja-build pkg-config ccache
           libboost-dev libeigen3-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
-          libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev)
+          libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev libnats-dev)
 if [[ "${1:-}" == "--test" ]]; then
-  packages+=(python3 python3-websockets python3-liblo liblo-tools chromium clang libclang-rt-14-dev nodejs strace iproute2 util-linux)
+  packages+=(python3 python3-websockets python3-liblo liblo-tools chromium clang libclang-rt-14-dev nodejs strace iproute2 util-linux nats-server)
 fi
 
 missing=()
