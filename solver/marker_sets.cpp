@@ -3,18 +3,28 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <atomic>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 namespace legik {
+
+// Generated from config/marker_sets by cmake/embed_text.cmake.
+const std::vector<std::pair<std::string_view, std::string_view>>& embedded_marker_set_files();
+
 namespace {
 
-//! Replaces every "{s}" in `pattern` with the side letter ("L" / "R").
-std::string for_side(std::string_view pattern, LegSide side) {
-  const std::string_view letter = side == LegSide::Left ? "L" : "R";
+//! Replaces every "{s}" in `pattern` with the side token.
+std::string for_side(std::string_view pattern, std::string_view token) {
   std::string out;
   for (std::size_t i = 0; i < pattern.size(); ++i) {
     if (pattern.substr(i, 3) == "{s}") {
-      out += letter;
+      out += token;
       i += 2;
     } else {
       out += pattern[i];
@@ -23,61 +33,143 @@ std::string for_side(std::string_view pattern, LegSide side) {
   return out;
 }
 
-std::vector<std::string> for_side(const std::vector<std::string_view>& patterns, LegSide side) {
+std::vector<std::string> string_list(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array()) throw std::invalid_argument(where + " must be an array of strings");
   std::vector<std::string> out;
-  for (std::string_view p : patterns) out.push_back(for_side(p, side));
+  for (const auto& e : j) {
+    if (!e.is_string() || e.get<std::string>().empty()) throw std::invalid_argument(where + " must hold non-empty strings");
+    out.push_back(e.get<std::string>());
+  }
   return out;
 }
 
-struct PresetPattern {
-  std::string_view name;
-  std::vector<std::string_view> pelvis;
-  std::vector<std::string_view> chain;
-  std::vector<std::string_view> roles;
-  std::vector<std::string_view> foot;
-  std::string_view knee;
-};
+std::atomic<std::size_t> g_match_runs{0};
 
-LegMarkerSet make_preset(const PresetPattern& p) {
+}  // namespace
+
+MarkerProtocol parse_marker_protocol(std::string_view json_text, std::string_view source) {
+  const std::string who = "marker protocol " + std::string(source) + ": ";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(json_text);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(who + "not JSON (" + e.what() + ")");
+  }
+  if (!j.is_object()) throw std::invalid_argument(who + "must be a JSON object");
+  static const std::vector<std::string> keys{"name", "priority", "description", "side", "pelvis",
+                                             "landmarks", "chain", "foot", "knee"};
+  for (const auto& [k, v] : j.items()) {
+    if (std::find(keys.begin(), keys.end(), k) == keys.end()) throw std::invalid_argument(who + "unknown key '" + k + "'");
+  }
+  MarkerProtocol p;
+  p.source = std::string(source);
+  try {
+    p.name = j.at("name").get<std::string>();
+    p.priority = j.value("priority", 1000);
+    p.description = j.value("description", std::string());
+    const auto& side = j.at("side");
+    p.side = {side.at("left").get<std::string>(), side.at("right").get<std::string>()};
+    if (j.contains("pelvis")) p.pelvis = string_list(j["pelvis"], who + "pelvis");
+    for (const auto& [name, alts] : j.at("landmarks").items()) {
+      p.landmarks.emplace_back(name, string_list(alts, who + "landmarks/" + name));
+    }
+    p.chain = string_list(j.at("chain"), who + "chain");
+    if (j.contains("foot")) p.foot = string_list(j["foot"], who + "foot");
+    p.knee = j.value("knee", std::string());
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(who + e.what());
+  }
+  if (p.name.empty()) throw std::invalid_argument(who + "empty name");
+  if (p.chain.size() != 4 && p.chain.size() != 5) {
+    throw std::invalid_argument(who + "chain needs 4 landmarks (origin, knee, heel, toe) or 5 (with a root)");
+  }
+  auto known = [&](const std::string& l) {
+    return std::any_of(p.landmarks.begin(), p.landmarks.end(), [&](const auto& e) { return e.first == l; });
+  };
+  std::vector<std::string> used = p.chain;
+  used.insert(used.end(), p.foot.begin(), p.foot.end());
+  if (!p.knee.empty()) used.push_back(p.knee);
+  for (const std::string& l : used) {
+    if (!known(l)) throw std::invalid_argument(who + "'" + l + "' is not one of its landmarks");
+  }
+  return p;
+}
+
+MarkerProtocol load_marker_protocol_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument("marker protocol " + path + ": cannot open the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_marker_protocol(text.str(), path);
+}
+
+const std::vector<MarkerProtocol>& marker_protocols() {
+  static const std::vector<MarkerProtocol> protocols = [] {
+    std::vector<MarkerProtocol> out;
+    for (const auto& [name, text] : embedded_marker_set_files()) out.push_back(parse_marker_protocol(text, name));
+    std::stable_sort(out.begin(), out.end(), [](const MarkerProtocol& a, const MarkerProtocol& b) {
+      return a.priority != b.priority ? a.priority < b.priority : a.name < b.name;
+    });
+    return out;
+  }();
+  return protocols;
+}
+
+std::string landmark_labels(const MarkerProtocol& p, std::string_view landmark, LegSide side) {
+  for (const auto& [name, alts] : p.landmarks) {
+    if (name != landmark) continue;
+    std::string out;
+    for (const std::string& a : alts) out += (out.empty() ? "" : "|") + for_side(a, p.side[leg_index(side)]);
+    return out;
+  }
+  return {};
+}
+
+LegMarkerSet to_marker_set(const MarkerProtocol& p) {
   LegMarkerSet set;
-  set.name = std::string(p.name);
-  for (std::string_view l : p.pelvis) set.pelvis.emplace_back(l);
+  set.name = p.name;
+  set.pelvis = p.pelvis;
   for (LegSide side : kLegSides) {
     LegMarkerNames& leg = set.legs[leg_index(side)];
-    leg.chain = for_side(p.chain, side);
-    leg.roles.assign(p.roles.begin(), p.roles.end());
-    leg.foot = for_side(p.foot, side);
-    leg.knee = for_side(p.knee, side);
+    for (const std::string& l : p.chain) leg.chain.push_back(landmark_labels(p, l, side));
+    leg.roles = p.chain.size() == 5 ? std::vector<std::string>{"root", "origin", "knee", "heel", "toe"}
+                                    : std::vector<std::string>{"origin", "knee", "heel", "toe"};
+    for (const std::string& l : p.foot) leg.foot.push_back(landmark_labels(p, l, side));
+    if (!p.knee.empty()) leg.knee = landmark_labels(p, p.knee, side);
   }
   return set;
 }
 
+namespace {
+
 std::vector<LegMarkerSet> build_presets() {
-  const std::vector<std::string_view> four{"origin", "knee", "heel", "toe"};
-  const std::vector<std::string_view> five{"root", "origin", "knee", "heel", "toe"};
-  const std::vector<PresetPattern> patterns{
-      {"plug-in-gait", {"LASI", "RASI", "LPSI", "RPSI", "SACR"},
-       {"{s}ASI", "{s}KNE", "{s}HEE", "{s}TOE"}, four, {"{s}HEE", "{s}TOE", "{s}ANK"}, "{s}KNE"},
-      {"optitrack", {"WaistLFront", "WaistRFront", "WaistLBack", "WaistRBack"},
-       {"Waist{s}Front", "{s}KneeOut", "{s}Heel", "{s}ToeTip"}, four,
-       {"{s}Heel", "{s}ToeTip", "{s}AnkleOut"}, "{s}KneeOut"},
-      {"rizzoli", {"LASIS", "RASIS", "LPSIS", "RPSIS"}, {"{s}GT", "{s}LE", "{s}CA", "{s}FM"}, four,
-       {"{s}CA", "{s}FM", "{s}LM"}, "{s}LE"},
-      {"rizzoli-asis", {"LASIS", "RASIS", "LPSIS", "RPSIS"},
-       {"{s}ASIS", "{s}GT", "{s}LE", "{s}CA", "{s}FM"}, five, {"{s}CA", "{s}FM", "{s}LM"}, "{s}LE"},
-      {"rizzoli-psis", {"LASIS", "RASIS", "LPSIS", "RPSIS"},
-       {"{s}PSIS", "{s}GT", "{s}LE", "{s}CA", "{s}FM"}, five, {"{s}CA", "{s}FM", "{s}LM"}, "{s}LE"},
-      // Codamotion / OpenSim-tutorial dotted names (L.ASIS, L.Knee, ...).
-      {"codamotion", {"L.ASIS", "R.ASIS", "L.PSIS", "R.PSIS"},
-       {"{s}.ASIS", "{s}.Knee", "{s}.Heel", "{s}.Toe"}, four, {"{s}.Heel", "{s}.Toe", "{s}.Ankle"},
-       "{s}.Knee"},
-      // OpenSim gait models (walking2.c3d): lateral femoral condyle, calcaneus, 2nd metatarsal.
-      {"opensim", {"LASI", "RASI", "LPSI", "RPSI"}, {"{s}ASI", "{s}LFC", "{s}CAL", "{s}MT2"}, four,
-       {"{s}CAL", "{s}MT2", "{s}LMAL"}, "{s}LFC"},
-  };
   std::vector<LegMarkerSet> out;
-  for (const PresetPattern& p : patterns) out.push_back(make_preset(p));
+  for (const MarkerProtocol& p : marker_protocols()) out.push_back(to_marker_set(p));
   return out;
+}
+
+//! "A|B" -> the first synonym present in `labels` (the pattern, not the recording's spelling);
+//! unchanged when none is.
+std::string bound_label(const std::string& alts, std::span<const std::string> labels) {
+  if (alts.find('|') == std::string::npos) return alts;
+  std::size_t b = 0;
+  for (;;) {
+    const std::size_t e = alts.find('|', b);
+    const std::string one = alts.substr(b, e == std::string::npos ? std::string::npos : e - b);
+    if (find_label(labels, one) != kNoMarker) return one;
+    if (e == std::string::npos) return alts;
+    b = e + 1;
+  }
+}
+
+LegMarkerSet bind_marker_set(LegMarkerSet set, std::span<const std::string> labels) {
+  for (std::string& l : set.pelvis) l = bound_label(l, labels);
+  for (LegMarkerNames& leg : set.legs) {
+    for (std::string& l : leg.chain) l = bound_label(l, labels);
+    for (std::string& l : leg.foot) l = bound_label(l, labels);
+    if (!leg.knee.empty()) leg.knee = bound_label(leg.knee, labels);
+  }
+  return set;
 }
 
 std::vector<std::string> split_spec(std::string_view spec) {
@@ -147,13 +239,24 @@ const std::vector<LegMarkerSet>& marker_set_presets() {
 }
 
 const LegMarkerSet& marker_set_preset(std::string_view name) {
+  if (name.size() > 5 && name.substr(name.size() - 5) == ".json") {
+    // A user protocol file: loaded once per path (setup only, never on the frame path).
+    static std::mutex mutex;
+    static std::map<std::string, LegMarkerSet, std::less<>> files;
+    const std::lock_guard lock(mutex);
+    auto it = files.find(name);
+    if (it == files.end()) {
+      it = files.emplace(std::string(name), to_marker_set(load_marker_protocol_file(std::string(name)))).first;
+    }
+    return it->second;
+  }
   std::string names;
   for (const LegMarkerSet& s : marker_set_presets()) {
     if (s.name == name) return s;
     names += (names.empty() ? "" : ", ") + s.name;
   }
   throw std::invalid_argument("unknown marker set '" + std::string(name) + "' (known: " + names +
-                              ")");
+                              ", or a protocol file NAME.json)");
 }
 
 LegMarkerSet explicit_marker_set(std::string_view left_spec, std::string_view right_spec) {
@@ -190,6 +293,10 @@ std::string normalize_label(std::string_view label) {
 }
 
 std::size_t find_label(std::span<const std::string> labels, std::string_view label) {
+  if (const auto bar = label.find('|'); bar != std::string_view::npos) {
+    const std::size_t first = find_label(labels, label.substr(0, bar));
+    return first != kNoMarker ? first : find_label(labels, label.substr(bar + 1));
+  }
   if (is_index(label)) {
     std::size_t i = 0;
     const auto [ptr, ec] = std::from_chars(label.data(), label.data() + label.size(), i);
@@ -205,21 +312,127 @@ std::size_t find_label(std::span<const std::string> labels, std::string_view lab
   return kNoMarker;
 }
 
-DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerNeeds needs) {
-  std::string tried;
-  for (const LegMarkerSet& set : marker_set_presets()) {
-    const std::string missing = missing_needed(set, labels, needs);
-    if (missing.empty()) {
-      std::string reason = "marker set '" + set.name + "' detected: chain " +
-                           set.legs[0].chain.front();
-      for (std::size_t i = 1; i < set.legs[0].chain.size(); ++i) {
-        reason += "->" + set.legs[0].chain[i];
-      }
-      return {set, reason + " (and right side) found in the labels"};
+ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::string> labels) {
+  ProtocolMatch m;
+  m.protocol = &p;
+  for (LegSide side : kLegSides) {
+    auto& out = m.landmarks[leg_index(side)];
+    for (const auto& entry : p.landmarks) {
+      const std::size_t i = find_label(labels, landmark_labels(p, entry.first, side));
+      out.emplace_back(entry.first, i == kNoMarker ? std::string() : labels[i]);
+      if (i != kNoMarker) ++m.landmarks_found;
     }
-    tried += (tried.empty() ? "" : "; ") + set.name + ": no " + missing;
+    auto found = [&](const std::string& landmark) {
+      return std::any_of(out.begin(), out.end(), [&](const auto& e) { return e.first == landmark && !e.second.empty(); });
+    };
+    auto lack = [&](const std::string& landmark) {
+      return std::string(to_string(side)) + " " + landmark + " (" + landmark_labels(p, landmark, side) + ")";
+    };
+    for (const std::string& l : p.chain) {
+      if (found(l)) {
+        ++m.chain_found;
+      } else {
+        m.missing_chain.push_back(lack(l));
+      }
+    }
+    if (p.foot.empty()) m.missing_tracked.push_back(std::string(to_string(side)) + " foot cluster (none in the protocol)");
+    std::vector<std::string> tracked = p.foot;
+    if (!p.knee.empty()) tracked.push_back(p.knee);
+    for (const std::string& l : tracked) {
+      if (!found(l)) m.missing_tracked.push_back(lack(l));
+    }
   }
-  throw std::invalid_argument("no marker-set preset matches the labels (" + tried +
+  const auto pelvis = std::count_if(p.pelvis.begin(), p.pelvis.end(),
+                                    [&](const auto& l) { return find_label(labels, l) != kNoMarker; });
+  if (pelvis < 3) m.missing_tracked.push_back("pelvis cluster (" + std::to_string(pelvis) + " of the 3 needed)");
+  return m;
+}
+
+std::vector<ProtocolMatch> match_protocols(std::span<const std::string> labels) {
+  ++g_match_runs;
+  std::vector<ProtocolMatch> out;
+  for (const MarkerProtocol& p : marker_protocols()) out.push_back(match_protocol(p, labels));
+  std::stable_sort(out.begin(), out.end(), [](const ProtocolMatch& a, const ProtocolMatch& b) {
+    const bool ca = a.missing_chain.empty(), cb = b.missing_chain.empty();
+    if (ca != cb) return ca;
+    if (ca) return false;  // complete ones keep the protocol order
+    if (a.chain_found != b.chain_found) return a.chain_found > b.chain_found;
+    return a.landmarks_found > b.landmarks_found;
+  });
+  return out;
+}
+
+std::size_t protocol_match_runs() noexcept { return g_match_runs.load(); }
+
+namespace {
+
+//! The label of `landmark` on `side` in the first match that found it ("" when none did).
+std::string guess(const std::vector<ProtocolMatch>& matches, const std::string& landmark, LegSide side) {
+  for (const ProtocolMatch& m : matches) {
+    for (const auto& [name, label] : m.landmarks[leg_index(side)]) {
+      if (name == landmark && !label.empty()) return label;
+    }
+  }
+  return {};
+}
+
+//! A ready --joints-left=... --joints-right=... line: the closest protocol's chain, each gap filled
+//! from any protocol that found the same landmark (an ankle stands in for a missing heel), "?"
+//! where nothing did.
+std::string joints_line(const std::vector<ProtocolMatch>& matches) {
+  const MarkerProtocol& best = *matches.front().protocol;
+  std::string line;
+  for (LegSide side : kLegSides) {
+    std::string chain;
+    for (const std::string& l : best.chain) {
+      std::string label = guess(matches, l, side);
+      for (const char* stand_in : {"ankle_lateral", "ankle_joint"}) {
+        if (label.empty() && l == "heel") label = guess(matches, stand_in, side);
+      }
+      if (label.empty() && (l == "greater_trochanter" || l == "hip_joint")) label = guess(matches, "asis", side);
+      chain += (chain.empty() ? "" : ";") + (label.empty() ? std::string("?") : label);
+    }
+    line += std::string(line.empty() ? "" : " ") + "--joints-" + std::string(to_string(side)) + "='{" + chain + "}'";
+  }
+  return line;
+}
+
+}  // namespace
+
+DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerNeeds needs) {
+  // First fit in protocol order (the pick the presets made before they were data).
+  ++g_match_runs;
+  std::string tried;
+  for (const LegMarkerSet& preset : marker_set_presets()) {
+    const std::string missing = missing_needed(preset, labels, needs);
+    if (missing.empty()) {
+      LegMarkerSet set = bind_marker_set(preset, labels);
+      std::string reason = "marker set '" + set.name + "' detected: chain " + set.legs[0].chain.front();
+      for (std::size_t i = 1; i < set.legs[0].chain.size(); ++i) reason += "->" + set.legs[0].chain[i];
+      return {std::move(set), reason + " (and right side) found in the labels"};
+    }
+    tried += (tried.empty() ? "" : "; ") + preset.name + ": no " + missing;
+  }
+  const std::vector<ProtocolMatch> matches = match_protocols(labels);
+  const ProtocolMatch& best = matches.front();
+  std::string found;
+  for (LegSide side : kLegSides) {
+    std::string list;
+    for (const ProtocolMatch& m : matches) {
+      for (const auto& [name, label] : m.landmarks[leg_index(side)]) {
+        if (label.empty() || list.find(" " + name + "=") != std::string::npos) continue;
+        list += " " + name + "=" + label;
+      }
+    }
+    found += std::string(found.empty() ? "" : "; ") + std::string(to_string(side)) + ":" + (list.empty() ? " none" : list);
+  }
+  const std::vector<std::string>& lacks = needs == MarkerNeeds::Chain ? best.missing_chain : best.missing_tracked;
+  std::string lack;
+  for (const std::string& l : lacks) lack += (lack.empty() ? "" : ", ") + l;
+  throw std::invalid_argument("no marker-set preset matches the labels. Landmarks found: " + found +
+                              ". Closest protocol: '" + best.protocol->name + "' (" + std::to_string(best.chain_found) +
+                              " of " + std::to_string(2 * best.protocol->chain.size()) + " chain landmarks), lacks " +
+                              lack + ". Try: " + joints_line(matches) + " (per protocol: " + tried +
                               "); give explicit chains");
 }
 

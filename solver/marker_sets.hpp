@@ -6,6 +6,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace legik {
@@ -39,11 +40,56 @@ struct LegMarkerSet {
   std::array<LegMarkerNames, 2> legs;
 };
 
-//! The built-in presets, in auto-detection order: "plug-in-gait", "optitrack", "rizzoli",
-//! "rizzoli-asis", "rizzoli-psis", "codamotion", "opensim".
+//! A marker protocol as data: one JSON file of config/marker_sets/ (format in its README.md).
+//! Landmark patterns hold "{s}" where the side token goes ("{s}KNE" -> "LKNE" / "RKNE",
+//! "GT{s}" -> "GTG" / "GTD"); a landmark lists synonyms, the first present in a recording wins.
+struct MarkerProtocol {
+  std::string name;
+  std::string description;
+  std::string source;  //!< file name (built in) or path (user file)
+  int priority = 0;    //!< lower is tried first; ties by name
+  std::array<std::string, 2> side;  //!< side token per LegSide
+  std::vector<std::string> pelvis;  //!< literal labels, "A|B" for synonyms
+  std::vector<std::pair<std::string, std::vector<std::string>>> landmarks;  //!< in file order
+  std::vector<std::string> chain;  //!< landmark names root -> tip (4, or 5 with a root)
+  std::vector<std::string> foot;   //!< landmark names of the rigid foot cluster (tracked model)
+  std::string knee;                //!< landmark name of the tracked model's knee marker
+};
+
+//! Parses one protocol file's text; throws std::invalid_argument naming `source` and the problem.
+[[nodiscard]] MarkerProtocol parse_marker_protocol(std::string_view json_text, std::string_view source);
+//! Reads and parses a user protocol file; throws std::invalid_argument.
+[[nodiscard]] MarkerProtocol load_marker_protocol_file(const std::string& path);
+//! The protocols compiled in from config/marker_sets/*.json, in detection order (priority).
+[[nodiscard]] const std::vector<MarkerProtocol>& marker_protocols();
+//! The labels of one side of a protocol: every synonym with the side token put in, joined by '|'.
+[[nodiscard]] std::string landmark_labels(const MarkerProtocol& p, std::string_view landmark, LegSide side);
+//! The protocol as a marker set (chain/foot/knee entries are "A|B" synonym lists).
+[[nodiscard]] LegMarkerSet to_marker_set(const MarkerProtocol& p);
+
+//! The built-in presets (one per protocol), in auto-detection order: "plug-in-gait", "optitrack",
+//! "rizzoli", "rizzoli-asis", "rizzoli-psis", "codamotion", "opensim", then the added protocols.
 [[nodiscard]] const std::vector<LegMarkerSet>& marker_set_presets();
-//! The preset with this name; throws std::invalid_argument listing the valid names.
+//! The preset with this name, or the user protocol file when `name` ends in ".json" (loaded once);
+//! throws std::invalid_argument listing the valid names.
 [[nodiscard]] const LegMarkerSet& marker_set_preset(std::string_view name);
+
+//! How one protocol fits a recording's labels (computed once per recording, at setup).
+struct ProtocolMatch {
+  const MarkerProtocol* protocol = nullptr;
+  //! Per side: landmark -> matched recording label ("" when absent), in the protocol's order.
+  std::array<std::vector<std::pair<std::string, std::string>>, 2> landmarks;
+  std::vector<std::string> missing_chain;    //!< "left heel (LHEE)" ... for the thesis chain
+  std::vector<std::string> missing_tracked;  //!< the same for the tracked model
+  std::size_t chain_found = 0;               //!< chain landmarks found, both sides
+  std::size_t landmarks_found = 0;           //!< all landmarks found, both sides
+};
+[[nodiscard]] ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::string> labels);
+//! Every protocol scored against `labels`, best first: complete chains first (in protocol order,
+//! so the pick equals the first-fit one), then by chain landmarks found, then landmarks found.
+[[nodiscard]] std::vector<ProtocolMatch> match_protocols(std::span<const std::string> labels);
+//! How many times the matcher ran in this process (tests: once per recording, never per frame).
+[[nodiscard]] std::size_t protocol_match_runs() noexcept;
 
 //! An explicit set from two chain specs (labels or 0-based indices separated by ';' or ',', e.g.
 //! "LASI;LKNE;LHEE;LTOE" or "19;24;27;28"). Roles: last = "toe", first = "origin"; with 4+
@@ -68,8 +114,10 @@ struct DetectedMarkerSet {
 };
 
 //! Picks the first preset whose needed labels all occur in `labels` (case-, prefix- and
-//! punctuation-insensitive). Throws std::invalid_argument listing, per preset, the first missing
-//! label, when none fits.
+//! punctuation-insensitive); the returned set has the synonyms found in place of "A|B" lists.
+//! Throws std::invalid_argument when none fits: the landmarks found per side, the closest
+//! protocol and what it lacks, a ready --joints-left/--joints-right line of best guesses, and
+//! per preset the first missing label.
 [[nodiscard]] DetectedMarkerSet detect_marker_set(std::span<const std::string> labels,
                                                   MarkerNeeds needs);
 
@@ -87,7 +135,8 @@ struct ResolvedMarkerSet {
 };
 
 //! Index of `label` in `labels`: exact match first, then by normalize_label; a decimal number is
-//! taken as a 0-based index. kNoMarker when absent (or out of range).
+//! taken as a 0-based index; "A|B|C" tries each synonym in turn. kNoMarker when absent (or out of
+//! range).
 [[nodiscard]] std::size_t find_label(std::span<const std::string> labels, std::string_view label);
 
 //! Resolves what `needs` requires; throws std::invalid_argument naming the set, the leg and the
