@@ -33,7 +33,7 @@ std::string for_side(std::string_view pattern, std::string_view token) {
   return out;
 }
 
-std::vector<std::string> string_list(const nlohmann::json& j, const std::string& where) {
+std::vector<std::string> string_list(const nlohmann::ordered_json& j, const std::string& where) {
   if (!j.is_array()) throw std::invalid_argument(where + " must be an array of strings");
   std::vector<std::string> out;
   for (const auto& e : j) {
@@ -49,9 +49,9 @@ std::atomic<std::size_t> g_match_runs{0};
 
 MarkerProtocol parse_marker_protocol(std::string_view json_text, std::string_view source) {
   const std::string who = "marker protocol " + std::string(source) + ": ";
-  nlohmann::json j;
+  nlohmann::ordered_json j;  // keeps the landmarks in file order
   try {
-    j = nlohmann::json::parse(json_text);
+    j = nlohmann::ordered_json::parse(json_text);
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(who + "not JSON (" + e.what() + ")");
   }
