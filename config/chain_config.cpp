@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "config/config_error.hpp"
+#include "config/leg_setup.hpp"
+#include "solver/marker_sets.hpp"
 
 namespace legik {
 namespace {
@@ -220,9 +222,18 @@ void validate_chain(const ChainSpec& chain, const std::string& path) {
 std::string JointRef::text() const { return index ? std::to_string(*index) : label; }
 
 const std::vector<std::string_view>& markerset_names() {
-  static const std::vector<std::string_view> k{"auto",         "plugin-gait",  "optitrack-baseline", "rizzoli",
-                                               "rizzoli-asis", "rizzoli-psis", "codamotion",         "opensim"};
+  // "auto" then one name per protocol file of config/marker_sets (compiled in), in detection order.
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out{"auto"};
+    for (const MarkerProtocol& p : marker_protocols()) out.push_back(schema_markerset_name(p.name));
+    return out;
+  }();
+  static const std::vector<std::string_view> k(names.begin(), names.end());
   return k;
+}
+
+bool is_protocol_file(std::string_view markerset) {
+  return markerset.size() > 5 && markerset.substr(markerset.size() - 5) == ".json";
 }
 const std::vector<std::string_view>& model_names() {
   static const std::vector<std::string_view> k{"auto", "thesis", "tracked"};
@@ -248,7 +259,11 @@ ChainConfig chain_config_from_json(const json& j) {
   expect_object(j, "");
   reject_unknown_keys(j, "", {"markerset", "model", "variant", "algorithm", "chains", "calibration", "solver"});
   ChainConfig c;
-  if (j.contains("markerset")) c.markerset = read_name(j.at("markerset"), "/markerset", markerset_names());
+  if (j.contains("markerset")) {
+    const json& m = j.at("markerset");
+    c.markerset = m.is_string() && is_protocol_file(m.get<std::string>()) ? m.get<std::string>()
+                                                                          : read_name(m, "/markerset", markerset_names());
+  }
   if (j.contains("model")) c.model = read_name(j.at("model"), "/model", model_names());
   if (j.contains("variant")) c.variant = read_name(j.at("variant"), "/variant", variant_names());
   if (j.contains("algorithm")) c.algorithm = read_name(j.at("algorithm"), "/algorithm", algorithm_names());

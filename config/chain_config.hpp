@@ -80,6 +80,8 @@ struct ChainConfig {
 
 //! The accepted names, in documentation order.
 [[nodiscard]] const std::vector<std::string_view>& markerset_names();
+//! True for a --markerset / "markerset" value naming a user protocol file (ends in ".json").
+[[nodiscard]] bool is_protocol_file(std::string_view markerset);
 [[nodiscard]] const std::vector<std::string_view>& model_names();
 [[nodiscard]] const std::vector<std::string_view>& variant_names();
 [[nodiscard]] const std::vector<std::string_view>& algorithm_names();

@@ -1,5 +1,6 @@
 #include "tools/chain_options.hpp"
 
+#include <algorithm>
 #include <vector>
 
 #include "config/config_error.hpp"
@@ -9,10 +10,6 @@
 
 namespace legik::cli {
 namespace {
-
-std::vector<std::string> to_strings(const std::vector<std::string_view>& names) {
-  return {names.begin(), names.end()};
-}
 
 void apply_chain(std::optional<ChainSpec>& chain, const std::string& joints, const std::string& constraints,
                  const char* joints_option, const char* constraints_option) {
@@ -33,8 +30,19 @@ void apply_chain(std::optional<ChainSpec>& chain, const std::string& joints, con
 void add_chain_options(CLI::App& cmd, ChainOptions& o) {
   cmd.add_option("--config", o.config_file, "JSON chain configuration (see config/examples/lower_body.json)")
       ->check(CLI::ExistingFile);
-  cmd.add_option("--markerset", o.markerset, "auto | plugin-gait | optitrack-baseline | rizzoli (default auto)")
-      ->check(CLI::IsMember(to_strings(markerset_names())));
+  const CLI::Validator markerset(
+      [](std::string& v) -> std::string {
+        const auto& names = markerset_names();
+        if (is_protocol_file(v) || std::find(names.begin(), names.end(), v) != names.end()) return {};
+        std::string known;
+        for (std::string_view n : names) known += (known.empty() ? "" : ", ") + std::string(n);
+        return "unknown marker set '" + v + "' (known: " + known + ", or a protocol file NAME.json)";
+      },
+      "NAME|FILE.json");
+  cmd.add_option("--markerset", o.markerset,
+                 "auto (default) | a protocol of config/marker_sets (plugin-gait, optitrack-baseline, rizzoli, "
+                 "helen-hayes, bts-davis, ...) | a protocol file FILE.json")
+      ->check(markerset);
   cmd.add_option("--joints-left", o.joints_left,
                  "left chain, root first, in this order: {j;j;j;j} (j = 0-based point index or label)");
   cmd.add_option("--joints-right", o.joints_right, "right chain: {j;j;j;j}");

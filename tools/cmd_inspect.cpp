@@ -20,6 +20,9 @@
 #include "protocol/c3d_file.hpp"
 #include "protocol/file_error.hpp"
 #include "protocol/trc_reader.hpp"
+#include "config/chain_config.hpp"
+#include "config/leg_setup.hpp"
+#include "solver/marker_sets.hpp"
 #include "tools/commands.hpp"
 
 namespace legik::cli {
@@ -173,6 +176,49 @@ std::string to_text(const Summary& s, std::optional<std::size_t> frame) {
   return out;
 }
 
+//! The marker protocol that fits the labels best (or the one given), landmark -> label per side,
+//! and what each leg model still lacks.
+std::string protocol_text(const Summary& s, const std::string& markerset) {
+  std::optional<MarkerProtocol> given;
+  if (is_protocol_file(markerset)) given = load_marker_protocol_file(markerset);
+  ProtocolMatch m;
+  if (given) {
+    m = match_protocol(*given, s.labels);
+  } else {
+    const std::vector<ProtocolMatch> all = match_protocols(s.labels);
+    m = all.front();
+    if (!markerset.empty() && markerset != "auto") {
+      for (const ProtocolMatch& c : all) {
+        if (schema_markerset_name(c.protocol->name) == markerset) m = c;
+      }
+    }
+  }
+  const MarkerProtocol& p = given ? *given : *m.protocol;
+  m.protocol = &p;
+  const bool complete = m.missing_chain.empty();
+  std::string out = "marker protocol: " + p.name + (complete ? "" : " (closest; its thesis chain is incomplete)") +
+                    " [" + p.source + "]\n";
+  if (!p.description.empty()) out += "  " + p.description + "\n";
+  char line[160];
+  std::snprintf(line, sizeof line, "  %-20s %-18s %s\n", "landmark", "left", "right");
+  out += line;
+  for (std::size_t i = 0; i < m.landmarks[0].size(); ++i) {
+    const auto& l = m.landmarks[0][i].second;
+    const auto& r = m.landmarks[1][i].second;
+    std::snprintf(line, sizeof line, "  %-20s %-18s %s\n", m.landmarks[0][i].first.c_str(), l.empty() ? "-" : l.c_str(),
+                  r.empty() ? "-" : r.c_str());
+    out += line;
+  }
+  auto missing = [](const std::vector<std::string>& v) {
+    std::string t;
+    for (const auto& e : v) t += (t.empty() ? "" : ", ") + e;
+    return v.empty() ? std::string("complete") : "missing " + t;
+  };
+  out += "  thesis chain: " + missing(m.missing_chain) + "\n";
+  out += "  tracked:      " + missing(m.missing_tracked) + "\n";
+  return out;
+}
+
 }  // namespace
 
 void add_inspect(CLI::App& app, int& exit_code) {
@@ -181,11 +227,14 @@ void add_inspect(CLI::App& app, int& exit_code) {
     std::string file;
     bool json = false;
     std::optional<std::int64_t> frame;
+    std::string markerset;
   };
   auto opts = std::make_shared<Options>();
   cmd->add_option("FILE", opts->file, "C3D or TRC file")->required();
   cmd->add_flag("--json", opts->json, "one JSON object instead of text");
   cmd->add_option("--frame", opts->frame, "also print frame K (0-based) in the file's units");
+  cmd->add_option("--markerset", opts->markerset,
+                  "show how this protocol (a name or FILE.json) matches, instead of the best one (text output)");
   cmd->callback([opts, &exit_code] {
     std::optional<std::size_t> frame;
     if (opts->frame) {
@@ -193,7 +242,8 @@ void add_inspect(CLI::App& app, int& exit_code) {
       frame = static_cast<std::size_t>(*opts->frame);
     }
     const Summary s = summarize(opts->file, frame);
-    const std::string out = opts->json ? to_json(s, frame.has_value()) + "\n" : to_text(s, frame);
+    const std::string out =
+        opts->json ? to_json(s, frame.has_value()) + "\n" : to_text(s, frame) + protocol_text(s, opts->markerset);
     std::fwrite(out.data(), 1, out.size(), stdout);
     exit_code = 0;
   });

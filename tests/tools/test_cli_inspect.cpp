@@ -130,6 +130,23 @@ TEST(CliInspect, TrcFileIsText) {
   EXPECT_FALSE(j["warnings"].empty());  // NumMarkers 66 vs 33 labels
 }
 
+TEST(CliInspect, TextSummaryPrintsTheMarkerProtocolMatch) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const CliRun bts = run_inspect(quoted((data / "c3d" / "ezc3d" / "BTS.c3d").string()));
+  ASSERT_EQ(bts.exit_code, 0) << bts.err;
+  for (const char* s : {"marker protocol: bts-davis [bts-davis.json]", "knee_lateral", "l knee 1", "r knee 1",
+                        "thesis chain: complete", "tracked:      missing left ankle_lateral (l mall|l ankle)"}) {
+    EXPECT_NE(bts.out.find(s), std::string::npos) << s << "\n" << bts.out;
+  }
+  // Plug-in Gait without heels: the closest protocol and what the thesis chain lacks.
+  const CliRun pig = run_inspect(quoted((data / "c3d" / "c3dorg" / "sample23" / "Vicon_analysis.c3d").string()));
+  ASSERT_EQ(pig.exit_code, 0) << pig.err;
+  for (const char* s : {"marker protocol: plug-in-gait (closest; its thesis chain is incomplete)",
+                        "thesis chain: missing left heel (LHEE), right heel (RHEE)"}) {
+    EXPECT_NE(pig.out.find(s), std::string::npos) << s << "\n" << pig.out;
+  }
+}
+
 TEST(CliInspect, TextSummaryListsLabelsWithIndices) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const CliRun r = run_inspect(quoted((data / "c3d" / "ktk" / "walkingOptiTrack.c3d").string()));

@@ -128,7 +128,30 @@ TEST(CliSolveErrors, NoChainNoMarkerSetWithoutATerminal) {
             0u)
       << r.err;
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1);
+  for (const char* s : {"Landmarks found: left: none; right: none", "Closest protocol: '",
+                        "Try: --joints-left='{?;?;?;?}' --joints-right='{?;?;?;?}'"}) {
+    EXPECT_NE(r.err.find(s), std::string::npos) << s << "\n" << r.err;
+  }
   EXPECT_FALSE(std::filesystem::exists(dir / "out.c3d"));
+}
+
+TEST(CliSolveErrors, PartialMarkerSetGetsTheClosestProtocolAndAJointsLine) {
+  // Plug-in Gait without heels: exit 2, what plug-in-gait lacks, a ready line with the ankles.
+  Trial t;
+  t.labels = {"LASI", "RASI", "LKNE", "RKNE", "LANK", "RANK", "LTOE", "RTOE"};
+  t.rate = 100;
+  t.frame_count = 20;
+  t.units = "m";
+  for (std::size_t i = 0; i < t.frame_count * 8; ++i) t.markers.push_back({0.1 * static_cast<double>(i % 8), 0, 1});
+  const auto dir = test::scratch_dir("cli_err_partial_set");
+  write_c3d(c3d_from_trial(t), dir / "noheel.c3d");
+  const auto r = test::run_cli({"solve", (dir / "noheel.c3d").string(), (dir / "out.c3d").string(), "--results",
+                                (dir / "res").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  for (const char* s : {"Closest protocol: 'plug-in-gait' (6 of 8 chain landmarks), lacks left heel (LHEE), right heel (RHEE)",
+                        "--joints-left='{LASI;LKNE;LANK;LTOE}' --joints-right='{RASI;RKNE;RANK;RTOE}'"}) {
+    EXPECT_NE(r.err.find(s), std::string::npos) << s << "\n" << r.err;
+  }
 }
 
 TEST(CliSolveErrors, MissingInputFile) {
