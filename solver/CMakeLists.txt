@@ -8,9 +8,14 @@ add_custom_command(OUTPUT ${legik_marker_sets_cpp}
                            -DOUTPUT=${legik_marker_sets_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
                    DEPENDS ${legik_marker_set_files} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
                    COMMENT "Embedding the marker protocols (config/marker_sets)" VERBATIM)
-add_library(legik_solver STATIC ${legik_solver_sources} ${legik_marker_sets_cpp})
+# Its own library, so that the tests that compile the solver sources themselves (test_no_alloc)
+# link the same embedded files.
+add_library(legik_marker_set_files STATIC ${legik_marker_sets_cpp})
+target_compile_features(legik_marker_set_files PUBLIC cxx_std_20)
+add_library(legik_solver STATIC ${legik_solver_sources})
 add_library(legik::solver ALIAS legik_solver)
 target_include_directories(legik_solver PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(legik_solver PUBLIC legik::protocol Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(legik_solver PUBLIC legik::protocol Eigen3::Eigen legik_marker_set_files
+                      PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(legik_solver PUBLIC cxx_std_20)
 legik_target(legik_solver)

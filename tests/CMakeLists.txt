@@ -80,7 +80,7 @@ legik_add_test(test_rigid_fit SOURCES solver/test_rigid_fit.cpp LIBS legik::solv
 file(GLOB legik_no_alloc_solver_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/solver/*.cpp)
 legik_add_test(test_no_alloc SOURCES solver/test_no_alloc.cpp support/alloc_guard.cpp
                support/test_chains.cpp ${legik_no_alloc_solver_sources}
-               LIBS legik::protocol Eigen3::Eigen)
+               LIBS legik::protocol Eigen3::Eigen legik_marker_set_files nlohmann_json::nlohmann_json)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(test_no_alloc PRIVATE -UNDEBUG)
 legik_add_test(test_cmd_natnet SOURCES tools/test_cmd_natnet.cpp LIBS nlohmann_json::nlohmann_json)
@@ -93,7 +93,8 @@ legik_add_test(test_natnet_client SOURCES server/test_natnet_client.cpp LIBS leg
 legik_add_test(test_natnet_no_alloc SOURCES protocol/test_natnet_no_alloc.cpp LIBS legik::protocol)
 legik_add_test(test_natnet_trial SOURCES protocol/test_natnet_trial.cpp LIBS legik::protocol)
 legik_add_test(test_leg_no_alloc SOURCES solver/test_leg_no_alloc.cpp support/alloc_guard.cpp
-               ${legik_no_alloc_solver_sources} LIBS legik::protocol Eigen3::Eigen)
+               ${legik_no_alloc_solver_sources} LIBS legik::protocol Eigen3::Eigen legik_marker_set_files
+               nlohmann_json::nlohmann_json)
 target_compile_definitions(test_leg_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(test_leg_no_alloc PRIVATE -UNDEBUG)
 legik_add_test(test_cli_interactive SOURCES tools/test_cli_interactive.cpp LIBS legik::protocol)
