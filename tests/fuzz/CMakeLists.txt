@@ -26,11 +26,15 @@ legik_add_fuzzer(fuzz_c3d_reader SOURCES fuzz_c3d_reader.cpp ${legik_fuzz_c3d_so
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
 
 # The config loaders: legik solve's chain config and legikd's server config.
+# The chain schema names the marker protocols (solver/marker_sets, its embedded files): the
+# config sources are compiled (instrumented) here, the solver library is linked as it is.
 set(legik_fuzz_config_sources ${PROJECT_SOURCE_DIR}/config/chain_config.cpp
-    ${PROJECT_SOURCE_DIR}/config/config_error.cpp ${PROJECT_SOURCE_DIR}/config/load_config.cpp)
+    ${PROJECT_SOURCE_DIR}/config/config_error.cpp ${PROJECT_SOURCE_DIR}/config/load_config.cpp
+    ${PROJECT_SOURCE_DIR}/config/leg_setup.cpp ${PROJECT_SOURCE_DIR}/config/resolve_chain.cpp
+    ${PROJECT_SOURCE_DIR}/config/thesis_syntax.cpp)
 legik_add_fuzzer(fuzz_config SOURCES fuzz_config.cpp ${legik_fuzz_config_sources}
                  ${PROJECT_SOURCE_DIR}/server/server_config.cpp)
-target_link_libraries(fuzz_config PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(fuzz_config PRIVATE nlohmann_json::nlohmann_json fmt::fmt legik::solver)
 
 # WebSocket client messages: parsing, subscriptions, the replay source's controls, frame filtering.
 legik_add_fuzzer(fuzz_client_messages SOURCES fuzz_client_messages.cpp
@@ -43,5 +47,5 @@ legik_add_fuzzer(fuzz_client_messages SOURCES fuzz_client_messages.cpp
                  ${legik_fuzz_config_sources}
                  ${PROJECT_SOURCE_DIR}/protocol/trial.cpp)
 target_link_libraries(fuzz_client_messages PRIVATE nlohmann_json::nlohmann_json fmt::fmt
-                      Boost::headers Eigen3::Eigen Threads::Threads)
+                      Boost::headers Eigen3::Eigen Threads::Threads legik::solver)
 target_compile_definitions(fuzz_client_messages PRIVATE BOOST_ASIO_NO_DEPRECATED)
