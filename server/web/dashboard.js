@@ -222,11 +222,12 @@ class Dashboard {
   showChainAlgorithms(chains) {
     // The tracked model has no thesis variant: only the thesis model names one.
     const text = chains.filter((c) => c.algorithm)
-      .map((c) => (c.model === "tracked" ? `${c.name} ${c.algorithm}` : `${c.name} ${c.algorithm}/${c.variant}`))
+      .map((c) => ((c.model || this.modelName) === "tracked" ? `${c.name} ${c.algorithm}` : `${c.name} ${c.algorithm}/${c.variant}`))
       .join(" · ");
     if (text) setText("chain-algorithms", text);
     const first = chains.find((c) => c.model);
     // The tracked model has no thesis variant; the thesis model names its variant.
+    if (first) this.modelName = first.model;
     if (first) setText("model", first.model === "thesis" ? `thesis (${first.variant})` : first.model);
   }
 
