@@ -10,6 +10,7 @@ add_custom_command(OUTPUT ${legik_web_cpp}
                    COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/web
                            -DOUTPUT=${legik_web_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
                    DEPENDS ${legik_web_files} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+                           ${PROJECT_SOURCE_DIR}/cmake/embed_common.cmake
                    COMMENT "Embedding the dashboard (server/web)" VERBATIM)
 add_library(legik_server STATIC ${legik_server_sources} ${legik_web_cpp})
 add_library(legik::server ALIAS legik_server)

@@ -7,6 +7,7 @@ add_custom_command(OUTPUT ${legik_marker_sets_cpp}
                    COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/config/marker_sets -DGLOB=*.json
                            -DOUTPUT=${legik_marker_sets_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
                    DEPENDS ${legik_marker_set_files} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+                           ${PROJECT_SOURCE_DIR}/cmake/embed_common.cmake
                    COMMENT "Embedding the marker protocols (config/marker_sets)" VERBATIM)
 # Its own library, so that the tests that compile the solver sources themselves (test_no_alloc)
 # link the same embedded files.
