@@ -164,7 +164,8 @@ void write_c3d(const C3dFile& file, const std::filesystem::path& path);
 [[nodiscard]] Trial to_trial(const C3dFile& file);
 //! A fresh, valid Intel-float C3D holding the trial (in trial.units if known, else mm):
 //! POINT (USED, LABELS.., DESCRIPTIONS.., UNITS, RATE, SCALE, DATA_START, FRAMES), ANALOG
-//! (USED 0, RATE), TRIAL (ACTUAL_START_FIELD, ACTUAL_END_FIELD). Missing markers → residual -1.
+//! (USED 0, RATE), TRIAL (ACTUAL_START_FIELD, ACTUAL_END_FIELD), and SUBJECTS (USED, NAMES,
+//! USES_PREFIXES, LABEL_PREFIXES) when the trial declares subjects. Missing markers → residual -1.
 [[nodiscard]] C3dFile c3d_from_trial(const Trial& trial);
 //! Appends points (e.g. "LKNE_fabrik") to every frame: `metres_frame_major` holds
 //! frame_count * labels.size() markers in metres, converted to the file's units; missing markers

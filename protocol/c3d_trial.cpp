@@ -29,6 +29,27 @@ double file_metres_per_unit(const C3dFile& file, std::vector<std::string>* warni
   return kDefaultMetresPerUnit;
 }
 
+//! SUBJECTS:NAMES with LABEL_PREFIXES (Vicon Nexus); a prefix list shorter than the names, or
+//! USES_PREFIXES 0, leaves the prefix empty.
+std::vector<DeclaredSubject> declared_subjects(const C3dFile& file) {
+  std::vector<DeclaredSubject> out;
+  const C3dParameter* names = file.find("SUBJECTS", "NAMES");
+  if (names == nullptr || names->type != C3dType::Char) return out;
+  std::vector<std::string> prefixes;
+  const C3dParameter* uses = file.find("SUBJECTS", "USES_PREFIXES");
+  const bool use_prefixes = uses == nullptr || uses->number().value_or(1.0) != 0.0;
+  if (const C3dParameter* p = file.find("SUBJECTS", "LABEL_PREFIXES"); use_prefixes && p != nullptr &&
+                                                                      p->type == C3dType::Char) {
+    prefixes = p->strings();
+  }
+  const std::vector<std::string> list = names->strings();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    if (list[i].empty()) continue;
+    out.push_back(DeclaredSubject{list[i], i < prefixes.size() ? prefixes[i] : std::string{}});
+  }
+  return out;
+}
+
 }  // namespace
 
 Trial to_trial(const C3dFile& file) {
@@ -43,6 +64,7 @@ Trial to_trial(const C3dFile& file) {
   t.units = file.point_units();
   t.metres_per_unit = file_metres_per_unit(file, &t.warnings);
   if (t.units.empty() || !metres_per_unit(t.units)) t.units = "mm";
+  t.declared_subjects = declared_subjects(file);
   const double k = t.metres_per_unit;
   t.markers.resize(file.points.size());
   for (std::size_t i = 0; i < file.points.size(); ++i) {
@@ -78,6 +100,22 @@ C3dFile c3d_from_trial(const Trial& trial) {
   c3d::set_continued_strings(f, "LABELS", {});
   c3d::set_continued_strings(f, "DESCRIPTIONS", {});
   add_points(f, trial.labels, {}, trial.markers);
+  if (!trial.declared_subjects.empty()) {
+    std::vector<std::string> names;
+    std::vector<std::string> prefixes;
+    bool any_prefix = false;
+    for (const DeclaredSubject& d : trial.declared_subjects) {
+      names.push_back(d.name);
+      prefixes.push_back(d.prefix);
+      any_prefix = any_prefix || !d.prefix.empty();
+    }
+    C3dGroup& g = f.group("SUBJECTS");
+    g.description = "Subjects (people) in the trial";
+    g.set(C3dParameter::make_int16("USED", std::array{static_cast<std::int16_t>(names.size())}));
+    g.set(C3dParameter::make_strings("NAMES", names));
+    g.set(C3dParameter::make_int16("USES_PREFIXES", std::array<std::int16_t, 1>{any_prefix ? std::int16_t{1} : std::int16_t{0}}));
+    g.set(C3dParameter::make_strings("LABEL_PREFIXES", prefixes));
+  }
   return f;
 }
 

@@ -13,6 +13,15 @@
 
 namespace legik {
 
+//! A subject the file declares: C3D SUBJECTS:NAMES with SUBJECTS:LABEL_PREFIXES, as Vicon Nexus
+//! writes them. `prefix` is what its point labels start with ("Name:"), "" when the file says its
+//! labels carry none (SUBJECTS:USES_PREFIXES 0). Subjects are found in protocol/subjects.hpp.
+struct DeclaredSubject {
+  std::string name;
+  std::string prefix;
+  bool operator==(const DeclaredSubject&) const = default;
+};
+
 //! A marker recording in a format-neutral form: what the solver and the CLI consume.
 //! Positions are in metres (converted once, at load), frame-major: markers[frame * labels.size() + p].
 //! An invalid sample (negative residual, NaN, empty TRC cell) is stored as Marker::missing().
@@ -27,6 +36,7 @@ struct Trial {
   double metres_per_unit = 1.0;       //!< factor that converted the file's units to metres
   std::vector<Marker> markers;        //!< frame_count * labels.size() positions in metres
   std::vector<std::string> warnings;  //!< everything odd the reader noticed and survived
+  std::vector<DeclaredSubject> declared_subjects;  //!< SUBJECTS group (C3D); empty when absent
 
   [[nodiscard]] std::size_t point_count() const noexcept { return labels.size(); }
   //! The markers of frame k (0-based); k must be < frame_count.

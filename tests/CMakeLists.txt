@@ -34,6 +34,7 @@ legik_add_test(test_c3d_bad_input SOURCES protocol/test_c3d_bad_input.cpp LIBS l
 legik_add_test(test_c3d_trial SOURCES protocol/test_c3d_trial.cpp LIBS legik::protocol)
 legik_add_test(test_trc_reader SOURCES protocol/test_trc_reader.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
 legik_add_test(test_load_trial SOURCES protocol/test_load_trial.cpp LIBS legik::protocol)
+legik_add_test(test_subjects SOURCES protocol/test_subjects.cpp LIBS legik::protocol)
 legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_inspect legik)

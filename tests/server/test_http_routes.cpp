@@ -20,8 +20,6 @@ TEST(HttpRoutes, OriginDefaultsToTheSameHost) {
   EXPECT_TRUE(origin_allowed("http://192.168.1.20:8080", "192.168.1.20:8080", none));
 }
 
-// DNS rebinding: a page of evil.example whose name now resolves to 127.0.0.1 sends a matching
-// Origin and Host; only an IP literal or localhost counts as the same host by default.
 // DNS rebinding: a page of attacker.example whose name is re-pointed at 127.0.0.1 sends
 // "Host: attacker.example"; only IP literals, localhost and configured names are served.
 TEST(HttpRoutes, HostMustBeAnAddressLocalhostOrAConfiguredName) {
