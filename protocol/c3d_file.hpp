@@ -158,6 +158,9 @@ struct C3dReadOptions {
 //! `path`: a reader never sees a partial file under the final name. Throws FileError.
 void write_c3d(const C3dFile& file, const std::filesystem::path& path);
 
+//! SUBJECTS:NAMES with SUBJECTS:LABEL_PREFIXES (Vicon Nexus): a prefix list shorter than the
+//! names, or USES_PREFIXES 0, leaves the prefix empty; empty when the file has no SUBJECTS group.
+[[nodiscard]] std::vector<DeclaredSubject> declared_subjects(const C3dFile& file);
 //! Converts to metres. A sample is missing (Marker::missing()) when its residual is negative,
 //! when it is exactly (0,0,0) with residual 0, or when a coordinate is not finite. Unknown or
 //! absent POINT:UNITS: millimetres are assumed and a warning is added. Warnings are carried over.

@@ -29,8 +29,8 @@ double file_metres_per_unit(const C3dFile& file, std::vector<std::string>* warni
   return kDefaultMetresPerUnit;
 }
 
-//! SUBJECTS:NAMES with LABEL_PREFIXES (Vicon Nexus); a prefix list shorter than the names, or
-//! USES_PREFIXES 0, leaves the prefix empty.
+}  // namespace
+
 std::vector<DeclaredSubject> declared_subjects(const C3dFile& file) {
   std::vector<DeclaredSubject> out;
   const C3dParameter* names = file.find("SUBJECTS", "NAMES");
@@ -49,8 +49,6 @@ std::vector<DeclaredSubject> declared_subjects(const C3dFile& file) {
   }
   return out;
 }
-
-}  // namespace
 
 Trial to_trial(const C3dFile& file) {
   Trial t;

@@ -364,7 +364,8 @@ Trial make_synthetic_trial(const SynthOptions& options) {
               .units = "m",
               .metres_per_unit = 1.0,
               .markers = {},
-              .warnings = {}};
+              .warnings = {},
+              .declared_subjects = {}};
   for (const auto& d : defs) trial.labels.push_back(d.label);
   for (const auto& l : joint_centre_labels()) trial.labels.push_back(l);
   trial.markers.reserve(trial.frame_count * trial.labels.size());

@@ -38,6 +38,8 @@ legik_add_test(test_subjects SOURCES protocol/test_subjects.cpp LIBS legik::prot
 legik_add_test(test_cli_inspect SOURCES tools/test_cli_inspect.cpp
                LIBS legik::protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_inspect legik)
+legik_add_test(test_cli_subjects SOURCES tools/test_cli_subjects.cpp LIBS legik::protocol nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_subjects legik)
 legik_add_test(test_synthetic_trial SOURCES solver/test_synthetic_trial.cpp LIBS legik::solver)
 legik_add_test(test_synthetic_c3d SOURCES solver/test_synthetic_c3d.cpp LIBS legik::solver)
 add_dependencies(test_synthetic_c3d legik)

@@ -45,7 +45,9 @@ std::string bench_markdown(const std::vector<BenchResult>& results) {
   std::vector<std::size_t> order(results.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    if (results[a].file != results[b].file) return a < b;  // files keep their order
+    if (results[a].file != results[b].file || results[a].subject != results[b].subject) {
+      return a < b;  // files and subjects keep their order
+    }
     return sort_key(results[a]) < sort_key(results[b]);
   });
   fmt::memory_buffer out;
@@ -55,7 +57,8 @@ std::string bench_markdown(const std::vector<BenchResult>& results) {
                     "|---|---|---|---|---:|---:|---:|---:|---:|---:|\n");
   for (std::size_t i : order) {
     const BenchResult& r = results[i];
-    const std::string file = std::filesystem::path(r.file).filename().string();
+    std::string file = std::filesystem::path(r.file).filename().string();
+    if (r.file_subjects > 1) file += " (" + (r.subject.empty() ? std::string("unnamed") : r.subject) + ")";
     if (!r.error.empty()) {
       fmt::format_to(o, "| {} | {} | {} | {} | failed: {} | | | | | |\n", file, r.model, r.variant, r.algorithm, r.error);
       continue;
@@ -81,6 +84,7 @@ nlohmann::json bench_json(const std::vector<BenchResult>& results) {
                              {"rmse_m", p.magnitude.rmse}};
     }
     list.push_back({{"file", r.file},
+                    {"subject", r.subject},
                     {"model", r.model},
                     {"variant", r.variant},
                     {"algorithm", r.algorithm},

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "protocol/subjects.hpp"
 #include "solver/leg_model.hpp"
 #include "solver/marker_sets.hpp"
 #include "solver/solver.hpp"
@@ -30,9 +31,33 @@ struct BenchArgs {
 };
 
 struct Job {
-  std::size_t file = 0;
+  std::size_t file = 0;  //!< index into the bench trials (one per subject of each file)
   ChainConfig config;
 };
+
+//! One subject of one input file: what the jobs run on.
+struct BenchTrial {
+  Trial trial;
+  std::string subject;
+  std::size_t file_subjects = 1;
+};
+
+//! Every subject of every file: a file of one subject as it is, several people each on their own
+//! points (labels without the prefix).
+std::vector<BenchTrial> load_bench_trials(const std::vector<std::string>& files) {
+  std::vector<BenchTrial> out;
+  for (const auto& f : files) {
+    Trial t = load_trial(f);
+    const std::vector<Subject> subjects = find_subjects(t);
+    if (subjects.size() <= 1) {
+      std::string name = subjects.empty() ? std::string{} : subjects.front().name;
+      out.push_back({std::move(t), std::move(name), 1});
+      continue;
+    }
+    for (const Subject& s : subjects) out.push_back({subject_trial(t, s), s.name, subjects.size()});
+  }
+  return out;
+}
 
 std::vector<std::string> names(const std::vector<std::string_view>& v) { return {v.begin(), v.end()}; }
 
@@ -48,13 +73,17 @@ std::vector<std::string> applicable_models(const ChainConfig& base, const Trial&
   return out;
 }
 
-std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const std::vector<Trial>& trials) {
+std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const std::vector<BenchTrial>& trials) {
   std::vector<Job> jobs;
   for (std::size_t f = 0; f < trials.size(); ++f) {
-    const auto models = a.models.empty() ? applicable_models(base, trials[f]) : a.models;
+    const Trial& trial = trials[f].trial;
+    const auto models = a.models.empty() ? applicable_models(base, trial) : a.models;
     if (models.empty()) {
-      std::fprintf(stderr, "bench: %s: skipped, no model applies (%s)\n", trials[f].source.c_str(),
-                   detection_failure(base, trials[f]).c_str());
+      const std::string who = trials[f].file_subjects > 1
+                                  ? " subject " + (trials[f].subject.empty() ? std::string("(unnamed)") : trials[f].subject)
+                                  : std::string{};
+      std::fprintf(stderr, "bench: %s%s: skipped, no model applies (%s)\n", trial.source.c_str(), who.c_str(),
+                   detection_failure(base, trial).c_str());
     }
     for (const auto& model : models) {
       // The tracked model has no thesis variants: it runs once.
@@ -76,10 +105,13 @@ std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const st
   return jobs;
 }
 
-BenchResult run_job(const Job& job, const Trial& trial, const Trial* calibration,
+BenchResult run_job(const Job& job, const BenchTrial& bench_trial, const Trial* calibration,
                     const std::array<ChainOrigin, 2>& origins) {
+  const Trial& trial = bench_trial.trial;
   BenchResult r;
   r.file = trial.source;
+  r.subject = bench_trial.subject;
+  r.file_subjects = bench_trial.file_subjects;
   r.model = job.config.model;
   r.variant = job.config.model == "tracked" ? "-" : job.config.variant;
   r.algorithm = job.config.algorithm;
@@ -98,7 +130,7 @@ BenchResult run_job(const Job& job, const Trial& trial, const Trial* calibration
 }
 
 //! Runs every job on all cores; results keep the jobs' order whatever the scheduling.
-std::vector<BenchResult> run_all(const std::vector<Job>& jobs, const std::vector<Trial>& trials,
+std::vector<BenchResult> run_all(const std::vector<Job>& jobs, const std::vector<BenchTrial>& trials,
                                  const Trial* calibration, const std::array<ChainOrigin, 2>& origins) {
   std::vector<BenchResult> results(jobs.size());
   std::atomic<std::size_t> next{0};
@@ -117,8 +149,7 @@ std::vector<BenchResult> run_all(const std::vector<Job>& jobs, const std::vector
 
 int run_bench(const BenchArgs& a) {
   const ChainConfig base = make_chain_config(a.chain);
-  std::vector<Trial> trials;
-  for (const auto& f : a.files) trials.push_back(load_trial(f));
+  const std::vector<BenchTrial> trials = load_bench_trials(a.files);
   std::optional<Trial> calibration;
   if (base.calibration.kind == CalibrationKind::Trial) calibration = load_trial(base.calibration.trial);
   const auto jobs = make_jobs(a, base, trials);

@@ -19,6 +19,7 @@
 
 #include "protocol/c3d_file.hpp"
 #include "protocol/file_error.hpp"
+#include "protocol/subjects.hpp"
 #include "protocol/trc_reader.hpp"
 #include "config/chain_config.hpp"
 #include "config/leg_setup.hpp"
@@ -43,6 +44,7 @@ struct Summary {
   std::vector<std::string> labels;
   std::vector<std::string> warnings;
   std::vector<Row> frame;  //!< only with --frame
+  std::vector<DeclaredSubject> declared_subjects;  //!< C3D SUBJECTS group
 };
 
 //! A float as the shortest decimal that reads back as the same float, as a double
@@ -71,6 +73,7 @@ Summary from_c3d(const C3dFile& f, std::optional<std::size_t> frame) {
   s.rate = shortest(static_cast<float>(f.rate));
   s.units = f.point_units();
   s.labels = f.point_labels();
+  s.declared_subjects = declared_subjects(f);
   s.warnings = f.warnings;
   if (frame) {
     check_frame(*frame, f.frame_count, f.source);
@@ -176,6 +179,24 @@ std::string to_text(const Summary& s, std::optional<std::size_t> frame) {
   return out;
 }
 
+//! The people in the file (protocol/subjects.hpp): name, label prefix, points.
+std::vector<Subject> subjects_of(const Summary& s) {
+  Trial lite;
+  lite.labels = s.labels;
+  lite.declared_subjects = s.declared_subjects;
+  return find_subjects(lite);
+}
+
+std::string subjects_text(const std::vector<Subject>& subjects) {
+  std::string out = "subjects:\n";
+  for (const Subject& sub : subjects) {
+    out += "  " + (sub.name.empty() ? std::string("(unnamed)") : sub.name) + "\tprefix " +
+           (sub.prefix.empty() ? std::string("(none)") : "'" + sub.prefix + "'") + "\t" +
+           std::to_string(sub.points.size()) + " points\n";
+  }
+  return out;
+}
+
 //! The marker protocol that fits the labels best (or the one given), landmark -> label per side,
 //! and what each leg model still lacks.
 std::string protocol_text(const Summary& s, const std::string& markerset) {
@@ -242,8 +263,26 @@ void add_inspect(CLI::App& app, int& exit_code) {
       frame = static_cast<std::size_t>(*opts->frame);
     }
     const Summary s = summarize(opts->file, frame);
-    const std::string out =
-        opts->json ? to_json(s, frame.has_value()) + "\n" : to_text(s, frame) + protocol_text(s, opts->markerset);
+    std::string out;
+    if (opts->json) {
+      out = to_json(s, frame.has_value()) + "\n";
+    } else {
+      out = to_text(s, frame);
+      const std::vector<Subject> subjects = subjects_of(s);
+      out += subjects_text(subjects);
+      if (subjects.size() <= 1) {
+        out += protocol_text(s, opts->markerset);
+      } else {
+        // Several people: each matched on its own labels, as solve and bench do.
+        for (const Subject& sub : subjects) {
+          Summary own = s;
+          own.labels.clear();
+          for (const std::size_t p : sub.points) own.labels.push_back(s.labels[p].substr(sub.prefix.size()));
+          out += "subject " + (sub.name.empty() ? std::string("(unnamed)") : sub.name) + ": " +
+                 protocol_text(own, opts->markerset);
+        }
+      }
+    }
     std::fwrite(out.data(), 1, out.size(), stdout);
     exit_code = 0;
   });

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "config/thesis_syntax.hpp"
+#include "protocol/subjects.hpp"
 #include "tools/chain_options.hpp"
 #include "tools/commands.hpp"
 #include "tools/input_file.hpp"
@@ -131,8 +132,9 @@ struct Timings {
 
 void print_summary(const SolveArgs& a, const SolvedTrial& run, const Timings& t) {
   const auto& m = run.metrics;
-  fmt::print("{} -> {}: model {} / {} / {}, marker set {}\n", run.source, a.output, run.model, run.variant,
-             run.algorithm, run.markerset);
+  fmt::print("{}{} -> {}: model {} / {} / {}, marker set {}\n", run.source,
+             run.subject_prefix.empty() ? "" : " subject " + run.subject, a.output, run.model, run.variant, run.algorithm,
+             run.markerset);
   fmt::print("frames: {} total, {} in the calibration window, {} evaluated, {} solved\n", run.frame_count,
              m.first_evaluated_frame, m.frames_evaluated, frames_solved(run));
   for (const auto& p : m.points) {
@@ -151,6 +153,104 @@ void print_summary(const SolveArgs& a, const SolvedTrial& run, const Timings& t)
              1e3 * t.read, 1e3 * t.run, 1e3 * t.write, 1e3 * t.format, 1e3 * (t.write - t.format), 1e3 * t.total);
   fmt::print("results: {}/{{distances,delta,summary}}.csv, summary.json{}\n", a.results,
              a.report.empty() ? "" : ", " + a.report);
+}
+
+//! One subject's solve, or why it was skipped.
+struct SubjectSolve {
+  std::string name;
+  std::optional<SolvedTrial> run;
+  std::string skipped;  //!< non-empty: the reason no solve was made
+};
+
+std::string subject_display(const std::string& name) { return name.empty() ? "(unnamed)" : name; }
+
+//! The calibration trial's part for this subject: its points when it has the same prefix, else all.
+Trial calibration_for(const Trial& calibration, const Subject& subject) {
+  for (const Subject& s : find_subjects(calibration)) {
+    if (s.prefix == subject.prefix) return subject_trial(calibration, s);
+  }
+  return calibration;
+}
+
+//! Every subject of the recording (protocol/subjects.hpp). A file of one subject is solved as
+//! before: a missing chain is asked for or is an error. With several, each is solved on its own
+//! points with the prefix taken off (explicit chains then name unprefixed labels and apply to every
+//! subject); a subject whose markers no protocol matches or that cannot be solved is skipped with
+//! its reason; none solved is an error.
+std::vector<SubjectSolve> solve_subjects(const SolveArgs& a, ChainConfig& config, const Trial& trial,
+                                         const Trial* calibration, Progress& progress) {
+  const std::vector<Subject> subjects = find_subjects(trial);
+  std::vector<SubjectSolve> out;
+  const bool several = subjects.size() > 1;
+  progress.add_steps(static_cast<int>(subjects.size()) - 1);
+  for (const Subject& subject : subjects) {
+    // One subject: the trial as it is (explicit chains name its labels, prefixes included).
+    std::optional<Trial> own;
+    std::optional<Trial> calib;
+    if (several) {
+      own = subject_trial(trial, subject);
+      if (calibration) calib = calibration_for(*calibration, subject);
+    }
+    const Trial& one = several ? *own : trial;
+    const Trial* calib_ptr = several && calib ? &*calib : calibration;
+    SubjectSolve solved{subject.name, std::nullopt, {}};
+    std::optional<RunSetup> setup;
+    if (!several) {
+      setup = setup_for(a, config, one, calib_ptr, progress);
+    } else {
+      try {
+        setup = make_run_setup(config, one, calib_ptr, chain_origins(a.chain));
+        if (!setup) solved.skipped = detection_failure(config, one);
+      } catch (const UsageError& e) {
+        solved.skipped = e.what();
+      }
+    }
+    if (setup) {
+      if (!a.quiet && !setup->markerset_note.empty()) {
+        std::fprintf(stderr, "markerset auto%s: picked %s (%s)\n",
+                     several ? (" for " + subject_display(subject.name)).c_str() : "", setup->markerset.c_str(),
+                     setup->markerset_note.c_str());
+      }
+      if (!a.quiet && !setup->model_note.empty()) std::fprintf(stderr, "%s\n", setup->model_note.c_str());
+      progress.step(fmt::format("solving {} frames{}", one.frame_count,
+                                several ? " of " + subject_display(subject.name) : ""));
+      try {
+        solved.run = solve_trial(one, *setup, config, /*keep_frames=*/true,
+                                 [&progress](std::size_t done, std::size_t total) { progress.advance(done, total); });
+        solved.run->subject = subject.name;
+        if (several) solved.run->subject_prefix = subject.prefix;  // one subject: its labels keep it
+      } catch (const std::exception& e) {
+        if (!several) throw;
+        solved.skipped = e.what();
+      }
+    }
+    out.push_back(std::move(solved));
+  }
+  if (std::none_of(out.begin(), out.end(), [](const SubjectSolve& s) { return s.run.has_value(); })) {
+    std::string why;
+    for (const SubjectSolve& s : out) why += "; subject " + subject_display(s.name) + ": " + s.skipped;
+    throw UsageError("no subject of " + trial.source + " could be solved" + why);
+  }
+  return out;
+}
+
+//! A CSV with a leading `subject` column: the header from the first subject's text, then every row.
+void append_with_subject(std::string& out, const std::string& csv, const std::string& subject) {
+  std::size_t line = 0;
+  for (std::size_t pos = 0; pos < csv.size();) {
+    const std::size_t end = std::min(csv.find('\n', pos), csv.size());
+    if (line > 0 || out.empty()) out += (line == 0 ? std::string("subject") : subject) + "," + csv.substr(pos, end - pos) + "\n";
+    pos = end + 1;
+    ++line;
+  }
+}
+
+//! The report of each subject beside the requested one: report.html -> report.<subject>.html.
+std::filesystem::path subject_report_path(const std::filesystem::path& report, const std::string& subject) {
+  std::filesystem::path p = report;
+  p.replace_filename(report.stem().string() + "." + (subject.empty() ? std::string("unnamed") : subject) +
+                     report.extension().string());
+  return p;
 }
 
 int run_solve(SolveArgs a) {
@@ -172,34 +272,62 @@ int run_solve(SolveArgs a) {
   time.read = seconds_since(t_read);
   std::optional<Trial> calibration;
   if (config.calibration.kind == CalibrationKind::Trial) calibration = load_trial(config.calibration.trial);
-  const RunSetup setup = setup_for(a, config, in.trial, calibration ? &*calibration : nullptr, progress);
-  if (!a.quiet && !setup.markerset_note.empty()) {
-    std::fprintf(stderr, "markerset auto: picked %s (%s)\n", setup.markerset.c_str(), setup.markerset_note.c_str());
-  }
-  if (!a.quiet && !setup.model_note.empty()) std::fprintf(stderr, "%s\n", setup.model_note.c_str());
-  progress.step(fmt::format("solving {} frames", in.trial.frame_count));
   const auto t_run = Clock::now();
-  const SolvedTrial run = solve_trial(in.trial, setup, config, /*keep_frames=*/true,
-                                     [&progress](std::size_t done, std::size_t total) {
-                                       progress.advance(done, total);
-                                     });
+  const std::vector<SubjectSolve> subjects =
+      solve_subjects(a, config, in.trial, calibration ? &*calibration : nullptr, progress);
+  std::vector<const SolvedTrial*> runs;
+  nlohmann::json skipped = nlohmann::json::array();
+  for (const SubjectSolve& s : subjects) {
+    if (s.run) {
+      runs.push_back(&*s.run);
+    } else {
+      skipped.push_back({{"subject", s.name}, {"reason", s.skipped}});
+    }
+  }
   time.run = seconds_since(t_run);
   progress.step("writing results");
   const auto t_write = Clock::now();
-  add_solved_points(in.c3d, run);
+  for (const SolvedTrial* run : runs) add_solved_points(in.c3d, *run);
   OutputSet out;
   out.add(a.output, encode_c3d(in.c3d));
-  out.add(dir / "distances.csv", distances_csv(run));
-  out.add(dir / "delta.csv", delta_csv(run));
-  out.add(dir / "summary.csv", summary_csv(run));
-  out.add(dir / "summary.json", summary_json(run).dump(2) + "\n");
-  if (!a.report.empty()) out.add(a.report, report_html(run));
+  if (runs.size() == 1) {
+    const SolvedTrial& run = *runs.front();
+    out.add(dir / "distances.csv", distances_csv(run));
+    out.add(dir / "delta.csv", delta_csv(run));
+    out.add(dir / "summary.csv", summary_csv(run));
+    nlohmann::json summary = summary_json(run);
+    if (!skipped.empty()) summary["skipped_subjects"] = skipped;
+    out.add(dir / "summary.json", summary.dump(2) + "\n");
+    if (!a.report.empty()) out.add(a.report, report_html(run));
+  } else {
+    std::string distances;
+    std::string delta;
+    std::string stats;
+    nlohmann::json summary = {{"file", in.trial.source}, {"subjects", nlohmann::json::array()},
+                              {"skipped_subjects", skipped}};
+    for (const SolvedTrial* run : runs) {
+      append_with_subject(distances, distances_csv(*run), run->subject);
+      append_with_subject(delta, delta_csv(*run), run->subject);
+      append_with_subject(stats, summary_csv(*run), run->subject);
+      summary["subjects"].push_back(summary_json(*run));
+      if (!a.report.empty()) out.add(subject_report_path(a.report, run->subject), report_html(*run));
+    }
+    out.add(dir / "distances.csv", distances);
+    out.add(dir / "delta.csv", delta);
+    out.add(dir / "summary.csv", stats);
+    out.add(dir / "summary.json", summary.dump(2) + "\n");
+  }
   time.format = seconds_since(t_write);
   out.commit();
   time.write = seconds_since(t_write);
   time.total = seconds_since(t0);
   progress.finish();
-  if (!a.quiet) print_summary(a, run, time);
+  for (const SubjectSolve& s : subjects) {
+    if (!s.run) std::fprintf(stderr, "subject %s skipped: %s\n", subject_display(s.name).c_str(), s.skipped.c_str());
+  }
+  if (!a.quiet) {
+    for (const SolvedTrial* run : runs) print_summary(a, *run, time);
+  }
   return 0;
 }
 

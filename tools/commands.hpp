@@ -26,5 +26,7 @@ void add_synth(CLI::App& app, int& exit_code);
 void add_natnet(CLI::App& app, int& exit_code);
 //! legik inspect FILE [--json] [--frame K] (tools/cmd_inspect.cpp).
 void add_inspect(CLI::App& app, int& exit_code);
+//! `legik combine OUT.c3d IN... --names ...`: a multi-person recording (tools/cmd_combine.cpp).
+void add_combine(CLI::App& app, int& exit_code);
 
 }  // namespace legik::cli

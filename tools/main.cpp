@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   legik::cli::add_synth(app, exit_code);
   legik::cli::add_natnet(app, exit_code);
   legik::cli::add_inspect(app, exit_code);
+  legik::cli::add_combine(app, exit_code);
 
   try {
     app.parse(argc, argv);

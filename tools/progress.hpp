@@ -17,6 +17,8 @@ class Progress {
 
   //! Marks the start of the next step, e.g. "solving 10000 frames".
   void step(const std::string& what);
+  //! More steps than announced (one solve per subject of a multi-person recording).
+  void add_steps(int n) noexcept { steps_ += n; }
   //! Redraws the bar inside the current step: `done` of `total` units of it (e.g. frames).
   void advance(std::size_t done, std::size_t total);
   //! Erases the bar (before printing results).

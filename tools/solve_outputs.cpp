@@ -174,6 +174,7 @@ nlohmann::json summary_json(const SolvedTrial& run) {
     dev_max = std::max(dev_max, s.max_abs_deviation);
   }
   return {{"file", run.source},
+          {"subject", run.subject},
           {"markerset", run.markerset},
           {"model", run.model},
           {"variant", run.variant},

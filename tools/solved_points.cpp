@@ -49,11 +49,13 @@ std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
       const std::string marker = joint_marker(run, leg, j);
       const std::string base = marker.empty() ? std::string(leg == 0 ? "L_" : "R_") + layout.joint_names[j] : marker;
       // Both chains may use the same point (e.g. a shared root): keep the labels unique.
-      push_unique(out, base, "_" + run.algorithm);
+      push_unique(out, run.subject_prefix + base, "_" + run.algorithm);
     }
   }
   for (std::size_t leg = 0; leg < 2; ++leg) {
-    for (std::size_t p : estimate_points(run, leg)) push_unique(out, run.layouts[leg].point_markers[p], "_est_" + run.algorithm);
+    for (std::size_t p : estimate_points(run, leg)) {
+      push_unique(out, run.subject_prefix + run.layouts[leg].point_markers[p], "_est_" + run.algorithm);
+    }
   }
   return out;
 }

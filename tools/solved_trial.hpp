@@ -16,6 +16,8 @@ namespace legik::cli {
 
 struct SolvedTrial {
   std::string source;     //!< input file (for messages and the summary)
+  std::string subject;    //!< the person (protocol/subjects.hpp): "" for a file of one unnamed subject
+  std::string subject_prefix;  //!< its label prefix ("A:"), put back on the solved points' labels
   double rate = 0.0;      //!< frames per second
   std::size_t frame_count = 0;  //!< frames in the trial
   std::string markerset;  //!< the marker set used (auto-detection resolved)

@@ -27,7 +27,7 @@ BenchResult result(double stretch) {
       leg.status = SolveStatus::Converged;
     }
   }
-  BenchResult r{"walk.c3d", "thesis", "unconstrained", "fabrik", {}, 1, 2, ""};
+  BenchResult r{"walk.c3d", "thesis", "unconstrained", "fabrik", {}, 1, 2, "", "", 1};
   r.metrics = compute_trial_metrics({layout, layout}, frames, 1);
   return r;
 }

@@ -40,9 +40,10 @@ TEST(CliBench, JsonHasExactlyTheDocumentedShapeInRunOrder) {
   for (const auto& [k, v] : j["results"][0].items()) keys.push_back(k);
   EXPECT_EQ(keys, (std::vector<std::string>{"algorithm", "file", "frames_evaluated", "frames_solved", "frames_total",
                                             "iterations", "joints", "model", "segment_dev_max_m", "solve_us",
-                                            "variant"}));
+                                            "subject", "variant"}));
   const auto& res = j["results"][0];
   EXPECT_EQ(res["file"], kSample);
+  EXPECT_EQ(res["subject"], "");  // the synthetic sample declares no subject and has no prefixes
   EXPECT_EQ(res["model"], "thesis");
   EXPECT_EQ(res["algorithm"], "fabrik");
   EXPECT_EQ(res["frames_total"], 2000);
