@@ -158,7 +158,8 @@ struct C3dReadOptions {
 //! `path`: a reader never sees a partial file under the final name. Throws FileError.
 void write_c3d(const C3dFile& file, const std::filesystem::path& path);
 
-//! Converts to metres. A sample is missing (Marker::missing()) when its residual is negative,
+//! Converts to metres. A sample is missing (Marker::missing()) when its residual is negative (or
+//! an integer in [32768, 65535]: the signed 16-bit residual word stored as unsigned),
 //! when it is exactly (0,0,0) with residual 0, or when a coordinate is not finite. Unknown or
 //! absent POINT:UNITS: millimetres are assumed and a warning is added. Warnings are carried over.
 [[nodiscard]] Trial to_trial(const C3dFile& file);

@@ -14,6 +14,11 @@ constexpr double kDefaultMetresPerUnit = 1e-3;  // mm: what C3D writers use when
 
 bool is_missing(const C3dSample& s) noexcept {
   if (!(s.residual >= 0.0F)) return true;  // negative or NaN residual
+  // The residual word is a signed 16-bit value (camera mask byte, residual byte; negative =
+  // invalid). Some float-format writers store it as its unsigned value (-1 as 65535.0F, e.g. the
+  // Motion Lab Systems EMG Analysis output c3d.org sample23): an integer in [32768, 65535] is
+  // that word with its sign bit set.
+  if (s.residual >= 32768.0F && s.residual <= 65535.0F && s.residual == std::floor(s.residual)) return true;
   if (!std::isfinite(s.x) || !std::isfinite(s.y) || !std::isfinite(s.z)) return true;
   return s.x == 0.0F && s.y == 0.0F && s.z == 0.0F && s.residual == 0.0F;
 }

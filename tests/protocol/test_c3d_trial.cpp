@@ -35,7 +35,10 @@ TEST(C3dTrial, ValidityRules) {
                                      {0, 0, 0, 0},        // the common "missing" encoding
                                      {0, 0, 0, 2.5F},     // at the origin, but measured
                                      {nan, 2, 3, 0},      // NaN stored
-                                     {4, 5, 6, 1.7e38F}}); // garbage residual, still >= 0
+                                     {4, 5, 6, 1.7e38F},  // garbage residual, still >= 0
+                                     {0, 0, 0, 65535.0F}, // the int16 -1 stored unsigned
+                                     {4, 5, 6, 32768.0F}, // any int16 with the sign bit set
+                                     {4, 5, 6, 32767.0F}}); // the largest valid word
   const Trial t = to_trial(f);
   ASSERT_EQ(t.frame_count, 1U);
   const auto m = t.frame(0);
@@ -47,6 +50,9 @@ TEST(C3dTrial, ValidityRules) {
   EXPECT_TRUE(m[3].valid());
   EXPECT_FALSE(m[4].valid());
   EXPECT_TRUE(m[5].valid());
+  EXPECT_FALSE(m[6].valid());
+  EXPECT_FALSE(m[7].valid());
+  EXPECT_TRUE(m[8].valid());
 }
 
 TEST(C3dTrial, UnitsAreConvertedAndKept) {
