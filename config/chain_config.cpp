@@ -222,10 +222,11 @@ void validate_chain(const ChainSpec& chain, const std::string& path) {
 std::string JointRef::text() const { return index ? std::to_string(*index) : label; }
 
 const std::vector<std::string_view>& markerset_names() {
-  // "auto" then one name per protocol file of config/marker_sets (compiled in), in detection order.
+  // "auto" then one name per preset (each protocol file of config/marker_sets, compiled in, then
+  // the protocols' heel-less chains), in detection order.
   static const std::vector<std::string> names = [] {
     std::vector<std::string> out{"auto"};
-    for (const MarkerProtocol& p : marker_protocols()) out.push_back(schema_markerset_name(p.name));
+    for (const LegMarkerSet& s : marker_set_presets()) out.push_back(schema_markerset_name(s.name));
     return out;
   }();
   static const std::vector<std::string_view> k(names.begin(), names.end());

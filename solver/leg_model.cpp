@@ -231,6 +231,20 @@ bool pelvis_frame(const Vec3& left, const Vec3& right, const Vec3& up, Mat3& fra
   return true;
 }
 
+Vec3 regression_hip_centre(const Vec3& left_asis, const Vec3& right_asis, const Vec3& back,
+                           const Vec3& up, LegSide side, Mat3& axes) noexcept {
+  const Vec3 mid = 0.5 * (left_asis + right_asis);
+  const double width = (right_asis - left_asis).norm();
+  const Vec3 lateral = (right_asis - left_asis) / width;
+  Vec3 forward = all_finite(back) ? Vec3(mid - back) : Vec3(up.cross(lateral));
+  forward = (forward - forward.dot(lateral) * lateral).normalized();
+  axes.col(0) = lateral;
+  axes.col(1) = forward;
+  axes.col(2) = lateral.cross(forward);
+  const double sign = side == LegSide::Left ? -1.0 : 1.0;
+  return mid + width * (sign * 0.36 * lateral - 0.19 * forward - 0.30 * axes.col(2));
+}
+
 void mark_invalid(LegResult& leg, std::size_t joints, std::size_t points) noexcept {
   const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   leg.joint_count = joints;

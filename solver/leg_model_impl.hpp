@@ -59,6 +59,15 @@ class LegModelImpl {
 [[nodiscard]] bool pelvis_frame(const Vec3& left, const Vec3& right, const Vec3& up,
                                 Mat3& frame) noexcept;
 
+//! The hip joint centre by the regression of Bell, Pedersen & Brand (1990, J Biomech 23:617;
+//! the form Davis et al. 1991 and Plug-in Gait build on): from the mid-ASIS point, 36 % of the
+//! inter-ASIS width lateral, 19 % posterior and 30 % inferior, in the pelvis axes. `back` is the
+//! mean of the pelvis's back markers (sacrum, PSIS); when it is not finite the forward axis comes
+//! from `up` (the world's up direction) instead, which ignores the pelvis's tilt. `axes` gets the
+//! pelvis axes (columns lateral left->right, forward, up). NaN when an ASIS is missing.
+[[nodiscard]] Vec3 regression_hip_centre(const Vec3& left_asis, const Vec3& right_asis, const Vec3& back,
+                                         const Vec3& up, LegSide side, Mat3& axes) noexcept;
+
 //! The IK part of one leg: its chain, solver instance and per-frame scratch (all sized at setup).
 struct LegSolve {
   Chain chain;

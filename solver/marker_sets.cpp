@@ -140,11 +140,35 @@ LegMarkerSet to_marker_set(const MarkerProtocol& p) {
   return set;
 }
 
+std::optional<LegMarkerSet> to_no_heel_set(const MarkerProtocol& p) {
+  auto has = [&](std::string_view l) {
+    return std::any_of(p.landmarks.begin(), p.landmarks.end(), [&](const auto& e) { return e.first == l; });
+  };
+  if (p.chain.size() != 4 || p.chain.front() != "asis") return std::nullopt;
+  const std::string ankle = has("ankle_lateral") ? "ankle_lateral" : has("ankle_joint") ? "ankle_joint" : "";
+  if (ankle.empty()) return std::nullopt;
+  LegMarkerSet set;
+  set.name = p.name + "-no-heel";
+  set.pelvis = p.pelvis;
+  set.hip_regression = true;
+  for (LegSide side : kLegSides) {
+    LegMarkerNames& leg = set.legs[leg_index(side)];
+    for (const std::string& l : {p.chain[0], p.chain[1], ankle, p.chain[3]}) {
+      leg.chain.push_back(landmark_labels(p, l, side));
+    }
+    leg.roles = {"hip", "knee", "ankle", "toe"};
+  }
+  return set;
+}
+
 namespace {
 
 std::vector<LegMarkerSet> build_presets() {
   std::vector<LegMarkerSet> out;
   for (const MarkerProtocol& p : marker_protocols()) out.push_back(to_marker_set(p));
+  for (const MarkerProtocol& p : marker_protocols()) {
+    if (auto set = to_no_heel_set(p)) out.push_back(std::move(*set));
+  }
   return out;
 }
 
@@ -315,6 +339,16 @@ std::size_t find_label(std::span<const std::string> labels, std::string_view lab
 ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::string> labels) {
   ProtocolMatch m;
   m.protocol = &p;
+  // The heel-less chain's landmarks (to_no_heel_set): the chain with the ankle for the heel.
+  const bool has_no_heel = to_no_heel_set(p).has_value();
+  std::vector<std::string> no_heel;
+  if (has_no_heel) {
+    const bool lateral = std::any_of(p.landmarks.begin(), p.landmarks.end(),
+                                     [](const auto& e) { return e.first == "ankle_lateral"; });
+    no_heel = {p.chain[0], p.chain[1], lateral ? "ankle_lateral" : "ankle_joint", p.chain[3]};
+  } else {
+    m.missing_no_heel.push_back("no heel-less chain (the protocol's chain does not start at the ASIS or it names no ankle)");
+  }
   for (LegSide side : kLegSides) {
     auto& out = m.landmarks[leg_index(side)];
     for (const auto& entry : p.landmarks) {
@@ -333,6 +367,11 @@ ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::strin
         ++m.chain_found;
       } else {
         m.missing_chain.push_back(lack(l));
+      }
+    }
+    if (has_no_heel) {
+      for (const std::string& l : no_heel) {
+        if (!found(l)) m.missing_no_heel.push_back(lack(l));
       }
     }
     if (p.foot.empty()) m.missing_tracked.push_back(std::string(to_string(side)) + " foot cluster (none in the protocol)");
@@ -356,6 +395,9 @@ std::vector<ProtocolMatch> match_protocols(std::span<const std::string> labels) 
     const bool ca = a.missing_chain.empty(), cb = b.missing_chain.empty();
     if (ca != cb) return ca;
     if (ca) return false;  // complete ones keep the protocol order
+    const bool na = a.missing_no_heel.empty(), nb = b.missing_no_heel.empty();
+    if (na != nb) return na;
+    if (na) return false;
     if (a.chain_found != b.chain_found) return a.chain_found > b.chain_found;
     return a.landmarks_found > b.landmarks_found;
   });
@@ -399,6 +441,28 @@ std::string joints_line(const std::vector<ProtocolMatch>& matches) {
 
 }  // namespace
 
+std::string unsupported_labels_note(std::span<const std::string> labels) {
+  auto count = [&](std::initializer_list<std::string_view> words) {
+    return std::count_if(labels.begin(), labels.end(), [&](const std::string& l) {
+      const std::string n = normalize_label(l);
+      return std::any_of(words.begin(), words.end(), [&](std::string_view w) { return n.find(w) != std::string::npos; });
+    });
+  };
+  const auto thigh = count({"thigh"});
+  const auto shank = count({"shank", "shin"});
+  const auto knee = count({"knee", "kne", "epicondyl", "fle", "lfc"});
+  if (thigh >= 4 && shank >= 4) {
+    return std::to_string(thigh) + " thigh and " + std::to_string(shank) +
+           " shank cluster markers but " + (knee == 0 ? "no knee marker" : "no complete chain") +
+           ": they need the segment-cluster leg model (rigid thigh and shank with functional joint "
+           "centres), which legik does not have yet";
+  }
+  const auto below = count({"thigh", "thi", "knee", "kne", "shank", "shin", "tib", "ank", "mall", "heel", "hee",
+                            "toe", "met", "foot", "cal", "leg"});
+  if (below == 0) return "no markers below the pelvis: legik solves legs only";
+  return {};
+}
+
 DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerNeeds needs) {
   // First fit in protocol order (the pick the presets made before they were data).
   ++g_match_runs;
@@ -407,9 +471,15 @@ DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerN
     const std::string missing = missing_needed(preset, labels, needs);
     if (missing.empty()) {
       LegMarkerSet set = bind_marker_set(preset, labels);
-      std::string reason = "marker set '" + set.name + "' detected: chain " + set.legs[0].chain.front();
+      std::string reason = "marker set '" + set.name + "' detected: chain " +
+                           (set.hip_regression ? "hip(" + set.legs[0].chain.front() + ")" : set.legs[0].chain.front());
       for (std::size_t i = 1; i < set.legs[0].chain.size(); ++i) reason += "->" + set.legs[0].chain[i];
-      return {std::move(set), reason + " (and right side) found in the labels"};
+      reason += " (and right side) found in the labels";
+      if (set.hip_regression) {
+        reason += "; no heel chain fits, so hip -> knee -> ankle -> toe with the hip centre regressed from the "
+                  "ASIS markers (Bell et al. 1990)";
+      }
+      return {std::move(set), reason};
     }
     tried += (tried.empty() ? "" : "; ") + preset.name + ": no " + missing;
   }
@@ -429,7 +499,9 @@ DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerN
   const std::vector<std::string>& lacks = needs == MarkerNeeds::Chain ? best.missing_chain : best.missing_tracked;
   std::string lack;
   for (const std::string& l : lacks) lack += (lack.empty() ? "" : ", ") + l;
-  throw std::invalid_argument("no marker-set preset matches the labels. Landmarks found: " + found +
+  const std::string note = unsupported_labels_note(labels);
+  throw std::invalid_argument("no marker-set preset matches the labels" + (note.empty() ? "" : " (" + note + ")") +
+                              ". Landmarks found: " + found +
                               ". Closest protocol: '" + best.protocol->name + "' (" + std::to_string(best.chain_found) +
                               " of " + std::to_string(2 * best.protocol->chain.size()) + " chain landmarks), lacks " +
                               lack + ". Try: " + joints_line(matches) + " (per protocol: " + tried +

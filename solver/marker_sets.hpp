@@ -3,6 +3,7 @@
 #include <array>
 #include <cstddef>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -38,6 +39,10 @@ struct LegMarkerSet {
   std::string name;
   std::vector<std::string> pelvis;
   std::array<LegMarkerNames, 2> legs;
+  //! The heel-less chain (hip -> knee -> ankle -> toe): chain[0] is the same side's ASIS, and
+  //! the chain starts at the hip joint centre regressed from both ASIS and the pelvis's back
+  //! markers (regression_hip_centre) instead of at a marker.
+  bool hip_regression = false;
 };
 
 //! A marker protocol as data: one JSON file of config/marker_sets/ (format in its README.md).
@@ -66,9 +71,15 @@ struct MarkerProtocol {
 [[nodiscard]] std::string landmark_labels(const MarkerProtocol& p, std::string_view landmark, LegSide side);
 //! The protocol as a marker set (chain/foot/knee entries are "A|B" synonym lists).
 [[nodiscard]] LegMarkerSet to_marker_set(const MarkerProtocol& p);
+//! The protocol's heel-less chain "NAME-no-heel": hip (regressed from the ASIS) -> knee -> ankle
+//! (ankle_lateral, else ankle_joint) -> toe, roles "hip", "knee", "ankle", "toe"; no foot cluster.
+//! nullopt when the protocol's chain does not start at the ASIS or it names no ankle marker.
+[[nodiscard]] std::optional<LegMarkerSet> to_no_heel_set(const MarkerProtocol& p);
 
-//! The built-in presets (one per protocol), in auto-detection order: "plug-in-gait", "optitrack",
-//! "rizzoli", "rizzoli-asis", "rizzoli-psis", "codamotion", "opensim", then the added protocols.
+//! The built-in presets in auto-detection order: one per protocol ("plug-in-gait", "optitrack",
+//! "rizzoli", "rizzoli-asis", "rizzoli-psis", "codamotion", "opensim", then the added protocols),
+//! then the heel-less chain of every protocol whose chain starts at the ASIS and that names an
+//! ankle marker ("plug-in-gait-no-heel", ...; to_no_heel_set), so a chain with a heel always wins.
 [[nodiscard]] const std::vector<LegMarkerSet>& marker_set_presets();
 //! The preset with this name, or the user protocol file when `name` ends in ".json" (loaded once);
 //! throws std::invalid_argument listing the valid names.
@@ -81,12 +92,16 @@ struct ProtocolMatch {
   std::array<std::vector<std::pair<std::string, std::string>>, 2> landmarks;
   std::vector<std::string> missing_chain;    //!< "left heel (LHEE)" ... for the thesis chain
   std::vector<std::string> missing_tracked;  //!< the same for the tracked model
+  //! The same for the heel-less chain (to_no_heel_set); one entry saying why when the protocol
+  //! has none.
+  std::vector<std::string> missing_no_heel;
   std::size_t chain_found = 0;               //!< chain landmarks found, both sides
   std::size_t landmarks_found = 0;           //!< all landmarks found, both sides
 };
 [[nodiscard]] ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::string> labels);
 //! Every protocol scored against `labels`, best first: complete chains first (in protocol order,
-//! so the pick equals the first-fit one), then by chain landmarks found, then landmarks found.
+//! so the pick equals the first-fit one), then complete heel-less chains (in protocol order), then
+//! by chain landmarks found, then landmarks found.
 [[nodiscard]] std::vector<ProtocolMatch> match_protocols(std::span<const std::string> labels);
 //! How many times the matcher ran in this process (tests: once per recording, never per frame).
 [[nodiscard]] std::size_t protocol_match_runs() noexcept;
@@ -107,6 +122,12 @@ enum class MarkerNeeds {
   Chain,    ///< the thesis chain of both legs
   Tracked,  ///< pelvis cluster (>= 3), foot cluster and knee marker of both legs
 };
+
+//! What the labels show when no leg model can run on them, for the no-match error: "thigh and
+//! shank marker clusters ... but no knee marker" (CAST R_THIGH_1..4 / R_SHANK_1..4, OpenSim
+//! R.Thigh.Upper, Motive Skeleton_LThigh1 / Skeleton_LShin2) or "no markers below the pelvis";
+//! empty when neither applies.
+[[nodiscard]] std::string unsupported_labels_note(std::span<const std::string> labels);
 
 struct DetectedMarkerSet {
   LegMarkerSet set;

@@ -1,7 +1,10 @@
 // The thesis model: per leg a chain through markers (origin -> knee -> heel -> toe tip); only the
 // origin and the toe tip are inputs, the other joints are solved and compared with their markers.
+// A heel-less set (LegMarkerSet::hip_regression: hip -> knee -> ankle -> toe) starts the chain at
+// the hip joint centre regressed from the ASIS and back markers of each frame instead.
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "solver/leg_model_impl.hpp"
@@ -18,6 +21,7 @@ class ThesisModel final : public LegModelImpl {
 
   void setup(std::span<const std::string> labels) override {
     stream_ = resolve_marker_set(set_, labels, MarkerNeeds::Chain);
+    stream_back_ = back_markers(stream_);
     const std::size_t n = stream_.legs[0].chain.size();
     if (stream_.legs[1].chain.size() != n || n < 3 || n > kMaxChainJoints) {
       throw std::invalid_argument("thesis model: both chains need the same length (3..8), have " +
@@ -38,12 +42,17 @@ class ThesisModel final : public LegModelImpl {
       const ResolvedMarkerSet& r) const override {
     std::vector<std::size_t> out;
     for (const ResolvedLeg& leg : r.legs) out.insert(out.end(), leg.chain.begin(), leg.chain.end());
+    // The regressed hip centre: the back markers calibrate it too (their mean gives the tilt).
+    if (set_.hip_regression) {
+      for (std::size_t i : back_markers(r)) out.push_back(i);
+    }
     return out;
   }
 
   void calibrate(const Trial& trial, const ResolvedMarkerSet& r,
                  const WindowFrames& window) override {
     calibrate_up(trial, r, window);
+    calibration_back_ = back_markers(r);
     rate_ = trial.rate > 0.0 ? trial.rate : 100.0;
     const std::size_t n = legs_[0].chain.joint_count;
     std::array<Samples, 2> samples;
@@ -101,7 +110,8 @@ class ThesisModel final : public LegModelImpl {
       const std::vector<std::size_t>& idx = stream_.legs[leg_index(side)].chain;
       for (std::size_t j = 1; j + 1 < n; ++j) res.measured[j - 1] = marker_at(frame, idx[j]);
       const Vec3 root = config_.variant == ThesisVariant::Sacrum ? Vec3(0.5 * (left + right))
-                                                                 : marker_at(frame, idx[0]);
+                        : set_.hip_regression ? hip_centre(frame, left, right, stream_back_, side)
+                                              : marker_at(frame, idx[0]);
       const Vec3 tip = marker_at(frame, idx[n - 1]);
       if (!have_frame || !all_finite(root) || !all_finite(tip)) {
         mark_invalid(res, n, n - 2);
@@ -221,8 +231,33 @@ class ThesisModel final : public LegModelImpl {
     if (!pelvis_frame(left, right, up_, pelvis)) return false;
     const auto& idx = r.legs[leg_index(side)].chain;
     for (std::size_t j = 0; j < idx.size(); ++j) p[j] = marker_at(frame, idx[j]);
+    if (set_.hip_regression) p[0] = hip_centre(frame, left, right, calibration_back_, side);
     if (config_.variant == ThesisVariant::Sacrum) p[0] = 0.5 * (left + right);
-    return true;
+    return all_finite(p[0]);
+  }
+
+  //! The pelvis markers that are not a chain origin (sacrum, PSIS): the back of the pelvis.
+  static std::vector<std::size_t> back_markers(const ResolvedMarkerSet& r) {
+    std::vector<std::size_t> out;
+    for (std::size_t i : r.pelvis) {
+      if (i != r.legs[0].chain.front() && i != r.legs[1].chain.front()) out.push_back(i);
+    }
+    return out;
+  }
+
+  //! The regressed hip centre of one side (hip_regression sets): the back markers seen in this
+  //! frame give the pelvis's forward axis, the calibrated up axis when none is seen.
+  Vec3 hip_centre(std::span<const Marker> frame, const Vec3& left_asis, const Vec3& right_asis,
+                  const std::vector<std::size_t>& back, LegSide side) const noexcept {
+    Vec3 sum = Vec3::Zero();
+    int seen = 0;
+    for (std::size_t i : back) {
+      const Vec3 b = marker_at(frame, i);
+      if (all_finite(b)) sum += b, ++seen;
+    }
+    const Vec3 mean = seen > 0 ? Vec3(sum / seen) : Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    Mat3 axes;
+    return regression_hip_centre(left_asis, right_asis, mean, up_, side, axes);
   }
 
   //! World up: the mean direction from the toe tips to the chain origins in the window.
@@ -258,6 +293,8 @@ class ThesisModel final : public LegModelImpl {
   }
 
   ResolvedMarkerSet stream_;
+  std::vector<std::size_t> stream_back_;       //!< back markers of the stream (hip_regression)
+  std::vector<std::size_t> calibration_back_;  //!< and of the calibration trial
   std::array<Leg, 2> legs_;
   Vec3 up_ = Vec3::UnitZ();
   double rate_ = 100.0;

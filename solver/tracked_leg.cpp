@@ -183,26 +183,16 @@ class TrackedModel final : public LegModelImpl {
     return build_template(samples, idx.size());
   }
 
-  //! The Bell/Davis regression hip centre of one frame (world): from the mid-ASIS point, 36 %
-  //! of the inter-ASIS width lateral, 19 % posterior, 30 % inferior.
-  Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, LegSide side,
-                      Mat3& axes) const {
-    const Vec3 la = marker_at(frame, r.pelvis[0]);
-    const Vec3 ra = marker_at(frame, r.pelvis[1]);
+  //! The regression hip centre of one frame (world, regression_hip_centre) and the pelvis axes.
+  static Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, LegSide side,
+                             Mat3& axes) noexcept {
     Vec3 back = Vec3::Zero();
     for (std::size_t i = 2; i < r.pelvis.size(); ++i) back += marker_at(frame, r.pelvis[i]);
     back /= static_cast<double>(r.pelvis.size() - 2);
-    const Vec3 mid = 0.5 * (la + ra);
-    const double width = (ra - la).norm();
-    const Vec3 lateral = (ra - la).normalized();
-    Vec3 forward = mid - back;
-    forward = (forward - forward.dot(lateral) * lateral).normalized();
-    const Vec3 up = lateral.cross(forward);
-    axes.col(0) = lateral;
-    axes.col(1) = forward;
-    axes.col(2) = up;
-    const double sign = side == LegSide::Left ? -1.0 : 1.0;
-    return mid + width * (sign * 0.36 * lateral - 0.19 * forward - 0.30 * up);
+    // No up fallback: the calibration frames see every pelvis marker.
+    const Vec3 no_up = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    return regression_hip_centre(marker_at(frame, r.pelvis[0]), marker_at(frame, r.pelvis[1]), back,
+                                 no_up, side, axes);
   }
 
   void calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,

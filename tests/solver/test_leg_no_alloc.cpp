@@ -24,6 +24,8 @@ TEST(LegNoAlloc, EveryModelVariantAndAlgorithmSolvesWithoutAllocating) {
       c.variant = parse_thesis_variant(v);
       c.algorithm = std::string(alg);
       configs.push_back(c);
+      c.marker_set = "plug-in-gait-no-heel";  // the heel-less chain: a regressed hip centre per frame
+      configs.push_back(c);
     }
     LegModelConfig t;
     t.model = LegModelKind::Tracked;
@@ -44,7 +46,7 @@ TEST(LegNoAlloc, EveryModelVariantAndAlgorithmSolvesWithoutAllocating) {
       count = guard.count();
     }
     EXPECT_EQ(count, 0u) << to_string(config.model) << " " << to_string(config.variant) << " "
-                         << config.algorithm;
+                         << config.algorithm << " " << config.marker_set;
   }
 }
 

@@ -1,6 +1,7 @@
 #include "solver/marker_sets.hpp"
 
 #include <fstream>
+#include <utility>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -133,8 +134,9 @@ TEST(MarkerProtocols, UserFileGivenAsMarkerset) {
 }
 
 TEST(MarkerProtocols, PartialSetErrorNamesClosestProtocolAndGivesAJointsLine) {
-  // Plug-in Gait without heels: the closest protocol, what it lacks, a ready line (ankle for heel).
-  const std::vector<std::string> labels{"LASI", "RASI", "LKNE", "RKNE", "LANK", "RANK", "LTOE", "RTOE"};
+  // Plug-in Gait without toes (without heels it runs the heel-less chain): the closest protocol,
+  // what it lacks, a ready line ("?" where no protocol found the landmark).
+  const std::vector<std::string> labels{"LASI", "RASI", "LKNE", "RKNE", "LANK", "RANK", "LHEE", "RHEE"};
   try {
     (void)detect_marker_set(labels, MarkerNeeds::Chain);
     FAIL() << "expected an error";
@@ -142,9 +144,9 @@ TEST(MarkerProtocols, PartialSetErrorNamesClosestProtocolAndGivesAJointsLine) {
     const std::string what = e.what();
     EXPECT_NE(what.find("no marker-set preset matches the labels"), std::string::npos) << what;
     EXPECT_NE(what.find("Closest protocol: 'plug-in-gait' (6 of 8 chain landmarks)"), std::string::npos) << what;
-    EXPECT_NE(what.find("lacks left heel (LHEE), right heel (RHEE)"), std::string::npos) << what;
-    EXPECT_NE(what.find("left: asis=LASI knee_lateral=LKNE ankle_lateral=LANK toe=LTOE"), std::string::npos) << what;
-    EXPECT_NE(what.find("--joints-left='{LASI;LKNE;LANK;LTOE}' --joints-right='{RASI;RKNE;RANK;RTOE}'"),
+    EXPECT_NE(what.find("lacks left toe (LTOE), right toe (RTOE)"), std::string::npos) << what;
+    EXPECT_NE(what.find("left: asis=LASI knee_lateral=LKNE ankle_lateral=LANK heel=LHEE"), std::string::npos) << what;
+    EXPECT_NE(what.find("--joints-left='{LASI;LKNE;LHEE;?}' --joints-right='{RASI;RKNE;RHEE;?}'"),
               std::string::npos)
         << what;
   }
@@ -162,38 +164,69 @@ TEST(MarkerProtocols, WrongSetErrorHasQuestionMarksWhereNothingMatched) {
   }
 }
 
-struct SharedFile {
-  const char* path;
-  const char* protocol;  //!< "" = no protocol gives the thesis chain (no heel, or no knee marker)
-};
+//! Every shared gait file of the leaderboard (docs/leaderboard.md) and the marker set the matcher
+//! picks for its thesis chain; "" = none (its error must name why). Helen Hayes files whose heel
+//! chain is Plug-in Gait's (LASI LKNE LHEE LTOE) get plug-in-gait, the first in protocol order;
+//! the tracked model picks helen-hayes there for its foot cluster.
+const std::vector<std::pair<std::string, std::string>>& shared_file_picks() {
+  static const std::vector<std::pair<std::string, std::string>> picks{
+      {"c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d", "plug-in-gait"},
+      {"c3d/btk/PiG/PiG_Motion3_FF.c3d", "plug-in-gait"},
+      {"c3d/btk/others/561xxa01_anonym.C3D", "bts-davis-no-heel"},
+      {"c3d/btk/others/FunctionalWalk.c3d", "plug-in-gait"},
+      {"c3d/btk/others/Gait.c3d", "plug-in-gait"},
+      {"c3d/bzoo/HC002D06.c3d", "plug-in-gait"},
+      {"c3d/bzoo/HC036A10.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample00/Gait with EMG.c3d", "opensim"},
+      {"c3d/c3dorg/sample00/Walk1.c3d", "helen-hayes"},
+      {"c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d", "codamotion"},
+      {"c3d/c3dorg/sample00/codamotion_gaitwands_20150204.c3d", "codamotion"},
+      {"c3d/c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample03/gait-pig-nz.c3d", "plug-in-gait-no-heel"},
+      {"c3d/c3dorg/sample03/gait-pig.c3d", "plug-in-gait-no-heel"},
+      {"c3d/c3dorg/sample03/gait-raw.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample04/sub_labels.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample06/newwalk.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample09/PlugInC3D.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample09/VER4C3D.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample10/TYPE-2a.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample10/TYPE-3.c3d", "helen-hayes"},
+      {"c3d/c3dorg/sample10/TYPE-4a.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample11/2198928.c3d", "plug-in-gait-no-heel"},
+      {"c3d/c3dorg/sample14/sample14.c3d", "plug-in-gait-no-heel"},
+      {"c3d/c3dorg/sample23/Vicon_analysis.c3d", "plug-in-gait-no-heel"},
+      {"c3d/c3dorg/sample25/analogfpscale04.c3d", "plug-in-gait"},
+      {"c3d/c3dorg/sample26/Capture0002.c3d", "qualisys-long"},
+      {"c3d/c3dorg/sample26/Walking_Hybrid_1_1.c3d", ""},
+      {"c3d/c3dorg/sample28/dynamic.C3D", "bts-davis-no-heel"},
+      {"c3d/c3dorg/sample30/marche281.c3d", "french"},
+      {"c3d/ezc3d/BTS.c3d", "bts-davis"},
+      {"c3d/gaitalytics/test_small.c3d", "plug-in-gait"},
+      {"c3d/ktk/many_analogs.c3d", "skeleton-joints"},
+      {"c3d/osim/walking2.c3d", "opensim"},
+      {"c3d/pycgm/Movement_trial.c3d", "plug-in-gait"},
+      {"trc/btk/Gait.trc", "codamotion"},
+      {"trc/osim/subject01_walk1.trc", ""},
+      {"trc/osim/motion_capture_walk.trc", "codamotion"},
+  };
+  return picks;
+}
 
 TEST(MarkerProtocols, PicksTheRightProtocolForEverySharedFileThatHasOne) {
   LEGIK_TEST_DATA_OR_SKIP(data);
-  const std::vector<SharedFile> files{
-      {"c3d/c3dorg/sample00/Gait with EMG.c3d", "opensim"},
-      {"c3d/c3dorg/sample00/Walk1.c3d", "helen-hayes"},
-      {"c3d/c3dorg/sample10/TYPE-3.c3d", "helen-hayes"},
-      {"c3d/c3dorg/sample26/Capture0002.c3d", "qualisys-long"},
-      {"c3d/c3dorg/sample30/marche281.c3d", "french"},
-      {"c3d/ezc3d/BTS.c3d", "bts-davis"},
-      {"c3d/ktk/many_analogs.c3d", "skeleton-joints"},
-      // Heel-less or cluster-only: still no thesis chain (docs/leaderboard.md says why).
-      {"c3d/c3dorg/sample28/dynamic.C3D", ""},
-      {"c3d/c3dorg/sample26/Walking_Hybrid_1_1.c3d", ""},
-      {"trc/osim/subject01_walk1.trc", ""},
-  };
-  for (const SharedFile& f : files) {
-    const auto path = data / f.path;
-    if (!std::filesystem::exists(path)) {
-      ADD_FAILURE() << "missing " << path;
+  for (const auto& [file, expected] : shared_file_picks()) {
+    const Trial trial = load_trial(data / file);
+    if (expected.empty()) {
+      try {
+        (void)detect_marker_set(trial.labels, MarkerNeeds::Chain);
+        ADD_FAILURE() << file << ": expected no marker set";
+      } catch (const std::invalid_argument& e) {
+        // Both are CAST-style cluster files: the error says so rather than only "no match".
+        EXPECT_NE(std::string(e.what()).find("segment-cluster leg model"), std::string::npos) << file << ": " << e.what();
+      }
       continue;
     }
-    const Trial trial = load_trial(path);
-    if (std::string(f.protocol).empty()) {
-      EXPECT_THROW((void)detect_marker_set(trial.labels, MarkerNeeds::Chain), std::invalid_argument) << f.path;
-    } else {
-      EXPECT_EQ(detect_marker_set(trial.labels, MarkerNeeds::Chain).set.name, f.protocol) << f.path;
-    }
+    EXPECT_EQ(detect_marker_set(trial.labels, MarkerNeeds::Chain).set.name, expected) << file;
   }
 }
 
