@@ -71,6 +71,7 @@ void LegTrackerSolver::describe_chains(const LegModelConfig& config, std::span<c
     info.model = std::string(to_string(config.model));
     info.algorithm = config.algorithm;
     info.variant = std::string(to_string(config.variant));
+    info.markerset = impl_->tracker.marker_set().name;
     // A joint that is a marker is published under the stream's own label and measured against
     // it; any other joint is "<chain>.<role>" with no measurement.
     const LegMarkerNames& names = impl_->tracker.marker_set().legs[leg];
@@ -78,7 +79,9 @@ void LegTrackerSolver::describe_chains(const LegModelConfig& config, std::span<c
     for (std::size_t j = 0; j < layout.joint_names.size() && j < kMaxChainJoints; ++j) {
       const std::string& role = layout.joint_names[j];
       std::string marker;
-      if (config.model == LegModelKind::Thesis && j < names.chain.size() && !(sacrum && j == 0)) {
+      // The sacrum variant's root and the heel-less chain's regressed hip centre are no marker.
+      const bool computed_root = j == 0 && (sacrum || impl_->tracker.marker_set().hip_regression);
+      if (config.model == LegModelKind::Thesis && j < names.chain.size() && !computed_root) {
         marker = names.chain[j];
       }
       std::size_t point = kNoMarker;

@@ -154,6 +154,7 @@ std::string hello_message(const StreamInfo& info, std::string_view server) {
                       {"model", c.model},
                       {"algorithm", c.algorithm},
                       {"variant", c.variant},
+                      {"markerset", c.markerset},
                       {"joints", c.joints},
                       {"inputs", c.inputs}});
   }

@@ -32,6 +32,10 @@ struct ChainInfo {
   //! The leg model's role of each joint ("origin", "knee", "heel", "toe", "hip", ...): what the
   //! bone model (solver/bone_model.hpp) maps onto bones. Not published.
   std::vector<std::string> roles;
+  //! The marker set the chain runs on ("plug-in-gait", "plug-in-gait-no-heel" for the heel-less
+  //! hip -> knee -> ankle -> toe chain, "explicit", ...). Last, so that aggregate initialisers
+  //! of the fields above stay valid.
+  std::string markerset;
 };
 
 //! Where frames come from.

@@ -17,10 +17,19 @@ std::string knee_point(const TrialMetrics& m) {
   return std::isnan(m.mean_error("knee")) ? "knee_marker" : "knee";
 }
 
+//! The compared point of the heel column: the heel, or the ankle of the heel-less chain.
+std::string heel_point(const TrialMetrics& m) { return std::isnan(m.mean_error("heel")) ? "ankle" : "heel"; }
+
 std::string cm(double metres) { return std::isfinite(metres) ? fmt::format("{:.2f}", 100 * metres) : "-"; }
 
 std::string triple(const TrialMetrics& m, const std::string& point) {
   return cm(m.mean_error(point)) + " / " + cm(m.p95_error(point)) + " / " + cm(m.max_error(point));
+}
+
+//! The heel column's cell; the heel-less chain's ankle is marked as such.
+std::string heel_cell(const TrialMetrics& m) {
+  const std::string point = heel_point(m);
+  return (point == "ankle" && !std::isnan(m.mean_error(point)) ? "ankle " : "") + triple(m, point);
 }
 
 double sort_key(const BenchResult& r) {
@@ -62,7 +71,7 @@ std::string bench_markdown(const std::vector<BenchResult>& results) {
     }
     const TrialMetrics& m = r.metrics;
     fmt::format_to(o, "| {} | {} | {} | {} | {} | {} | {} | {:.2f} / {:.2f} | {:g} / {:g} | {} / {} |\n", file,
-                   r.model, r.variant, r.algorithm, triple(m, knee_point(m)), triple(m, "heel"),
+                   r.model, r.variant, r.algorithm, triple(m, knee_point(m)), heel_cell(m),
                    um(m.max_segment_deviation()), m.frame_solve_us.median, m.frame_solve_us.p99,
                    m.iterations.median, m.iterations.p99, r.frames_solved, r.frames_total);
   }

@@ -86,6 +86,8 @@ BenchResult run_job(const Job& job, const Trial& trial, const Trial* calibration
   try {
     const auto setup = make_run_setup(job.config, trial, calibration, origins);
     if (!setup) throw UsageError("no chain given and no known marker set (" + detection_failure(job.config, trial) + ")");
+    // The heel-less chain runs in the thesis model: the row says so.
+    if (setup->model.explicit_set && setup->model.explicit_set->hip_regression) r.model += " (no heel)";
     SolvedTrial run = solve_trial(trial, *setup, job.config, /*keep_frames=*/true);
     r.frames_solved = frames_solved(run);
     r.frames_total = run.frame_count;

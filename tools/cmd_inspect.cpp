@@ -178,6 +178,7 @@ std::string to_text(const Summary& s, std::optional<std::size_t> frame) {
 
 //! The marker protocol that fits the labels best (or the one given), landmark -> label per side,
 //! and what each leg model still lacks.
+std::string auto_choice_text(std::span<const std::string> labels, const std::string& markerset);
 std::string protocol_text(const Summary& s, const std::string& markerset) {
   std::optional<MarkerProtocol> given;
   if (is_protocol_file(markerset)) given = load_marker_protocol_file(markerset);
@@ -195,8 +196,8 @@ std::string protocol_text(const Summary& s, const std::string& markerset) {
   }
   const MarkerProtocol& p = given ? *given : *m.protocol;
   m.protocol = &p;
-  const bool complete = m.missing_chain.empty();
-  std::string out = "marker protocol: " + p.name + (complete ? "" : " (closest; its thesis chain is incomplete)") +
+  const bool complete = m.missing_chain.empty() || m.missing_no_heel.empty();
+  std::string out = "marker protocol: " + p.name + (complete ? "" : " (closest; no chain of it is complete)") +
                     " [" + p.source + "]\n";
   if (!p.description.empty()) out += "  " + p.description + "\n";
   char line[160];
@@ -215,7 +216,28 @@ std::string protocol_text(const Summary& s, const std::string& markerset) {
     return v.empty() ? std::string("complete") : "missing " + t;
   };
   out += "  thesis chain: " + missing(m.missing_chain) + "\n";
+  out += "  no-heel chain (hip -> knee -> ankle -> toe, hip regressed from the ASIS): " + missing(m.missing_no_heel) + "\n";
   out += "  tracked:      " + missing(m.missing_tracked) + "\n";
+  return out + auto_choice_text(s.labels, markerset);
+}
+
+//! What `legik solve` with no chain flags would run on these labels: the model --model auto picks
+//! and the marker set of its chain (or that none is found).
+std::string auto_choice_text(std::span<const std::string> labels, const std::string& markerset) {
+  ChainConfig c;
+  if (!markerset.empty()) c.markerset = markerset;
+  std::string why;
+  const ChainConfig r = resolve_model(c, labels, &why);
+  std::string out = "auto choice: model " + r.model + (r.model == "thesis" ? " / " + r.variant : "") + " (" + why + ")\n";
+  if (c.markerset != "auto") return out + "  marker set: " + c.markerset + " (given)\n";
+  try {
+    const DetectedMarkerSet d = detect_marker_set(labels, r.model == "tracked" ? MarkerNeeds::Tracked : MarkerNeeds::Chain);
+    out += "  " + d.reason + "\n";
+  } catch (const std::invalid_argument&) {
+    const std::string note = unsupported_labels_note(labels);
+    out += "  no chain of any protocol is complete" + (note.empty() ? "" : " (" + note + ")") +
+           ": legik solve needs --joints-left/--joints-right\n";
+  }
   return out;
 }
 

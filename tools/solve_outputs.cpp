@@ -175,7 +175,9 @@ nlohmann::json summary_json(const SolvedTrial& run) {
   }
   return {{"file", run.source},
           {"markerset", run.markerset},
+          {"markerset_note", run.markerset_note},
           {"model", run.model},
+          {"model_note", run.model_note},
           {"variant", run.variant},
           {"algorithm", run.algorithm},
           {"frames_total", run.frame_count},

@@ -24,6 +24,8 @@ SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainCo
   out.rate = trial.rate;
   out.frame_count = trial.frame_count;
   out.markerset = setup.markerset;
+  out.markerset_note = setup.markerset_note;
+  out.model_note = setup.model_note;
   out.model = setup.model_name.empty() ? config.model : setup.model_name;
   out.variant = setup.variant_name.empty() ? config.variant : setup.variant_name;
   out.algorithm = config.algorithm;

@@ -5,11 +5,13 @@
 namespace legik::cli {
 namespace {
 
-//! The marker behind chain joint j of a leg: the chain label, or the compared point's marker.
+//! The marker behind chain joint j of a leg: the chain label, or the compared point's marker. The
+//! thesis model's "sacrum" root and the heel-less chain's "hip" (regressed) are no marker.
 std::string joint_marker(const SolvedTrial& run, std::size_t leg, std::size_t j) {
   const LegLayout& layout = run.layouts[leg];
   const auto& chain = run.chain_labels[leg];
-  if (j < chain.size() && !chain[j].empty() && run.model == "thesis" && layout.joint_names[j] != "sacrum") {
+  const bool computed = layout.joint_names[j] == "sacrum" || layout.joint_names[j] == "hip";
+  if (j < chain.size() && !chain[j].empty() && run.model == "thesis" && !computed) {
     return chain[j];
   }
   for (std::size_t p = 0; p < layout.point_names.size(); ++p) {

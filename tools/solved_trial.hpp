@@ -19,6 +19,8 @@ struct SolvedTrial {
   double rate = 0.0;      //!< frames per second
   std::size_t frame_count = 0;  //!< frames in the trial
   std::string markerset;  //!< the marker set used (auto-detection resolved)
+  std::string markerset_note;  //!< why auto-detection picked it (empty when it was given)
+  std::string model_note;      //!< why --model auto picked the model (empty when it was given)
   std::string model;
   std::string variant;
   std::string algorithm;

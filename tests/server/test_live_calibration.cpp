@@ -11,6 +11,7 @@
 #include "config/config_error.hpp"
 #include "config/leg_setup.hpp"
 #include "server/leg_solver_setup.hpp"
+#include "server/result_json.hpp"
 #include "solver/leg_model.hpp"
 #include "solver/synthetic_trial.hpp"
 #include "tests/support/alloc_guard.hpp"
@@ -183,6 +184,44 @@ TEST(LegSolverSetup, PerJointConstraintsAndExplicitChainsAreAccepted) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("/chains/left/constraints"), std::string::npos) << e.what();
   }
+}
+
+TEST(LegSolverSetup, HeelLessRecordingSolvesWithNoChainFlags) {
+  // A Plug-in Gait recording without heel markers, replayed with the default config (model auto,
+  // markerset auto) as legikd's app does: the heel-less hip -> knee -> ankle -> toe chain.
+  Trial trial = walk();
+  for (std::string& l : trial.labels) {
+    if (l == "LHEE" || l == "RHEE") l = "X" + l;
+  }
+  std::string why;
+  const ChainConfig config = resolve_model(ChainConfig{}, trial.labels, &why);
+  EXPECT_EQ(config.model, "thesis") << why;
+  EXPECT_EQ(config.variant, "prior") << why;
+  std::string description;
+  auto solver = make_leg_solver(config, trial, nullptr, description);
+  EXPECT_EQ(description.rfind("plug-in-gait-no-heel", 0), 0U) << description;
+  const ChainInfo& left = solver->chains()[0];
+  EXPECT_EQ(left.markerset, "plug-in-gait-no-heel");
+  // The regressed hip centre is no marker: published as "<chain>.hip", with no measurement.
+  EXPECT_EQ(left.joints, (std::vector<std::string>{"left.hip", "LKNE", "LANK", "LTOE"}));
+  StreamInfo info;
+  info.chains = solver->chains();
+  EXPECT_NE(hello_message(info, "legikd test").find(R"("markerset":"plug-in-gait-no-heel")"), std::string::npos);
+  auto out = frames_for(*solver);
+  std::size_t solved = 0;
+  {
+    test::AllocGuard guard;
+    for (std::size_t f = trial.frame_count / 2; f < trial.frame_count; ++f) {
+      solver->solve(trial.frame(f), out);
+      if (out[0].status != SolveStatus::InvalidInput && out[1].status != SolveStatus::InvalidInput) ++solved;
+    }
+    EXPECT_EQ(guard.count(), 0U);
+  }
+  EXPECT_EQ(solved, trial.frame_count - trial.frame_count / 2);
+  // The knee joint is measured against LKNE (synthetic markers: within a few millimetres).
+  ASSERT_TRUE(all_finite(out[0].measured[1]));
+  EXPECT_LT((out[0].pos[1] - out[0].measured[1]).norm(), 0.02);
+  EXPECT_FALSE(all_finite(out[0].measured[0]));  // the hip centre has no marker
 }
 
 TEST(LegSolverSetup, MissingCalibrationTrialNamesTheFile) {

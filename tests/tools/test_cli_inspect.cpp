@@ -138,12 +138,21 @@ TEST(CliInspect, TextSummaryPrintsTheMarkerProtocolMatch) {
                         "thesis chain: complete", "tracked:      missing left ankle_lateral (l mall|l ankle)"}) {
     EXPECT_NE(bts.out.find(s), std::string::npos) << s << "\n" << bts.out;
   }
-  // Plug-in Gait without heels: the closest protocol and what the thesis chain lacks.
+  // Plug-in Gait without heels: what the thesis chain lacks, and the heel-less chain auto runs.
   const CliRun pig = run_inspect(quoted((data / "c3d" / "c3dorg" / "sample23" / "Vicon_analysis.c3d").string()));
   ASSERT_EQ(pig.exit_code, 0) << pig.err;
-  for (const char* s : {"marker protocol: plug-in-gait (closest; its thesis chain is incomplete)",
-                        "thesis chain: missing left heel (LHEE), right heel (RHEE)"}) {
+  for (const char* s : {"marker protocol: plug-in-gait [plug-in-gait.json]",
+                        "thesis chain: missing left heel (LHEE), right heel (RHEE)",
+                        "no-heel chain (hip -> knee -> ankle -> toe, hip regressed from the ASIS): complete",
+                        "auto choice: model thesis / prior", "marker set 'plug-in-gait-no-heel' detected"}) {
     EXPECT_NE(pig.out.find(s), std::string::npos) << s << "\n" << pig.out;
+  }
+  // CAST clusters: no chain, and why.
+  const CliRun cast = run_inspect(quoted((data / "c3d" / "c3dorg" / "sample26" / "Walking_Hybrid_1_1.c3d").string()));
+  ASSERT_EQ(cast.exit_code, 0) << cast.err;
+  for (const char* s : {"(closest; no chain of it is complete)", "8 thigh and 8 shank cluster markers but no knee marker",
+                        "legik solve needs --joints-left/--joints-right"}) {
+    EXPECT_NE(cast.out.find(s), std::string::npos) << s << "\n" << cast.out;
   }
 }
 

@@ -136,9 +136,9 @@ TEST(CliSolveErrors, NoChainNoMarkerSetWithoutATerminal) {
 }
 
 TEST(CliSolveErrors, PartialMarkerSetGetsTheClosestProtocolAndAJointsLine) {
-  // Plug-in Gait without heels: exit 2, what plug-in-gait lacks, a ready line with the ankles.
+  // Plug-in Gait without toes: exit 2, what plug-in-gait lacks, a ready line ("?" for the toes).
   Trial t;
-  t.labels = {"LASI", "RASI", "LKNE", "RKNE", "LANK", "RANK", "LTOE", "RTOE"};
+  t.labels = {"LASI", "RASI", "LKNE", "RKNE", "LANK", "RANK", "LHEE", "RHEE"};
   t.rate = 100;
   t.frame_count = 20;
   t.units = "m";
@@ -148,8 +148,8 @@ TEST(CliSolveErrors, PartialMarkerSetGetsTheClosestProtocolAndAJointsLine) {
   const auto r = test::run_cli({"solve", (dir / "noheel.c3d").string(), (dir / "out.c3d").string(), "--results",
                                 (dir / "res").string()});
   EXPECT_EQ(r.exit_code, 2);
-  for (const char* s : {"Closest protocol: 'plug-in-gait' (6 of 8 chain landmarks), lacks left heel (LHEE), right heel (RHEE)",
-                        "--joints-left='{LASI;LKNE;LANK;LTOE}' --joints-right='{RASI;RKNE;RANK;RTOE}'"}) {
+  for (const char* s : {"Closest protocol: 'plug-in-gait' (6 of 8 chain landmarks), lacks left toe (LTOE), right toe (RTOE)",
+                        "--joints-left='{LASI;LKNE;LHEE;?}' --joints-right='{RASI;RKNE;RHEE;?}'"}) {
     EXPECT_NE(r.err.find(s), std::string::npos) << s << "\n" << r.err;
   }
 }
