@@ -76,8 +76,11 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--up", f.up, "output up axis: source (default), +y or +z");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
   app.add_option("--status-interval", f.status_interval, "seconds between status lines (0 = off)");
-  app.add_option("--markerset", f.markerset, "auto|plugin-gait|optitrack-baseline|rizzoli");
-  app.add_option("--model", f.model, "auto (default: tracked where its markers exist, else thesis with the prior)|thesis|tracked");
+  app.add_option("--markerset", f.markerset,
+                 "auto|NAME|FILE.json: a protocol of config/marker_sets (plugin-gait, bts-davis, ...), a heel-less "
+                 "chain NAME-no-heel, or a protocol file");
+  app.add_option("--model", f.model, "auto (default: tracked where its markers exist, else thesis with the prior, on the heel-less "
+                 "chain where there are no heel markers)|thesis|tracked");
   app.add_option("--variant", f.variant, "unconstrained|sacrum|constrained|prior (thesis model; implies it under --model auto)");
   app.add_option("--algorithm", f.algorithm, "fabrik|ccd|analytic|lsq");
   app.add_option("--joints-left", f.joints_left, "left chain, thesis syntax {j;j;j;j}");
