@@ -161,7 +161,8 @@ void write_c3d(const C3dFile& file, const std::filesystem::path& path);
 //! SUBJECTS:NAMES with SUBJECTS:LABEL_PREFIXES (Vicon Nexus): a prefix list shorter than the
 //! names, or USES_PREFIXES 0, leaves the prefix empty; empty when the file has no SUBJECTS group.
 [[nodiscard]] std::vector<DeclaredSubject> declared_subjects(const C3dFile& file);
-//! Converts to metres. A sample is missing (Marker::missing()) when its residual is negative,
+//! Converts to metres. A sample is missing (Marker::missing()) when its residual is negative (or
+//! an integer in [32768, 65535]: the signed 16-bit residual word stored as unsigned),
 //! when it is exactly (0,0,0) with residual 0, or when a coordinate is not finite. Unknown or
 //! absent POINT:UNITS: millimetres are assumed and a warning is added. Warnings are carried over.
 [[nodiscard]] Trial to_trial(const C3dFile& file);
