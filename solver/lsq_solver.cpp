@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <cstdio>
-#include <cstdlib>
 
 #include "solver/constraints.hpp"
 #include "solver/forward_kinematics.hpp"
@@ -15,6 +13,13 @@ namespace {
 
 constexpr double kStep = 1e-7;     // forward-difference step, radians
 constexpr double kMinStep = 1e-7;  // radians: a smaller LM step ends the solve
+constexpr double kMinRelativeDecrease = 1e-4;  // of the cost: a step that gains less ends it
+// Extrapolation (LsqSolver::extrapolate): only after two accepted steps that lie nearly on one
+// line (|cosine| above kMinCosine) and shrink by a ratio of magnitude below kMaxRatio; at most
+// kMaxAhead last steps ahead.
+constexpr double kMinCosine = 0.95;
+constexpr double kMaxRatio = 0.999;
+constexpr double kMaxAhead = 100.0;
 
 bool visible(const ChainTargets& t, std::size_t j) noexcept {
   return t.weight[j] > 0.0 && std::isfinite(t.weight[j]) && all_finite(t.observed[j]);
@@ -93,7 +98,12 @@ SolveStatus LsqSolver::solve(const Chain& chain, const ChainTargets& targets,
     if (has_tip && options_.lsq_fabrik_start) {
       // FABRIK from the same start pose puts the tip on the target (with limits: as near as the
       // limits let it) in a few cheap iterations; Levenberg-Marquardt then only refines.
+      // Without limits the start pose is first turned about the root to point at the target:
+      // FABRIK from a pose whose tip is far off (the rest pose in mid-swing) can fold the foot
+      // over, a basin Levenberg-Marquardt then took a dozen steps to leave (issue 13). (With
+      // limits the turn can take the hip out of its cone: the start pose is kept.)
       fabrik_targets_ = targets;
+      if (!has_constraints(chain)) aim_at_target(chain, targets, directions_);
       place_joints(chain, targets.root, directions_, fabrik_targets_.seed);
       fabrik_targets_.has_seed = true;
       fabrik_.solve(chain, fabrik_targets_, fabrik_result_);
@@ -218,6 +228,7 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
   int iterations = 0;
   const double min_decrease = 1e-2 * options_.lsq_tip_weight * options_.tolerance * options_.tolerance;
   bool fresh = true;  // q_ moved: the Jacobian must be recomputed
+  bool has_step = false;  // last_step_ holds the previous accepted step (for extrapolate)
   const bool limited = has_constraints(chain);
   while (iterations < options_.max_iterations && cost > 1e-24) {
     ++iterations;
@@ -252,15 +263,18 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
     solve_normal(normal_, param_count_, gradient_, step_);
     trial_ = q_ + step_;
     const double trial_cost = residuals(chain, targets, trial_, r_plus_);
-    if (std::getenv("LEGIK_TRACE")) std::fprintf(stderr, "L %d cost %.6e trial %.6e lambda %.1e step %.2e\n", iterations, cost, trial_cost, lambda, step_.lpNorm<Eigen::Infinity>());
     if (trial_cost < cost) {
       // Done when the step no longer moves a joint measurably (1e-7 rad ~ 0.05 um at 0.5 m) or
       // the cost falls by less than 0.1 % of itself and (without limits) by less than 1 % of
       // what a tip error at the tolerance would cost. With limits the soft-limit rows give the
       // cost kinks, and steps that gained 0.01 % each ran to the step cap on the real trials
-      // (issue 13): there the relative decrease alone ends the solve.
+      // (issue 13): there the relative decrease alone ends the solve. A decrease below a
+      // millionth of the cost ends it too: toward a target far out of reach (a mislabelled
+      // frame, 1 m beyond the leg) the cost is the squared miss and the steps that follow
+      // gain 1e-7 of it each until the cap (issue 13, Capture0002.c3d).
       const double decrease = cost - trial_cost;
       const bool tiny = step_.lpNorm<Eigen::Infinity>() < kMinStep ||
+                        decrease < kMinRelativeDecrease * cost ||
                         (decrease < 1e-3 * cost && (limited || decrease < min_decrease));
       q_ = trial_;
       r_ = r_plus_;
@@ -268,6 +282,7 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
       fresh = true;
       lambda = std::max(lambda / 3.0, 1e-9);
       if (tiny) break;
+      has_step = !extrapolate(chain, targets, has_step, cost);
     } else {
       lambda *= 4.0;  // r_ still holds the residuals at q_ (the row layout never changes)
       if (lambda > 1e9) break;
@@ -275,6 +290,32 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
     if (deadline_passed(options_, clock)) break;  // q_ is the best point so far
   }
   return iterations;
+}
+
+bool LsqSolver::extrapolate(const Chain& chain, const ChainTargets& targets, bool has_step,
+                            double& cost) noexcept {
+  const int p = param_count_;
+  const double dot = step_.head(p).dot(last_step_.head(p));
+  const double previous_sq = last_step_.head(p).squaredNorm();
+  const double now_sq = step_.head(p).squaredNorm();
+  last_step_ = step_;
+  if (!has_step || !(previous_sq > 0.0) || !(now_sq > 0.0)) return false;
+  const double ratio = dot / previous_sq;
+  const bool aligned = std::abs(dot) > kMinCosine * std::sqrt(previous_sq * now_sq);
+  if (!(std::abs(ratio) < kMaxRatio && aligned)) return false;
+  // Linear convergence with ratio q leaves q / (1 - q) times the last step to go; q < 0 is an
+  // iteration that overshoots by a shrinking amount each step (seen on the real trials: -0.88),
+  // whose limit lies a fraction of the last step back.
+  trial_ = q_ + std::min(ratio / (1.0 - ratio), kMaxAhead) * step_;
+  const double extrapolated = residuals(chain, targets, trial_, r_plus_);
+  if (extrapolated < cost) {
+    q_ = trial_;
+    r_ = r_plus_;
+    cost = extrapolated;
+    return true;
+  }
+  directions_from_params(chain, targets.frame, q_);  // the Jacobian needs directions_ at q_
+  return false;
 }
 
 bool LsqSolver::analytic_jacobian(const Chain& chain, const ChainTargets& targets) noexcept {

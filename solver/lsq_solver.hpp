@@ -55,6 +55,15 @@ class LsqSolver final : public Solver {
   //! written) near swing_basis's fallback axis, where forward differences take over.
   bool analytic_jacobian(const Chain& chain, const ChainTargets& targets) noexcept;
   int minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock) noexcept;
+  //! Sequence acceleration of the steps. Gauss-Newton converges only linearly where the tip's
+  //! near-hard constraint curves against the seed term: on the real trials, 30 steps each
+  //! overshooting by ~0.9 of the last one along a valley (issue 13). When this accepted step
+  //! (step_) and the previous one (last_step_, valid if has_step) lie on one line and shrink by
+  //! a ratio q, |q| < 1 (q < 0: they alternate), tries q_ moved q / (1 - q) steps further (the
+  //! geometric series' limit) and keeps it when it lowers `cost` (updated, with q_ and r_);
+  //! true when kept. Always records step_ in last_step_.
+  bool extrapolate(const Chain& chain, const ChainTargets& targets, bool has_step,
+                   double& cost) noexcept;
   //! The start solve's options: lsq's own, without a warm start (lsq passes its start pose).
   static SolverOptions fabrik_options(SolverOptions options) noexcept {
     options.warm_start = false;
@@ -88,6 +97,7 @@ class LsqSolver final : public Solver {
       Eigen::Matrix<double, kMaxParams, kMaxParams>::Zero();
   Params gradient_ = Params::Zero();
   Params step_ = Params::Zero();
+  Params last_step_ = Params::Zero();
 };
 
 }  // namespace legik

@@ -206,15 +206,21 @@ bool WarmStart::place(const Chain& chain, const ChainTargets& targets, double re
     tip += directions[i] * chain.lengths[i];
   }
   if (!((tip - targets.tip).norm() <= reseed_distance)) return false;  // also a NaN target
+  if (mode_ == Mode::Predicted) aim_at_target(chain, targets, directions);
+  return true;
+}
+
+void aim_at_target(const Chain& chain, const ChainTargets& targets,
+                   JointArray<Vec3>& directions) noexcept {
+  Vec3 tip = targets.root;
+  for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) tip += directions[i] * chain.lengths[i];
   const Vec3 reach = tip - targets.root;
   const Vec3 wanted = targets.tip - targets.root;
-  if (mode_ == Mode::Predicted && reach.norm() > kTinyLength && wanted.norm() > kTinyLength) {
-    const Mat3 turn = Quat::FromTwoVectors(reach, wanted).toRotationMatrix();
-    for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
-      directions[i] = (turn * directions[i]).normalized();
-    }
+  if (!(reach.norm() > kTinyLength && wanted.norm() > kTinyLength)) return;  // also a NaN target
+  const Mat3 turn = Quat::FromTwoVectors(reach, wanted).toRotationMatrix();
+  for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
+    directions[i] = (turn * directions[i]).normalized();
   }
-  return true;
 }
 
 SeedSource initial_directions(const Chain& chain, const ChainTargets& targets,

@@ -82,6 +82,10 @@ void straight_toward(const Chain& chain, const ChainTargets& targets,
 //! residual.
 double solve_straight(const Chain& chain, const ChainTargets& targets,
                       JointArray<Vec3>& directions, JointArray<Vec3>& joints) noexcept;
+//! Turns the pose rigidly about the root (the smallest rotation) so that its root -> tip line
+//! points at targets.tip; unchanged when either line is (nearly) zero or the target is NaN.
+void aim_at_target(const Chain& chain, const ChainTargets& targets,
+                   JointArray<Vec3>& directions) noexcept;
 //! Applies every segment's constraint, root outward.
 void constrain_all(const Chain& chain, const Mat3& frame, JointArray<Vec3>& directions) noexcept;
 //! Smallest distance from the root the tip can reach (0 when the chain can fold onto its root).
