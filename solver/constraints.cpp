@@ -115,6 +115,9 @@ Vec2 clamp_swing_to_cone(const Vec2& swing, const JointLimit& limit) noexcept {
   }
   const double q = (ax / axes.x()) * (ax / axes.x()) + (ay / axes.y()) * (ay / axes.y());
   if (q <= 1.0) return swing;
+  // A circular quarter (the thesis's Table 2 cones are 10 degrees every way): the nearest point
+  // is the radial one, no Newton iteration needed.
+  if (axes.x() == axes.y()) return swing / std::sqrt(q);
   if (axes.x() >= axes.y()) {
     const Vec2 p = nearest_on_quarter(axes.x(), axes.y(), ax, ay);
     return {sx * p.x(), sy * p.y()};
@@ -138,6 +141,12 @@ Vec3 project_hinge(const Vec3& direction, const Vec3& reference, const SwingBasi
   const double h = std::sqrt(c * c + s * s);  // |c|, |s| <= 1: std::hypot's care not needed
   // A direction along the hinge axis has no in-plane part: take the straight pose (psi = 0).
   if (h < 1e-12) return hinge_direction(std::clamp(0.0, min_rad, max_rad), reference, basis);
+  if (min_rad == 0.0 && max_rad == std::numbers::pi) {
+    // The default range (the thesis's knee): psi in [0, pi] is s >= 0, no atan2; below it the
+    // nearer bound is 0 unless the direction points against the reference (c < 0), else pi.
+    if (s >= 0.0) return (c * reference - s * basis.up) / h;
+    return c >= 0.0 ? reference : Vec3(-reference);
+  }
   const double psi = std::atan2(s, c);
   // Inside the range the projection onto the hinge plane is the answer: no sin/cos round trip.
   if (psi >= min_rad && psi <= max_rad) return (c * reference - s * basis.up) / h;
@@ -175,6 +184,19 @@ bool has_constraints(const Chain& chain) noexcept {
     if (chain.limits[i].active || chain.kinds[i] == JointKind::Hinge) return true;
   }
   return false;
+}
+
+bool on_limit(const Chain& chain, std::size_t segment, const Vec3& direction,
+              const Vec3& reference, const Mat3& frame, double slack) noexcept {
+  const JointLimit& limit = chain.limits[segment];
+  const SwingBasis basis = swing_basis(reference, frame);
+  if (chain.kinds[segment] == JointKind::Hinge) {
+    const HingeRange range = hinge_range(limit);
+    const double psi = hinge_angle(direction, reference, basis);
+    return psi <= range.min_rad + slack || psi >= range.max_rad - slack;
+  }
+  if (!limit.active) return false;
+  return cone_violation((1.0 + slack) * swing_of(direction, reference, basis), limit) > 0.0;
 }
 
 double constraint_violation(const Chain& chain, std::size_t segment, const Vec3& direction,

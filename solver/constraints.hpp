@@ -59,6 +59,11 @@ struct HingeRange {
                                                const Mat3& frame) noexcept;
 //! Some segment of the chain is constrained: an active limit or a hinge joint.
 [[nodiscard]] bool has_constraints(const Chain& chain) noexcept;
+//! Segment i's direction (satisfying its constraint) lies on the constraint's boundary, within
+//! `slack` radians: at a hinge bound, or at the cone's edge (swing scaled by 1 + slack outside).
+//! False for an unconstrained segment.
+[[nodiscard]] bool on_limit(const Chain& chain, std::size_t segment, const Vec3& direction,
+                            const Vec3& reference, const Mat3& frame, double slack) noexcept;
 //! Angle (radians) by which segment i violates its constraint (0 when satisfied).
 [[nodiscard]] double constraint_violation(const Chain& chain, std::size_t segment,
                                           const Vec3& direction, const Vec3& reference,

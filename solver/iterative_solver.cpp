@@ -25,8 +25,14 @@ constexpr double kFarFromTarget = 100.0;  // tolerances
 // ... or when it fell by less than (1 - kSlowRate) of itself in those iterations and, at that
 // rate, would not reach the tolerance within the iteration cap (it creeps along a limit).
 constexpr double kSlowRate = 0.95;
-constexpr int kSlowFrom = 6;
-constexpr double kSlowAbove = 20.0;  // tolerances: closer, a slow run is left to converge  // iterations of the solve before the slow-rate rule applies
+constexpr int kSlowFrom = 6;         // iterations of the solve before the slow-rate rule applies
+constexpr double kSlowAbove = 20.0;  // tolerances: closer, a slow run is left to converge ...
+// ... unless its best pose lies on a limit (within kOnLimitSlack radians): on the real trials
+// such runs crept 2-3 % per iteration at 1-3 mm for the whole cap (issue 13); there the rule
+// applies from kSlowOnLimitAbove tolerances and at any rate below kSlowOnLimitRate.
+constexpr double kSlowOnLimitAbove = 2.0;
+constexpr double kSlowOnLimitRate = 0.7;
+constexpr double kOnLimitSlack = 1e-6;
 
 }  // namespace
 
@@ -124,11 +130,13 @@ IterativeSolver::RunEnd IterativeSolver::run_from_directions(const Chain& chain,
         const double rate = best_residual_ / window_start;
         const double windows_left = static_cast<double>(options_.max_iterations - iterations) /
                                     static_cast<double>(window);
-        if (iterations >= kSlowFrom && best_residual_ > kSlowAbove * options_.tolerance &&
-            rate > kSlowRate &&
-            best_residual_ * std::pow(rate, windows_left) > options_.tolerance) {
-          return RunEnd::OutOfReach;
-        }
+        const bool slow =
+            iterations >= kSlowFrom &&
+            best_residual_ * std::pow(rate, windows_left) > options_.tolerance &&
+            ((best_residual_ > kSlowAbove * options_.tolerance && rate > kSlowRate) ||
+             (best_residual_ > kSlowOnLimitAbove * options_.tolerance &&
+              rate > kSlowOnLimitRate && best_on_limit(chain, targets.frame)));
+        if (slow) return RunEnd::OutOfReach;
         window = 0;
         window_start = best_residual_;
       }
@@ -176,6 +184,14 @@ bool IterativeSolver::extrapolate(const Chain& chain, const ChainTargets& target
   }
   joints_ = saved_joints_;
   directions_ = saved_directions_;
+  return false;
+}
+
+bool IterativeSolver::best_on_limit(const Chain& chain, const Mat3& frame) const noexcept {
+  for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) {
+    const Vec3 reference = segment_reference(best_directions_, i, frame);
+    if (on_limit(chain, i, best_directions_[i], reference, frame, kOnLimitSlack)) return true;
+  }
   return false;
 }
 

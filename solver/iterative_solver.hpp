@@ -32,13 +32,16 @@ class IterativeSolver : public Solver {
   //! Constrains and places directions_, then runs iterate() until the tolerance, the cap, a
   //! stall or SolverOptions::deadline_us on `clock`; counts into `iterations` and keeps the best
   //! pose. On a constrained chain a run whose best residual stops falling (by 1 % of itself in
-  //! stall_iterations iterations) while still 100 tolerances from the target, or falls slowly (by
-  //! less than 10 % in stall_iterations iterations) and at that rate would not reach the
-  //! tolerance within the iteration cap, ends OutOfReach: the target is outside what the limits
-  //! reach, or the run creeps along a limit (no restart).
+  //! stall_iterations iterations) while still 100 tolerances from the target, or, after 6
+  //! iterations, falls slowly (by less than 5 % in stall_iterations iterations, 20 tolerances
+  //! away; by less than 30 % and 2 tolerances away when its best pose lies on a limit) and at
+  //! that rate would not reach the tolerance within the iteration cap, ends OutOfReach: the
+  //! target is outside what the limits reach, or the run creeps along a limit (no restart).
   RunEnd run_from_directions(const Chain& chain, const ChainTargets& targets,
                              const Stopwatch& clock, int& iterations) noexcept;
   void keep_if_best(double residual) noexcept;
+  //! Some segment of the best pose lies on its limit (a cone's edge or a hinge bound).
+  [[nodiscard]] bool best_on_limit(const Chain& chain, const Mat3& frame) const noexcept;
   //! Sequence acceleration of the fixed-point iteration (SolverOptions::accelerate). When this
   //! iteration's joint step (joints_ - before) and the previous one (step_, valid if has_step)
   //! point the same way and shrink by a ratio q < 1, moves every joint q / (1 - q) steps further,

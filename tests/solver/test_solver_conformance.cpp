@@ -28,9 +28,14 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // measured: fabrik 0.994 / 0.978, ccd 0.99 / 0.75, analytic 1.0 / 0.52 (its 4-joint tail is
 // rigid), lsq 0.90 / 0.86 (100 steps), at the default count; the floors leave room for the
 // sampling spread of smaller LEGIK_PROPERTY_COUNT values (fabrik 0.98 on the first 200)).
+// Fabrik's constrained floor is 0.94 since issue 13's bounded work: a run whose best pose lies on
+// a limit and whose best residual, 0.2-2 mm off, stalls for stall_iterations iterations now ends
+// (Degraded) instead of waiting for a late jump; on the real trials such runs crept along the
+// limit to the cap. Measured on the thesis chain: 0.9507 before, 0.942 after (ccd 0.935 and lsq
+// 0.948 / 0.939 stay above their floors).
 struct Fabrik {
   static constexpr std::string_view kName = "fabrik";
-  static constexpr double kFree = 0.97, kConstrained = 0.95;
+  static constexpr double kFree = 0.97, kConstrained = 0.94;
   static constexpr int kMaxIterations = 500;
 };
 struct Ccd {
