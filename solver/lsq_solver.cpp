@@ -14,6 +14,7 @@ namespace {
 constexpr double kStep = 1e-7;     // forward-difference step, radians
 constexpr double kMinStep = 1e-7;  // radians: a smaller LM step ends the solve
 constexpr double kMinRelativeDecrease = 1e-4;  // of the cost: a step that gains less ends it
+constexpr double kLimitedLambda = 10.0;        // initial damping on a chain with limits
 // Extrapolation (LsqSolver::extrapolate): only after two accepted steps that lie nearly on one
 // line (|cosine| above kMinCosine) and shrink by a ratio of magnitude below kMaxRatio; at most
 // kMaxAhead last steps ahead.
@@ -224,12 +225,16 @@ double LsqSolver::residuals(const Chain& chain, const ChainTargets& targets, con
 int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
                         const Stopwatch& clock) noexcept {
   double cost = residuals(chain, targets, q_, r_);
-  double lambda = 1e-3;
   int iterations = 0;
   const double min_decrease = 1e-2 * options_.lsq_tip_weight * options_.tolerance * options_.tolerance;
   bool fresh = true;  // q_ moved: the Jacobian must be recomputed
   bool has_step = false;  // last_step_ holds the previous accepted step (for extrapolate)
   const bool limited = has_constraints(chain);
+  // With limits the start (FABRIK's pose, on or near a limit) sits where the soft-limit rows
+  // kink: the undamped step overshoots by a radian and was rejected eight times in a row on the
+  // real trials, two thirds of all steps (issue 13). There the damping starts where those
+  // solves first accepted a step.
+  double lambda = limited ? kLimitedLambda : 1e-3;
   while (iterations < options_.max_iterations && cost > 1e-24) {
     ++iterations;
     const int m = residual_count_;
