@@ -33,6 +33,7 @@ constexpr double kSlowAbove = 20.0;  // tolerances: closer, a slow run is left t
 constexpr double kSlowOnLimitAbove = 2.0;
 constexpr double kSlowOnLimitRate = 0.7;
 constexpr double kOnLimitSlack = 1e-6;
+constexpr double kCreepBelow = 5.0;  // tolerances: unconstrained creep (run_from_directions)
 
 }  // namespace
 
@@ -140,6 +141,19 @@ IterativeSolver::RunEnd IterativeSolver::run_from_directions(const Chain& chain,
         window = 0;
         window_start = best_residual_;
       }
+    } else if (++window >= options_.stall_iterations) {
+      // Without limits: a run that creeps within kCreepBelow tolerances of the target (the
+      // nearly straight two-bone leg under CCD: 0.4 um per iteration at 0.2 mm, to the cap, on
+      // a real trial; issue 13) and at that rate would not reach the tolerance by the cap ends.
+      const double rate = best_residual_ / window_start;
+      const double windows_left = static_cast<double>(options_.max_iterations - iterations) /
+                                  static_cast<double>(window);
+      if (iterations >= kSlowFrom && best_residual_ < kCreepBelow * options_.tolerance &&
+          rate > kSlowRate && best_residual_ * std::pow(rate, windows_left) > options_.tolerance) {
+        return RunEnd::OutOfReach;
+      }
+      window = 0;
+      window_start = best_residual_;
     }
   }
   return RunEnd::Done;
