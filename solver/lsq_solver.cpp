@@ -103,7 +103,15 @@ SolveStatus LsqSolver::solve(const Chain& chain, const ChainTargets& targets,
       // FABRIK from a pose whose tip is far off (the rest pose in mid-swing) can fold the foot
       // over, a basin Levenberg-Marquardt then took a dozen steps to leave (issue 13). (With
       // limits the turn can take the hip out of its cone: the start pose is kept.)
+      // With a seed, the previous frame's converged solve (predicted, aimed at the target) is
+      // the better start when there is one: the seed only sets the regularisation. From the rest
+      // pose as the seed of the plain variants LM travelled up to 30 steps to the basin it had
+      // found the frame before (issue 13, Capture0002.c3d).
       fabrik_targets_ = targets;
+      if (source == SeedSource::Seed && options_.warm_start &&
+          warm_.load(chain, targets, options_.reseed_distance, fabrik_start_)) {
+        directions_ = fabrik_start_;  // (load writes its argument even when it declines)
+      }
       if (!has_constraints(chain)) aim_at_target(chain, targets, directions_);
       place_joints(chain, targets.root, directions_, fabrik_targets_.seed);
       fabrik_targets_.has_seed = true;

@@ -18,7 +18,8 @@ namespace legik {
 //! - lsq_seed_weight * |q - q_seed| when a seed is given (ChainTargets::seed), else
 //!   lsq_prior_weight * |q - q_previous| (temporal prior, after a converged previous frame).
 //! With a tip target (lsq_fabrik_start) Levenberg-Marquardt starts from FABRIK's solve from the
-//! start pose (seed, warm start or rest); when that solve ends away from the target on a chain
+//! start pose (the warm start when there is one, else the seed or the rest pose; a seed always
+//! sets the seed term); when that solve ends away from the target on a chain
 //! with limits, its pose (the best feasible one) is the result. The result is clamped to the
 //! hard limits (the start pose is kept when it scores better), and when the regularisation left
 //! the tip outside the tolerance FABRIK closes the gap from there. The reported iterations are
@@ -88,6 +89,7 @@ class LsqSolver final : public Solver {
   bool has_seed_ = false;  //!< this solve has the seed term (lsq_seed_weight)
   FabrikSolver fabrik_;
   ChainTargets fabrik_targets_{};
+  JointArray<Vec3> fabrik_start_{};  //!< the warm start, when lsq has a seed
   ChainResult fabrik_result_{};
   Eigen::Matrix<double, kMaxResiduals, kMaxParams> jacobian_ =
       Eigen::Matrix<double, kMaxResiduals, kMaxParams>::Zero();
