@@ -39,6 +39,14 @@ Mat3 skew(const Vec3& v) noexcept {
   return m;
 }
 
+//! Distance from the target of the tip placed from the root along `directions`.
+double tip_miss(const Chain& chain, const ChainTargets& targets,
+                const JointArray<Vec3>& directions) noexcept {
+  Vec3 tip = targets.root;
+  for (std::size_t i = 0; i + 1 < chain.joint_count; ++i) tip += directions[i] * chain.lengths[i];
+  return (tip - targets.tip).norm();
+}
+
 bool lsq_inputs_valid(const Chain& chain, const ChainTargets& t) noexcept {
   return chain.valid() && all_finite(t.root) && frame_valid(t.frame) &&
          (all_finite(t.tip) || any_visible(chain, t));
@@ -104,13 +112,15 @@ SolveStatus LsqSolver::solve(const Chain& chain, const ChainTargets& targets,
       // over, a basin Levenberg-Marquardt then took a dozen steps to leave (issue 13). (With
       // limits the turn can take the hip out of its cone: the start pose is kept.)
       // With a seed, the previous frame's converged solve (predicted, aimed at the target) is
-      // the better start when there is one: the seed only sets the regularisation. From the rest
-      // pose as the seed of the plain variants LM travelled up to 30 steps to the basin it had
-      // found the frame before (issue 13, Capture0002.c3d).
+      // the start when its tip lands nearer the target than the seed's: the seed still sets
+      // the regularisation. From the rest pose as the seed of the plain variants LM travelled
+      // up to 30 steps to the basin it had found the frame before (issue 13, Capture0002.c3d);
+      // the tracked model's seed, built to reach the target, stays the start.
       fabrik_targets_ = targets;
       if (source == SeedSource::Seed && options_.warm_start &&
-          warm_.load(chain, targets, options_.reseed_distance, fabrik_start_)) {
-        directions_ = fabrik_start_;  // (load writes its argument even when it declines)
+          warm_.load(chain, targets, options_.reseed_distance, fabrik_start_) &&
+          tip_miss(chain, targets, fabrik_start_) < tip_miss(chain, targets, directions_)) {
+        directions_ = fabrik_start_;
       }
       if (!has_constraints(chain)) aim_at_target(chain, targets, directions_);
       place_joints(chain, targets.root, directions_, fabrik_targets_.seed);
