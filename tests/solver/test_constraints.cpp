@@ -74,6 +74,64 @@ TEST(Constraints, ConeKeepsInsideAndClampsEachQuadrantToTheNearestEllipsePoint) 
   }
 }
 
+TEST(Constraints, CircularConeClampsRadially) {
+  // The thesis's Table 2 cones are 10 degrees every way: the nearest point is the radial one.
+  const JointLimit l = test::cone(10, 10, 10, 10);
+  const double r = 10 * kDeg;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 400; ++k) {
+    const Vec2 s(u(rng), u(rng));
+    const Vec2 c = clamp_swing_to_cone(s, l);
+    if (s.norm() <= r) {
+      EXPECT_EQ(c, s);
+      continue;
+    }
+    EXPECT_LT((c - s * (r / s.norm())).norm(), 1e-15);
+    EXPECT_NEAR(cone_violation(s, l), s.norm() - r, 1e-15);
+  }
+}
+
+TEST(Constraints, DefaultHingeRangeClampsToTheNearerBound) {
+  // [0, pi] (an inactive limit on a hinge, and the thesis's knee) takes a path without atan2.
+  const Mat3 frame = Mat3::Identity();
+  const Vec3 r = -Vec3::UnitZ();
+  const SwingBasis b = swing_basis(r, frame);
+  const double pi = std::numbers::pi;
+  for (double psi = -179.0; psi <= 180.0; psi += 7.0) {
+    const Vec3 d = (std::cos(psi * kDeg) * r - std::sin(psi * kDeg) * b.up + 0.2 * b.right).normalized();
+    const Vec3 p = project_hinge(d, r, b, 0.0, pi);
+    const double bound = psi >= 0.0 ? psi * kDeg : (psi > -90.0 ? 0.0 : pi);
+    EXPECT_LT((p - (std::cos(bound) * r - std::sin(bound) * b.up)).norm(), 1e-12) << psi;
+  }
+}
+
+TEST(Constraints, OnLimitFindsConeEdgesAndHingeBounds) {
+  Chain c = test::hip_knee_ankle_chain(false);
+  const Mat3 frame = Mat3::Identity();
+  const Vec3 down = -Vec3::UnitZ();
+  const SwingBasis b0 = swing_basis(down, frame);
+  // Unconstrained ball segment: never on a limit.
+  EXPECT_FALSE(on_limit(c, 0, direction_from_swing(Vec2(0.0, 1.0), down, b0), down, frame, 1e-6));
+  c.limits[0] = test::cone(20, 20, 20, 20);
+  const Vec3 edge = direction_from_swing(Vec2(0.0, 20 * kDeg), down, b0);
+  const Vec3 inside = direction_from_swing(Vec2(0.0, 19 * kDeg), down, b0);
+  EXPECT_TRUE(on_limit(c, 0, edge, down, frame, 1e-6));
+  EXPECT_FALSE(on_limit(c, 0, inside, down, frame, 1e-6));
+  c.kinds[1] = JointKind::Hinge;
+  c.limits[1].active = true;
+  c.limits[1].hinge_min_deg = 0.0;
+  c.limits[1].hinge_max_deg = 150.0;
+  const Vec3 thigh = down;
+  const SwingBasis b1 = swing_basis(thigh, frame);
+  const auto flexed = [&](double deg) {
+    return Vec3(std::cos(deg * kDeg) * thigh - std::sin(deg * kDeg) * b1.up);
+  };
+  EXPECT_TRUE(on_limit(c, 1, flexed(0.0), thigh, frame, 1e-6));
+  EXPECT_TRUE(on_limit(c, 1, flexed(150.0), thigh, frame, 1e-6));
+  EXPECT_FALSE(on_limit(c, 1, flexed(60.0), thigh, frame, 1e-6));
+}
+
 TEST(Constraints, ZeroAngleLimitsLeaveOnlyTheirAxis) {
   const JointLimit l = test::cone(30, 30, 0, 0);  // the thesis's knee-like "left 0 / right 0"
   EXPECT_LT((clamp_swing_to_cone(Vec2(0.2, 0.1), l) - Vec2(0.0, 0.1)).norm(), 1e-12);
