@@ -18,7 +18,8 @@ namespace legik {
 //! - lsq_seed_weight * |q - q_seed| when a seed is given (ChainTargets::seed), else
 //!   lsq_prior_weight * |q - q_previous| (temporal prior, after a converged previous frame).
 //! With a tip target (lsq_fabrik_start) Levenberg-Marquardt starts from FABRIK's solve from the
-//! start pose (seed, warm start or rest); when that solve ends away from the target on a chain
+//! start pose (the warm start when there is one, else the seed or the rest pose; a seed always
+//! sets the seed term); when that solve ends away from the target on a chain
 //! with limits, its pose (the best feasible one) is the result. The result is clamped to the
 //! hard limits (the start pose is kept when it scores better), and when the regularisation left
 //! the tip outside the tolerance FABRIK closes the gap from there. The reported iterations are
@@ -55,6 +56,15 @@ class LsqSolver final : public Solver {
   //! written) near swing_basis's fallback axis, where forward differences take over.
   bool analytic_jacobian(const Chain& chain, const ChainTargets& targets) noexcept;
   int minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock) noexcept;
+  //! Sequence acceleration of the steps. Gauss-Newton converges only linearly where the tip's
+  //! near-hard constraint curves against the seed term: on the real trials, 30 steps each
+  //! overshooting by ~0.9 of the last one along a valley (issue 13). When this accepted step
+  //! (step_) and the previous one (last_step_, valid if has_step) lie on one line and shrink by
+  //! a ratio q, |q| < 1 (q < 0: they alternate), tries q_ moved q / (1 - q) steps further (the
+  //! geometric series' limit) and keeps it when it lowers `cost` (updated, with q_ and r_);
+  //! true when kept. Always records step_ in last_step_.
+  bool extrapolate(const Chain& chain, const ChainTargets& targets, bool has_step,
+                   double& cost) noexcept;
   //! The start solve's options: lsq's own, without a warm start (lsq passes its start pose).
   static SolverOptions fabrik_options(SolverOptions options) noexcept {
     options.warm_start = false;
@@ -79,6 +89,7 @@ class LsqSolver final : public Solver {
   bool has_seed_ = false;  //!< this solve has the seed term (lsq_seed_weight)
   FabrikSolver fabrik_;
   ChainTargets fabrik_targets_{};
+  JointArray<Vec3> fabrik_start_{};  //!< the warm start, when lsq has a seed
   ChainResult fabrik_result_{};
   Eigen::Matrix<double, kMaxResiduals, kMaxParams> jacobian_ =
       Eigen::Matrix<double, kMaxResiduals, kMaxParams>::Zero();
@@ -88,6 +99,7 @@ class LsqSolver final : public Solver {
       Eigen::Matrix<double, kMaxParams, kMaxParams>::Zero();
   Params gradient_ = Params::Zero();
   Params step_ = Params::Zero();
+  Params last_step_ = Params::Zero();
 };
 
 }  // namespace legik
