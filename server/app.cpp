@@ -184,6 +184,11 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->options.allowed_hosts = config_.outputs.allowed_hosts;
   ctx_->options.max_http_connections = config_.outputs.max_http_connections;
   ctx_->options.max_http_per_address = config_.outputs.max_http_per_address;
+  if (const std::size_t threads = ws_thread_count(config_.outputs.ws_threads); threads > 1) {
+    senders_ = std::make_unique<SenderThreads>(threads);
+    ctx_->senders = senders_.get();
+    spdlog::info("WebSocket clients on {} sender threads", threads);
+  }
   ctx_->server_name = std::string("legikd ") + kVersion;
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   ctx_->source_state = [this] { return source_->state(); };
@@ -214,6 +219,10 @@ App::App(const ServerConfig& config) : config_(config) {
   }
 }
 
+App::~App() {
+  if (senders_) senders_->stop();
+}
+
 int App::run() {
   signals_.async_wait([this](boost::system::error_code ec, int sig) {
     if (ec) return;
@@ -227,6 +236,7 @@ int App::run() {
     if (!ec) on_tick();
   });
   io_.run();
+  if (senders_) senders_->stop();
   if (recorder_) recorder_->finish();
   spdlog::info("stopped: {} frames in, {} published, {} dropped", metrics_.counters.frames_in,
                metrics_.counters.frames_published, metrics_.counters.frames_dropped);
@@ -234,6 +244,7 @@ int App::run() {
 }
 
 void App::on_tick() {
+  ctx_->sync_counters();
   metrics_.roll_window();
   ws_.send_stats();
   if (nats_) {

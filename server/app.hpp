@@ -1,7 +1,8 @@
 #pragma once
 
 // legikd assembled: source -> pipeline -> WebSocket/UDP/VMC/NatNet/NATS publishers, HTTP, metrics, signals and
-// the once-a-second tick, all on one io_context thread.
+// the once-a-second tick, all on one io_context thread (WebSocket clients' writes on the sender
+// threads of ws_senders.hpp when outputs.ws_threads > 1).
 
 #include <csignal>
 #include <memory>
@@ -28,6 +29,7 @@
 #include "server/vmc_publisher.hpp"
 #include "server/ws_listener.hpp"
 #include "server/ws_publisher.hpp"
+#include "server/ws_senders.hpp"
 
 namespace legik::server {
 
@@ -42,6 +44,10 @@ class App {
   //! Builds everything and binds the listen address. Throws (ConfigError, FileError,
   //! std::invalid_argument, std::system_error) with a message naming what is wrong.
   explicit App(const ServerConfig& config);
+  //! Joins the sender threads before anything they use goes.
+  ~App();
+  App(const App&) = delete;
+  App& operator=(const App&) = delete;
   //! The bound HTTP/WebSocket endpoint (the real port when 0 was asked).
   [[nodiscard]] const tcp::endpoint& endpoint() const noexcept { return endpoint_; }
   [[nodiscard]] const StreamInfo& info() const noexcept { return info_; }
@@ -61,6 +67,9 @@ class App {
   // Declared before io_ so it outlives it: sessions destroyed with io_'s pending handlers
   // still update it.
   std::unique_ptr<ServerContext> ctx_;
+  // Before io_ and the publishers: the sockets of its sessions (held by io_'s pending handlers
+  // and by ws_) belong to its io_contexts. Null with outputs.ws_threads 1.
+  std::unique_ptr<SenderThreads> senders_;
   asio::io_context io_;
   Metrics metrics_;
   StreamInfo info_;

@@ -90,7 +90,7 @@ std::string health_json(const ServerContext& ctx) {
       {"frames_in", c.frames_in},
       {"dropped", c.frames_dropped},
       {"clients", c.clients},
-      {"sessions", ctx.live_sessions},
+      {"sessions", ctx.live_sessions.load()},
       {"uptime_s", uptime.count()}};
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }

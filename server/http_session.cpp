@@ -143,6 +143,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return text_response(req, http::status::ok, health_json(ctx_), "application/json");
     }
     if (path == "/metrics") {
+      ctx_.sync_counters();
       const auto clients = ctx_.publisher.client_stats();
       return text_response(req, http::status::ok, prometheus_text(ctx_.metrics, clients),
                            "text/plain; version=0.0.4; charset=utf-8");

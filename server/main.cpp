@@ -38,6 +38,7 @@ struct Flags {
   std::string nats;
   bool nats_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
+  int ws_threads = -1;
 };
 
 void add_flags(CLI::App& app, Flags& f) {
@@ -71,6 +72,9 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
   app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");
   app.add_option("--ws-sndbuf", f.ws_sndbuf, "SO_SNDBUF of each client socket in bytes (default: system)");
+  app.add_option("--ws-threads", f.ws_threads,
+                 "WebSocket sender threads (default 0 = one per core; 1 = on the server's thread)")
+      ->check(CLI::Range(0, static_cast<int>(legik::server::kMaxWsThreads)));
   app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
   app.add_option("--allow-host", f.hosts, "a Host name served besides IP addresses and localhost (repeatable; * = any)");
   app.add_option("--up", f.up, "output up axis: source (default), +y or +z");
@@ -151,6 +155,7 @@ ServerConfig make_config(const Flags& f) {
   if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
   if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
   if (f.ws_sndbuf != 0) c.outputs.ws_sndbuf = f.ws_sndbuf;
+  if (f.ws_threads >= 0) c.outputs.ws_threads = static_cast<std::size_t>(f.ws_threads);
   if (f.budget_us != 0.0) c.budget_us = f.budget_us;
   if (!f.log_level.empty()) c.logging.level = f.log_level;
   if (f.status_interval >= 0.0) c.logging.status_interval_s = f.status_interval;

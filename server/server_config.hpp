@@ -80,12 +80,17 @@ struct NatsOutputConfig {
   bool allow_remote = false;                   //!< a broker that is not on loopback must say so
 };
 
+//! Most WebSocket sender threads (outputs.ws_threads).
+inline constexpr std::size_t kMaxWsThreads = 64;
+
 struct OutputsConfig {
   std::string listen = "127.0.0.1:8080";    //!< HOST:PORT of HTTP + WebSocket; port 0 = any free
   std::vector<std::string> udp;             //!< HOST:PORT destinations of UDP JSON
   std::size_t ws_queue = 8;                 //!< frames queued per client (drop-oldest)
   std::size_t max_clients = 64;
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
+  //! WebSocket sender threads: 0 = one per core; 1 = the clients on the io_context thread.
+  std::size_t ws_threads = 0;
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
   //! Host header names served besides IP literals and localhost (DNS rebinding); "*": any.
   std::vector<std::string> allowed_hosts;

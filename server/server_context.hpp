@@ -2,8 +2,9 @@
 
 // What the HTTP and WebSocket sessions share: the stream description, metrics, the client
 // registry, the source's controls and the options. Owned by the app; outlives every session.
-// io_context thread only.
+// io_context thread only, except the atomics (sender threads, ws_senders.hpp, touch those).
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -19,6 +20,8 @@
 #include "server/ws_publisher.hpp"
 
 namespace legik::server {
+
+class SenderThreads;
 
 struct WsOptions {
   std::size_t queue_limit = 8;            //!< frames queued per client before the oldest is dropped
@@ -53,10 +56,17 @@ struct ServerContext {
   std::function<std::string()> source_state = [] { return std::string("running"); };
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   std::uint64_t next_client_id = 1;
-  std::size_t live_sessions = 0;           //!< WebSocket session objects alive (shutdown waits)
+  SenderThreads* senders = nullptr;        //!< null: WebSocket sessions run on the io_context thread
+  std::atomic<std::size_t> live_sessions{0};  //!< WebSocket session objects alive (shutdown waits)
+  //! Frames dropped from slow clients' queues; copied to metrics.counters.client_drops by
+  //! sync_counters() (the sender threads count them).
+  std::atomic<std::uint64_t> client_drops{0};
   std::size_t http_sessions = 0;           //!< HTTP connections not (yet) upgraded
   std::map<asio::ip::address, std::size_t> http_per_address;  //!< of those, per client address
-  bool stopping = false;                   //!< set at shutdown: new upgrades are refused
+  std::atomic<bool> stopping{false};       //!< set at shutdown: new upgrades are refused
+
+  //! io_context thread: brings the counters the sender threads keep into metrics.counters.
+  void sync_counters() noexcept { metrics.counters.client_drops = client_drops.load(std::memory_order_relaxed); }
 };
 
 }  // namespace legik::server

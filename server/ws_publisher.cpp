@@ -1,6 +1,7 @@
 #include "server/ws_publisher.hpp"
 
 #include <algorithm>
+#include <atomic>
 
 namespace legik::server {
 namespace {
@@ -12,6 +13,9 @@ constexpr std::size_t kMinCapacity = 4096;
 SharedText MessagePool::make(std::string_view text) {
   for (auto& s : pool_) {
     if (s.use_count() == 1) {
+      // The last other holder (perhaps a sender thread) released it with an acq_rel decrement:
+      // this fence orders its reads of the text before the overwrite.
+      std::atomic_thread_fence(std::memory_order_acquire);
       s->assign(text.data(), text.size());
       return s;
     }

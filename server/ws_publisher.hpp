@@ -1,7 +1,8 @@
 #pragma once
 
 // The registry of WebSocket clients: serializes each frame once per distinct subscription and
-// hands the same immutable text to every client that wants it. io_context thread only.
+// hands the same immutable text to every client that wants it. io_context thread only (a client
+// with its own sender thread, ws_senders.hpp, takes the text there).
 
 #include <chrono>
 #include <cstddef>
@@ -34,6 +35,8 @@ class WsClient {
   //! Queues a message. Frames go through the bounded drop-oldest queue; other messages
   //! (hello, subscribed, error, stats) are never dropped.
   virtual void send(SharedText text, bool is_frame) = 0;
+  //! Queues the reply to the client's request (never dropped), after what was sent before it.
+  virtual void send_reply(SharedText text) { send(std::move(text), false); }
   //! Closes with 1001 (going away) after the write in flight.
   virtual void close_going_away() = 0;
   [[nodiscard]] virtual const Subscription& subscription() const noexcept = 0;

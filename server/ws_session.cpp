@@ -1,15 +1,21 @@
 #include "server/ws_session.hpp"
 
+#include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
 
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <spdlog/spdlog.h>
 
 #include "server/http_routes.hpp"
+#include "server/ws_senders.hpp"
 
 namespace legik::server {
 namespace {
@@ -82,13 +88,20 @@ class SendQueue {
   std::size_t frames_ = 0;
 };
 
+// Threads: with outputs.ws_threads 1 everything runs on the io_context thread. Otherwise the
+// socket, the queue and the writes belong to the session's sender thread (`sender_`), while the
+// subscription, the control rate limit and every call into the context (publisher, source and
+// algorithm controls, counters) stay on the io_context thread: a request read on the sender
+// thread is handled there and its reply comes back. What the io_context thread reads of the
+// session (stats, holds_back) are atomics the sender thread updates.
 class WsSession final : public WsClient, public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket socket, ServerContext& ctx)
-      : ws_(std::move(socket)), ctx_(ctx), sub_(default_subscription(ctx.info)),
+  //! Created on the io_context thread; `sender` null runs the session on that thread.
+  WsSession(tcp::socket socket, ServerContext& ctx, SenderThread* sender)
+      : ws_(std::move(socket)), ctx_(ctx), sender_(sender), sub_(default_subscription(ctx.info)),
         // In flight + frames up to the limit + replies/stats up to limit + backlog.
         queue_(2 * ctx.options.queue_limit + kMaxControlBacklog + 1) {
-    stats_.id = ctx_.next_client_id++;
+    id_ = ctx_.next_client_id++;
     ++ctx_.live_sessions;
     if (ctx_.options.send_buffer > 0) {
       boost::system::error_code ignored;
@@ -96,7 +109,10 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
           asio::socket_base::send_buffer_size(static_cast<int>(ctx_.options.send_buffer)), ignored);
     }
   }
-  ~WsSession() override { --ctx_.live_sessions; }
+  ~WsSession() override {
+    if (sender_ != nullptr) --sender_->sessions;
+    --ctx_.live_sessions;
+  }
   WsSession(const WsSession&) = delete;
   WsSession& operator=(const WsSession&) = delete;
 
@@ -114,36 +130,99 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     });
   }
 
+  //! Any thread (the frames of one thread keep their order).
   void send(SharedText text, bool is_frame) override {
-    if (!open_ || closing_) return;
-    if (is_frame) drop_oldest_frame_if_full();
-    if (queue_.full() || (!is_frame && queue_.size() >= ctx_.options.queue_limit + kMaxControlBacklog)) {
-      ++stats_.dropped;  // a client that reads nothing at all: bound its backlog too
-      if (is_frame) ++ctx_.metrics.counters.client_drops;
+    if (!on_own_thread()) {
+      if (is_frame) ++handed_frames_;
+      sender_->deliver(shared_from_this(), std::move(text),
+                       is_frame ? SenderThread::Kind::Frame : SenderThread::Kind::Message);
       return;
     }
-    queue_.push_back({std::move(text), is_frame});
-    if (!writing_) do_write();
+    enqueue(std::move(text), is_frame);
+    publish_state();
+    if (is_frame && sender_ != nullptr) --handed_frames_;  // after: holds_back may count it twice, never zero times
   }
 
+  //! Any thread: the reply to the request on_read handed to the io_context thread; the next
+  //! request is read once it is queued.
+  void send_reply(SharedText text) override {
+    if (!on_own_thread()) {
+      sender_->deliver(shared_from_this(), std::move(text), SenderThread::Kind::Reply);
+      return;
+    }
+    on_reply(std::move(text));
+  }
+
+  //! Any thread.
   void close_going_away() override {
+    if (!on_own_thread()) {
+      asio::post(ws_.get_executor(), [self = shared_from_this()] { self->close_going_away(); });
+      return;
+    }
     if (closing_ || !open_) return;
     closing_ = true;
     unregister();
     // Keep only the write in flight; the close frame follows it.
     while (queue_.size() > (writing_ ? 1u : 0u)) queue_.pop_back();
     if (!writing_) do_close();
+    publish_state();
   }
 
+  //! io_context thread (where requests are handled).
   [[nodiscard]] const Subscription& subscription() const noexcept override { return sub_; }
-  [[nodiscard]] ClientStats stats() const noexcept override { return stats_; }
+  //! Any thread.
+  [[nodiscard]] ClientStats stats() const noexcept override {
+    return {id_, sent_.load(std::memory_order_relaxed), dropped_.load(std::memory_order_relaxed)};
+  }
 
+  //! Any thread. Frames handed to the sender thread and not yet queued count as queued; as many
+  //! as the queue holds hold back on their own (the sender thread is behind, not the client).
   [[nodiscard]] bool holds_back(std::chrono::steady_clock::time_point now) const noexcept override {
-    if (!open_ || closing_ || queued_frames() < ctx_.options.queue_limit) return false;
-    return writing_ && now - write_started_ < kReplayStallTimeout;
+    const std::size_t handed = handed_frames_.load(std::memory_order_relaxed);
+    if (handed >= ctx_.options.queue_limit) return true;
+    const std::int64_t started = full_write_started_.load(std::memory_order_acquire);
+    const std::size_t waiting = backlog_.load(std::memory_order_relaxed) + handed;
+    if (started == kNotHolding || waiting < ctx_.options.queue_limit) return false;
+    return now - std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(started)) <
+           kReplayStallTimeout;
   }
 
  private:
+  static constexpr std::int64_t kNotHolding = std::numeric_limits<std::int64_t>::min();
+
+  [[nodiscard]] bool on_own_thread() const noexcept { return sender_ == nullptr || sender_->is_current(); }
+
+  //! Runs `f` on the io_context thread (at once when already there).
+  template <typename F>
+  void on_io_thread(F&& f) {
+    asio::dispatch(ctx_.io, std::forward<F>(f));
+  }
+
+  //! What holds_back reads from other threads: the frames queued, and the start of the write in
+  //! flight while the session is open and writing.
+  void publish_state() noexcept {
+    backlog_.store(queued_frames(), std::memory_order_relaxed);
+    const bool writing_open = open_ && !closing_ && writing_;
+    full_write_started_.store(writing_open ? write_started_.time_since_epoch().count() : kNotHolding,
+                              std::memory_order_release);
+  }
+
+  void enqueue(SharedText text, bool is_frame) {
+    if (!open_ || closing_) return;
+    if (is_frame) drop_oldest_frame_if_full();
+    if (queue_.full() || (!is_frame && queue_.size() >= ctx_.options.queue_limit + kMaxControlBacklog)) {
+      count_drop();  // a client that reads nothing at all: bound its backlog too
+      return;
+    }
+    queue_.push_back({std::move(text), is_frame});
+    if (!writing_) do_write();
+  }
+
+  void count_drop() noexcept {
+    dropped_.fetch_add(1, std::memory_order_relaxed);
+    ctx_.client_drops.fetch_add(1, std::memory_order_relaxed);
+  }
+
   //! Frames waiting behind the write in flight (what the drop-oldest limit counts).
   [[nodiscard]] std::size_t queued_frames() const noexcept {
     return queue_.frames() - (writing_ && !queue_.empty() && queue_.front().frame ? 1 : 0);
@@ -154,8 +233,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     for (std::size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
       if (queue_[i].frame) {
         queue_.erase(i);
-        ++stats_.dropped;
-        ++ctx_.metrics.counters.client_drops;
+        count_drop();
         return;
       }
     }
@@ -163,18 +241,22 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
 
   void on_accept(beast::error_code ec) {
     if (ec) return finish(ec, "accept");
+    open_ = true;
     if (ctx_.stopping) {
-      open_ = true;
       close_going_away();
       return;
     }
-    open_ = true;
     registered_ = true;
-    ctx_.publisher.add(shared_from_this());
-    ++ctx_.metrics.counters.clients;
-    ++ctx_.metrics.counters.clients_total;
-    spdlog::info("client {} connected ({} now)", stats_.id, ctx_.metrics.counters.clients);
-    send(ctx_.hello, false);
+    on_io_thread([self = shared_from_this()] {
+      ServerContext& ctx = self->ctx_;
+      if (ctx.stopping) return self->close_going_away();  // close_all has run: not registered
+      self->added_ = true;
+      ctx.publisher.add(self);
+      ++ctx.metrics.counters.clients;
+      ++ctx.metrics.counters.clients_total;
+      spdlog::info("client {} connected ({} now)", self->id_, ctx.metrics.counters.clients);
+      self->send(ctx.hello, false);  // before any frame: frames are sent to registered clients
+    });
     do_read();
   }
 
@@ -184,15 +266,25 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     });
   }
 
+  // The next request is read once this one's reply is queued (one request in flight at a time).
   void on_read(beast::error_code ec) {
     if (ec) return finish(ec, "read");
     const auto data = rx_.cdata();
-    const std::string_view text(static_cast<const char*>(data.data()), data.size());
-    ClientReply reply = handle_client_message(text, ctx_.info, ctx_.control, sub_, ctx_.algorithms, &control_limit_);
+    std::string request(static_cast<const char*>(data.data()), data.size());
     rx_.consume(rx_.size());
-    if (reply.malformed) ++ctx_.metrics.counters.malformed_input;
-    if (reply.rate_limited) ++ctx_.metrics.counters.client_rate_limited;
-    send(std::make_shared<const std::string>(std::move(reply.text)), false);
+    on_io_thread([self = shared_from_this(), request = std::move(request)] {
+      ServerContext& ctx = self->ctx_;
+      ClientReply reply =
+          handle_client_message(request, ctx.info, ctx.control, self->sub_, ctx.algorithms, &self->control_limit_);
+      if (reply.malformed) ++ctx.metrics.counters.malformed_input;
+      if (reply.rate_limited) ++ctx.metrics.counters.client_rate_limited;
+      self->send_reply(std::make_shared<const std::string>(std::move(reply.text)));
+    });
+  }
+
+  void on_reply(SharedText text) {
+    enqueue(std::move(text), false);
+    publish_state();
     if (pending_replies() >= kMaxPendingReplies) {
       read_paused_ = true;  // on_write resumes once the client has read some
       return;
@@ -219,15 +311,19 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   void on_write(beast::error_code ec) {
     writing_ = false;
     if (ec) return finish(ec, "write");
-    if (queue_.empty()) return;  // finished while the write was in flight
-    if (queue_.front().frame) ++stats_.sent;
+    if (queue_.empty()) return publish_state();  // finished while the write was in flight
+    if (queue_.front().frame) sent_.fetch_add(1, std::memory_order_relaxed);
     queue_.pop_front();
-    if (closing_) return do_close();
+    if (closing_) {
+      publish_state();
+      return do_close();
+    }
     if (read_paused_ && pending_replies() < kMaxPendingReplies / 2) {
       read_paused_ = false;
       do_read();
     }
     if (!queue_.empty()) do_write();
+    publish_state();
   }
 
   void do_close() {
@@ -240,16 +336,25 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   void unregister() {
     if (!registered_) return;
     registered_ = false;
-    ctx_.publisher.remove(this);
-    --ctx_.metrics.counters.clients;
-    spdlog::info("client {} left: sent {} frames, dropped {}", stats_.id, stats_.sent, stats_.dropped);
+    on_io_thread([self = shared_from_this()] {
+      ServerContext& ctx = self->ctx_;
+      if (!self->added_) return;
+      self->added_ = false;
+      ctx.publisher.remove(self.get());
+      --ctx.metrics.counters.clients;
+      const ClientStats s = self->stats();
+      spdlog::info("client {} left: sent {} frames, dropped {}", s.id, s.sent, s.dropped);
+    });
   }
 
   void finish(beast::error_code ec, const char* what) {
-    if (!is_normal_end(ec)) spdlog::debug("client {} {}: {}", stats_.id, what, ec.message());
-    if (ec == websocket::error::message_too_big) ++ctx_.metrics.counters.malformed_input;
+    if (!is_normal_end(ec)) spdlog::debug("client {} {}: {}", id_, what, ec.message());
+    if (ec == websocket::error::message_too_big) {
+      on_io_thread([self = shared_from_this()] { ++self->ctx_.metrics.counters.malformed_input; });
+    }
     open_ = false;
     queue_.clear();
+    publish_state();
     unregister();
   }
 
@@ -259,9 +364,16 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   websocket::stream<tcp::socket> ws_;
   beast::flat_buffer rx_;
   ServerContext& ctx_;
-  Subscription sub_;
-  ControlRateLimit control_limit_;  //!< this client's control messages (20/s, bursts of 40)
-  ClientStats stats_;
+  SenderThread* sender_;            //!< null: the io_context thread
+  std::uint64_t id_ = 0;
+  bool added_ = false;              //!< io_context thread: in the publisher's clients
+  Subscription sub_;                //!< io_context thread
+  ControlRateLimit control_limit_;  //!< io_context thread; this client's control messages (20/s, bursts of 40)
+  std::atomic<std::uint64_t> sent_{0};
+  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::size_t> handed_frames_{0};  //!< frames in the sender thread's inbox
+  std::atomic<std::size_t> backlog_{0};        //!< queued_frames(), for holds_back
+  std::atomic<std::int64_t> full_write_started_{kNotHolding};  //!< write_started_ while open and writing
   SendQueue queue_;
   bool writing_ = false;
   std::chrono::steady_clock::time_point write_started_{};  //!< of the write in flight
@@ -275,7 +387,28 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
 
 void start_ws_session(tcp::socket socket, HttpRequest request, bool subprotocol,
                       ServerContext& ctx) {
-  std::make_shared<WsSession>(std::move(socket), ctx)->run(std::move(request), subprotocol);
+  if (ctx.senders == nullptr) {
+    std::make_shared<WsSession>(std::move(socket), ctx, nullptr)->run(std::move(request), subprotocol);
+    return;
+  }
+  // The connection moves to the least loaded sender thread's io_context.
+  SenderThread& sender = ctx.senders->assign();
+  boost::system::error_code ec;
+  const auto protocol = socket.local_endpoint(ec).protocol();
+  tcp::socket moved(sender.io());
+  if (!ec) {
+    const auto handle = socket.release(ec);
+    if (!ec) moved.assign(protocol, handle, ec);
+  }
+  if (ec) {
+    --sender.sessions;
+    spdlog::debug("WebSocket upgrade: cannot hand the connection to a sender thread: {}", ec.message());
+    return;
+  }
+  auto session = std::make_shared<WsSession>(std::move(moved), ctx, &sender);
+  asio::post(sender.io(), [session, request = std::move(request), subprotocol]() mutable {
+    session->run(std::move(request), subprotocol);
+  });
 }
 
 }  // namespace legik::server

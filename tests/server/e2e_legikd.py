@@ -24,13 +24,13 @@ from legikd_harness import check, finish, http_get, metric
 
 
 
-def start_legikd(legikd, scratch, udp_port):
+def start_legikd(legikd, scratch, udp_port, ws_threads=3):
     os.makedirs(scratch, exist_ok=True)
     config = os.path.join(scratch, "legikd.json")
     with open(config, "w") as f:
         json.dump({"source": {"kind": "synthetic", "synthetic": {"rate_hz": 120, "seconds": 10}},
                    "outputs": {"listen": "127.0.0.1:0", "udp": [f"127.0.0.1:{udp_port}"],
-                               "ws_sndbuf": 8192, "ws_queue": 8},
+                               "ws_sndbuf": 8192, "ws_queue": 8, "ws_threads": ws_threads},
                    "logging": {"level": "info", "status_interval_s": 1}}, f)
     proc = subprocess.Popen([legikd, "--config", config], stdout=subprocess.PIPE,
                             stderr=open(os.path.join(scratch, "legikd.log"), "w"))
@@ -101,6 +101,35 @@ async def fast_client(port, hello_out):
         for f in frames[:20]:
             check_frame_schema(f, [c["name"] for c in hello["chains"]])
         return frames
+
+
+async def same_stream_client(port, seconds):
+    async with websockets.connect(f"ws://127.0.0.1:{port}/stream") as ws:
+        await read_hello(ws)
+        frames = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            text = await asyncio.wait_for(ws.recv(), 5)
+            if json.loads(text)["op"] == "frame":
+                frames.append(text)
+        return frames
+
+
+async def many_clients(port, ws_threads, count=6):
+    """Clients spread over the sender threads: each gets every frame once, in order, and the
+    frame of a seq is the same text for all of them."""
+    streams = await asyncio.gather(*[same_stream_client(port, 2.0) for _ in range(count)])
+    by_seq = {}
+    for texts in streams:
+        seqs = [json.loads(t)["seq"] for t in texts]
+        gaps = [b - a for a, b in zip(seqs, seqs[1:]) if b - a != 1]
+        check(len(seqs) > 150 and not gaps,
+              f"ws_threads {ws_threads}: a client of {count} got {len(seqs)} frames gap-free (gaps {gaps[:5]})")
+        for seq, t in zip(seqs, texts):
+            by_seq.setdefault(seq, set()).add(t)
+    shared = [seq for seq, texts in by_seq.items() if len(texts) == 1]
+    check(len(shared) == len(by_seq), f"ws_threads {ws_threads}: one text per seq for every client "
+          f"({len(by_seq) - len(shared)} seqs differ)")
 
 
 async def slow_client(port):
@@ -264,6 +293,7 @@ async def run(legikd, scratch):
         hello = []
         results = await asyncio.wait_for(asyncio.gather(fast_client(port, hello), slow_client(port)), 20)
         await asyncio.wait_for(decimated_client(port), 20)
+        await asyncio.wait_for(many_clients(port, 3), 20)
         await asyncio.wait_for(bad_requests(port), 20)
         await asyncio.wait_for(refused_upgrades(port), 20)
 
@@ -305,8 +335,22 @@ async def run(legikd, scratch):
             proc.wait()
 
 
+async def run_on_the_server_thread(legikd, scratch):
+    """outputs.ws_threads 1: the clients on the server's own thread, as before sender threads."""
+    proc, port = start_legikd(legikd, os.path.join(scratch, "one_thread"), 9, ws_threads=1)
+    try:
+        await asyncio.wait_for(many_clients(port, 1), 20)
+        proc.send_signal(signal.SIGTERM)
+        check(proc.wait(10) == 0, "ws_threads 1: legikd exits 0 on SIGTERM")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 def main():
     asyncio.run(run(sys.argv[1], sys.argv[2]))
+    asyncio.run(run_on_the_server_thread(sys.argv[1], sys.argv[2]))
     command_line_checks(sys.argv[1], sys.argv[2])
     finish("end-to-end")
 

@@ -25,6 +25,7 @@ TEST(ServerConfig, DefaultsServeTheSyntheticTrialOnLoopback) {
   EXPECT_EQ(c.outputs.listen, "127.0.0.1:8080");
   EXPECT_DOUBLE_EQ(c.budget_us, 1000.0);
   EXPECT_EQ(c.outputs.ws_queue, 8u);
+  EXPECT_EQ(c.outputs.ws_threads, 0u);  // one per core
 }
 
 TEST(ServerConfig, ChainKeysAndServerKeysShareOneFile) {
@@ -82,6 +83,7 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
   EXPECT_EQ(error_of(R"({"outputs": {"udp": ["127.0.0.1:99999"]}})"),
             "/outputs/udp/0: \"127.0.0.1:99999\": port must be 0..65535");
   EXPECT_EQ(error_of(R"({"outputs": {"ws_queue": 0}})"), "/outputs/ws_queue: must be within [1, 1024], got 0");
+  EXPECT_EQ(error_of(R"({"outputs": {"ws_threads": 65}})"), "/outputs/ws_threads: must be within [0, 64], got 65");
   EXPECT_EQ(error_of(R"({"logging": {"level": "loud"}})"),
             "/logging/level: unknown value \"loud\" (expected one of: trace, debug, info, warn, error, off)");
   EXPECT_EQ(error_of(R"({"source": {"synthetic": {"rate": 100}}})"),

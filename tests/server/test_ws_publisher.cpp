@@ -1,9 +1,16 @@
 #include "server/ws_publisher.hpp"
 
+#include <future>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <boost/asio/post.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "tests/server/stream_fixture.hpp"
+#include "server/ws_senders.hpp"
 #include "tests/support/alloc_guard.hpp"
 
 namespace legik::server {
@@ -94,6 +101,75 @@ TEST_F(PublisherTest, StatsGoOnlyToClientsThatAskedAndCloseAllClosesEveryone) {
   EXPECT_TRUE(b->closed);
   EXPECT_FALSE(a->closed);
   EXPECT_EQ(publisher.client_count(), 0u);
+}
+
+}  // namespace
+}  // namespace legik::server
+
+namespace legik::server {
+namespace {
+
+//! Records the thread each message arrives on and the frames in arrival order.
+class ThreadRecordingClient final : public WsClient {
+ public:
+  void send(SharedText text, bool is_frame) override {
+    const std::lock_guard lock(mutex);
+    threads.insert(std::this_thread::get_id());
+    if (is_frame) frames.push_back(text);
+  }
+  void close_going_away() override {}
+  const Subscription& subscription() const noexcept override { return sub_; }
+  ClientStats stats() const noexcept override { return {}; }
+
+  std::mutex mutex;
+  std::set<std::thread::id> threads;
+  std::vector<SharedText> frames;
+
+ private:
+  Subscription sub_;
+};
+
+// Waits (bounded) until `thread` has run every handler posted to it before this call.
+void flush(SenderThread& thread) {
+  std::promise<void> done;
+  asio::post(thread.io(), [&done] { done.set_value(); });
+  ASSERT_EQ(done.get_future().wait_for(std::chrono::seconds(10)), std::future_status::ready);
+}
+
+TEST(SenderThreads, DeliveriesRunOnTheSenderThreadInOrderSharingTheText) {
+  SenderThreads senders(2);
+  ASSERT_EQ(senders.size(), 2u);
+  SenderThread& first = senders.assign();
+  SenderThread& second = senders.assign();
+  EXPECT_NE(&first, &second);  // least loaded: one session each
+  EXPECT_EQ(senders.sessions(), (std::vector<std::size_t>{1, 1}));
+  auto a = std::make_shared<ThreadRecordingClient>();
+  auto b = std::make_shared<ThreadRecordingClient>();
+  std::vector<SharedText> texts;
+  for (int i = 0; i < 1000; ++i) {
+    texts.push_back(std::make_shared<const std::string>(std::to_string(i)));
+    first.deliver(a, texts.back(), SenderThread::Kind::Frame);
+    second.deliver(b, texts.back(), SenderThread::Kind::Frame);
+  }
+  flush(first);
+  flush(second);
+  for (auto* c : {a.get(), b.get()}) {
+    const std::lock_guard lock(c->mutex);
+    EXPECT_EQ(c->threads.size(), 1u);
+    EXPECT_EQ(c->threads.count(std::this_thread::get_id()), 0u);
+    ASSERT_EQ(c->frames.size(), texts.size());
+    for (std::size_t i = 0; i < texts.size(); ++i) EXPECT_EQ(c->frames[i].get(), texts[i].get()) << i;  // no copy
+  }
+  EXPECT_NE(*a->threads.begin(), *b->threads.begin());
+  --first.sessions;
+  EXPECT_EQ(&senders.assign(), &first);  // the one with fewer sessions now
+  senders.stop();
+  senders.stop();  // idempotent
+}
+
+TEST(SenderThreads, CountZeroIsOnePerCore) {
+  EXPECT_EQ(ws_thread_count(3), 3u);
+  EXPECT_EQ(ws_thread_count(0), std::max(1u, std::thread::hardware_concurrency()));
 }
 
 }  // namespace

@@ -1,0 +1,75 @@
+#include "server/ws_senders.hpp"
+
+#include <algorithm>
+
+#include <boost/asio/post.hpp>
+
+namespace legik::server {
+
+void SenderThread::deliver(std::shared_ptr<WsClient> client, SharedText text, Kind kind) {
+  bool post = false;
+  {
+    const std::lock_guard lock(mutex_);
+    inbox_.push_back({std::move(client), std::move(text), kind});
+    post = !drain_posted_;
+    drain_posted_ = true;
+  }
+  if (post) asio::post(io_, [this] { drain(); });
+}
+
+void SenderThread::drain() {
+  {
+    const std::lock_guard lock(mutex_);
+    std::swap(inbox_, draining_);
+    drain_posted_ = false;
+  }
+  for (Delivery& d : draining_) {
+    if (d.kind == Kind::Reply) {
+      d.client->send_reply(std::move(d.text));
+    } else {
+      d.client->send(std::move(d.text), d.kind == Kind::Frame);
+    }
+  }
+  draining_.clear();  // releases the clients and texts here, before the next drain
+}
+
+SenderThreads::SenderThreads(std::size_t count) {
+  for (std::size_t i = 0; i < std::max<std::size_t>(count, 1); ++i) {
+    threads_.push_back(std::make_unique<SenderThread>());
+    work_.push_back(asio::make_work_guard(threads_.back()->io()));
+  }
+  for (auto& t : threads_) {
+    t->thread_ = std::thread([&io = t->io()] { io.run(); });
+  }
+}
+
+SenderThreads::~SenderThreads() { stop(); }
+
+SenderThread& SenderThreads::assign() {
+  auto least = std::min_element(threads_.begin(), threads_.end(), [](const auto& a, const auto& b) {
+    return a->sessions.load(std::memory_order_relaxed) < b->sessions.load(std::memory_order_relaxed);
+  });
+  (*least)->sessions.fetch_add(1, std::memory_order_relaxed);
+  return **least;
+}
+
+void SenderThreads::stop() {
+  work_.clear();
+  for (auto& t : threads_) {
+    t->io().stop();
+    if (t->thread_.joinable()) t->thread_.join();
+  }
+}
+
+std::vector<std::size_t> SenderThreads::sessions() const {
+  std::vector<std::size_t> out;
+  for (const auto& t : threads_) out.push_back(t->sessions.load(std::memory_order_relaxed));
+  return out;
+}
+
+std::size_t ws_thread_count(std::size_t configured) noexcept {
+  if (configured > 0) return configured;
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+}  // namespace legik::server
