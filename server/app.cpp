@@ -128,7 +128,7 @@ App::App(const ServerConfig& config) : config_(config) {
   if (!config_.outputs.udp.empty()) {
     std::vector<udp::endpoint> destinations;
     for (const auto& d : config_.outputs.udp) destinations.push_back(parse_udp_destination(d));
-    udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations));
+    udp_ = std::make_unique<UdpPublisher>(io_, info_, metrics_, std::move(destinations), config_.outputs.udp_multicast);
     pipeline_->add_publisher(*udp_);
     metrics_.outputs.push_back({"udp", config_.outputs.udp, &metrics_.counters.udp_datagrams, &metrics_.counters.udp_errors});
   }

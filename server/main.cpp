@@ -39,6 +39,7 @@ struct Flags {
   bool nats_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
   int ws_threads = -1;
+  std::string udp_multicast_if;
 };
 
 void add_flags(CLI::App& app, Flags& f) {
@@ -77,6 +78,8 @@ void add_flags(CLI::App& app, Flags& f) {
       ->check(CLI::Range(0, static_cast<int>(legik::server::kMaxWsThreads)));
   app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
   app.add_option("--allow-host", f.hosts, "a Host name served besides IP addresses and localhost (repeatable; * = any)");
+  app.add_option("--udp-multicast-if", f.udp_multicast_if,
+                 "IPv4 address of the interface UDP JSON to multicast groups leaves from (default: the route's)");
   app.add_option("--up", f.up, "output up axis: source (default), +y or +z");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
   app.add_option("--status-interval", f.status_interval, "seconds between status lines (0 = off)");
@@ -155,6 +158,7 @@ ServerConfig make_config(const Flags& f) {
   if (f.ws_queue != 0) c.outputs.ws_queue = f.ws_queue;
   if (f.max_clients != 0) c.outputs.max_clients = f.max_clients;
   if (f.ws_sndbuf != 0) c.outputs.ws_sndbuf = f.ws_sndbuf;
+  if (!f.udp_multicast_if.empty()) c.outputs.udp_multicast.interface = f.udp_multicast_if;
   if (f.ws_threads >= 0) c.outputs.ws_threads = static_cast<std::size_t>(f.ws_threads);
   if (f.budget_us != 0.0) c.budget_us = f.budget_us;
   if (!f.log_level.empty()) c.logging.level = f.log_level;

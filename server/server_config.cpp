@@ -227,10 +227,18 @@ void validate_nats(const NatsOutputConfig& n) {
   }
 }
 
+void read_udp_multicast(const json& j, UdpMulticastConfig& m) {
+  const std::string p = "/outputs/udp_multicast";
+  object_at(j, p, {"interface", "ttl", "loop"});
+  if (j.contains("interface")) m.interface = get_string(j["interface"], p + "/interface");
+  if (j.contains("ttl")) m.ttl = get_count(j["ttl"], p + "/ttl", 0, 255);
+  if (j.contains("loop")) m.loop = get_bool(j["loop"], p + "/loop");
+}
+
 void read_outputs(const json& j, OutputsConfig& o) {
   object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
                            "record", "vmc", "natnet", "nats", "allowed_hosts", "max_http_connections",
-                           "max_http_per_address", "ws_threads"});
+                           "max_http_per_address", "ws_threads", "udp_multicast"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -247,6 +255,7 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("max_http_per_address")) {
     o.max_http_per_address = get_count(j["max_http_per_address"], "/outputs/max_http_per_address", 1, 65536);
   }
+  if (j.contains("udp_multicast")) read_udp_multicast(j["udp_multicast"], o.udp_multicast);
   if (j.contains("vmc")) read_vmc(j["vmc"], o.vmc);
   if (j.contains("natnet")) read_natnet_output(j["natnet"], o.natnet);
   if (j.contains("nats")) read_nats_output(j["nats"], o.nats);
@@ -374,6 +383,10 @@ void validate(const ServerConfig& c) {
       throw ConfigError(path, "\"" + host + "\" is not an IPv4 address (e.g. 127.0.0.1, localhost)");
     }
   }
+  if (const std::string& itf = c.outputs.udp_multicast.interface; !itf.empty() && !is_ip_address(itf, false)) {
+    throw ConfigError("/outputs/udp_multicast/interface",
+                      "\"" + itf + "\" is not an IPv4 address (the outbound interface's, e.g. 127.0.0.1)");
+  }
   for (std::size_t i = 0; i < c.outputs.vmc.size(); ++i) {
     const std::string path = "/outputs/vmc/" + std::to_string(i) + "/target";
     const VmcTargetConfig& t = c.outputs.vmc[i];
@@ -445,6 +458,10 @@ json to_json(const ServerConfig& c) {
   j["budget_us"] = c.budget_us;
   j["outputs"] = {{"listen", c.outputs.listen},
                   {"udp", c.outputs.udp},
+                  {"udp_multicast",
+                   {{"interface", c.outputs.udp_multicast.interface},
+                    {"ttl", c.outputs.udp_multicast.ttl},
+                    {"loop", c.outputs.udp_multicast.loop}}},
                   {"ws_queue", c.outputs.ws_queue},
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},

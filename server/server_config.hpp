@@ -51,6 +51,13 @@ struct VmcTargetConfig {
   bool allow_remote = false;  //!< a target that is not on loopback must say so
 };
 
+//! How UDP JSON goes to multicast destinations of outputs.udp: `outputs.udp_multicast`.
+struct UdpMulticastConfig {
+  std::string interface;  //!< IPv4 address of the outbound interface (IP_MULTICAST_IF); "" = the routing table's
+  std::size_t ttl = 1;    //!< IP_MULTICAST_TTL: 1 stays on the local network
+  bool loop = true;       //!< IP_MULTICAST_LOOP: receivers on this host get the datagrams too
+};
+
 //! legikd as a NatNet server (Motive's side): `outputs.natnet` (docs/avatar-outputs.md).
 struct NatNetOutputConfig {
   bool enabled = false;                 //!< the key (or --natnet-server) is present
@@ -86,6 +93,7 @@ inline constexpr std::size_t kMaxWsThreads = 64;
 struct OutputsConfig {
   std::string listen = "127.0.0.1:8080";    //!< HOST:PORT of HTTP + WebSocket; port 0 = any free
   std::vector<std::string> udp;             //!< HOST:PORT destinations of UDP JSON
+  UdpMulticastConfig udp_multicast;         //!< for the destinations that are multicast groups
   std::size_t ws_queue = 8;                 //!< frames queued per client (drop-oldest)
   std::size_t max_clients = 64;
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default

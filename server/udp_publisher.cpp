@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <stdexcept>
+#include <system_error>
 
 #include <boost/asio/ip/multicast.hpp>
 #include <fmt/format.h>
@@ -32,15 +33,25 @@ udp::endpoint parse_udp_destination(const std::string& text) {
 }
 
 UdpPublisher::UdpPublisher(asio::io_context& io, const StreamInfo& info, Metrics& metrics,
-                           std::vector<udp::endpoint> destinations)
+                           std::vector<udp::endpoint> destinations, const UdpMulticastConfig& multicast)
     : info_(info), metrics_(metrics), socket_(io, udp::v4()),
       destinations_(std::move(destinations)), all_(default_subscription(info)) {
   socket_.non_blocking(true);
-  socket_.set_option(asio::ip::multicast::hops(1));
+  socket_.set_option(asio::ip::multicast::hops(static_cast<int>(multicast.ttl)));
+  socket_.set_option(asio::ip::multicast::enable_loopback(multicast.loop));
   // An unbound socket would be bound to 0.0.0.0 (every interface) by its first send.
   if (std::all_of(destinations_.begin(), destinations_.end(),
                   [](const udp::endpoint& to) { return to.address().is_loopback(); })) {
     socket_.bind({asio::ip::address_v4::loopback(), 0});
+  } else if (!multicast.interface.empty()) {
+    boost::system::error_code ec;
+    const auto itf = asio::ip::make_address_v4(multicast.interface, ec);
+    if (!ec) socket_.set_option(asio::ip::multicast::outbound_interface(itf), ec);
+    if (!ec) socket_.bind({itf, 0}, ec);
+    if (ec) {
+      throw std::system_error(ec, fmt::format("/outputs/udp_multicast/interface {}: cannot send from it",
+                                              multicast.interface));
+    }
   }
 }
 

@@ -10,6 +10,7 @@
 #include "server/metrics.hpp"
 #include "server/net.hpp"
 #include "server/result_json.hpp"
+#include "server/server_config.hpp"
 #include "server/source_frame.hpp"
 
 namespace legik::server {
@@ -21,11 +22,13 @@ inline constexpr std::size_t kMaxDatagram = 1400;
 
 class UdpPublisher final : public FramePublisher {
  public:
-  //! Opens a non-blocking IPv4 socket (multicast TTL 1), bound to 127.0.0.1 when every
-  //! destination is on loopback (else the system binds it at the first send). Sends never block
-  //! the io thread; a failed send is counted, not retried.
+  //! Opens a non-blocking IPv4 socket, bound to 127.0.0.1 when every destination is on loopback,
+  //! else to the multicast interface when one is given (else the system binds it at the first
+  //! send). Multicast destinations leave through `multicast` (interface, TTL, loop). Sends never
+  //! block the io thread; a failed send is counted, not retried. Throws std::system_error naming
+  //! the interface when it cannot be used.
   UdpPublisher(asio::io_context& io, const StreamInfo& info, Metrics& metrics,
-               std::vector<udp::endpoint> destinations);
+               std::vector<udp::endpoint> destinations, const UdpMulticastConfig& multicast = {});
   void publish(const FrameRecord& frame) override;
   //! Where datagrams are sent from.
   [[nodiscard]] udp::endpoint local_endpoint() const { return socket_.local_endpoint(); }

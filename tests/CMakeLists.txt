@@ -141,6 +141,11 @@ set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300 LAB
 add_test(NAME security_no_shell_outs
          COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/security/no_shell_outs.sh ${PROJECT_SOURCE_DIR})
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)
+# UDP JSON to a multicast group, in a network namespace of its own; exit 77 = skipped (no namespaces).
+add_test(NAME e2e_udp_multicast
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_udp_multicast.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_udp_multicast)
+set_tests_properties(e2e_udp_multicast PROPERTIES TIMEOUT 90 LABELS e2e SKIP_RETURN_CODE 77)
 legik_add_test(test_natnet_skeleton SOURCES server/test_natnet_skeleton.cpp LIBS legik::server)
 legik_add_test(test_natnet_publisher SOURCES server/test_natnet_publisher.cpp support/alloc_guard.cpp
                LIBS legik::server)

@@ -31,7 +31,7 @@ import urllib.request
 
 import websockets
 
-from legikd_harness import check, finish
+from legikd_harness import check, enter_network_namespace, finish
 
 PROCS = []
 
@@ -367,33 +367,6 @@ def run_restart(legik, legikd, scratch):
         print(f"reconnect times: {', '.join(f'{t * 1000:.0f} ms' for t in times)}")
 
 
-NETNS_SKIP = 77  # CTest SKIP_RETURN_CODE
-
-
-def enter_network_namespace():
-    """Re-runs this script in a new network namespace (its own loopback, multicast routed to it),
-    so the multicast test never touches the machine's interfaces. Returns only inside it."""
-    if os.environ.get("LEGIK_IN_NETNS") == "1":
-        for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
-                    ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"]):
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            if r.returncode != 0:
-                raise SystemExit(f"in the test's network namespace: {' '.join(cmd)}: {r.stderr.strip()}")
-        return
-    probe = subprocess.run(["unshare", "--net", "true"], capture_output=True, text=True)
-    if probe.returncode != 0:
-        reason = f"cannot create a network namespace (unshare --net: {probe.stderr.strip() or probe.returncode})"
-        if os.environ.get("LEGIK_REQUIRE_NETNS") == "1":
-            print(f"FAIL: {reason} and LEGIK_REQUIRE_NETNS=1", flush=True)
-            sys.exit(1)
-        print(f"SKIP: {reason}; the multicast NatNet test needs one (it sends multicast only on the "
-              f"loopback of a namespace of its own)", flush=True)
-        sys.exit(NETNS_SKIP)
-    env = dict(os.environ, LEGIK_IN_NETNS="1")
-    r = subprocess.run(["unshare", "--net", sys.executable, *sys.argv], env=env)
-    sys.exit(r.returncode)
-
-
 def run_multicast(legik, legikd, scratch):
     """legikd follows `legik natnet-sim --multicast` on a loopback-only group (default NatNet
     ports: the namespace is the test's own)."""
@@ -422,7 +395,7 @@ def run_multicast(legik, legikd, scratch):
 def main():
     legik, legikd, scratch, mode = sys.argv[1:5]
     if mode == "multicast":
-        enter_network_namespace()
+        enter_network_namespace("the multicast NatNet test")
     os.makedirs(scratch, exist_ok=True)
     try:
         {"stream": run_stream, "garbage": run_garbage, "restart": run_restart,

@@ -1,5 +1,6 @@
 """What the legikd process tests share: bounded start-up (the listen line), checks that print
 as they go, HTTP GET and /metrics values, and the exit status of a test script."""
+import os
 import select
 import subprocess
 import sys
@@ -49,3 +50,30 @@ def metric(text, name):
         if line.startswith(name + " "):
             return float(line.split()[1])
     return None
+
+
+NETNS_SKIP = 77  # CTest SKIP_RETURN_CODE
+
+
+def enter_network_namespace(what):
+    """Re-runs this script in a new network namespace (its own loopback, multicast routed to it),
+    so the multicast test never touches the machine's interfaces. Returns only inside it."""
+    if os.environ.get("LEGIK_IN_NETNS") == "1":
+        for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
+                    ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"]):
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"in the test's network namespace: {' '.join(cmd)}: {r.stderr.strip()}")
+        return
+    probe = subprocess.run(["unshare", "--net", "true"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        reason = f"cannot create a network namespace (unshare --net: {probe.stderr.strip() or probe.returncode})"
+        if os.environ.get("LEGIK_REQUIRE_NETNS") == "1":
+            print(f"FAIL: {reason} and LEGIK_REQUIRE_NETNS=1", flush=True)
+            sys.exit(1)
+        print(f"SKIP: {reason}; {what} needs one (it sends multicast only on the "
+              f"loopback of a namespace of its own)", flush=True)
+        sys.exit(NETNS_SKIP)
+    env = dict(os.environ, LEGIK_IN_NETNS="1")
+    r = subprocess.run(["unshare", "--net", sys.executable, *sys.argv], env=env)
+    sys.exit(r.returncode)

@@ -84,6 +84,12 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
             "/outputs/udp/0: \"127.0.0.1:99999\": port must be 0..65535");
   EXPECT_EQ(error_of(R"({"outputs": {"ws_queue": 0}})"), "/outputs/ws_queue: must be within [1, 1024], got 0");
   EXPECT_EQ(error_of(R"({"outputs": {"ws_threads": 65}})"), "/outputs/ws_threads: must be within [0, 64], got 65");
+  EXPECT_EQ(error_of(R"({"outputs": {"udp_multicast": {"ttl": 256}}})"),
+            "/outputs/udp_multicast/ttl: must be within [0, 255], got 256");
+  EXPECT_EQ(error_of(R"({"outputs": {"udp_multicast": {"interface": "eth0"}}})"),
+            "/outputs/udp_multicast/interface: \"eth0\" is not an IPv4 address (the outbound interface's, e.g. "
+            "127.0.0.1)");
+  EXPECT_EQ(error_of(R"({"outputs": {"udp_multicast": {"loop": 1}}})").rfind("/outputs/udp_multicast/loop: ", 0), 0u);
   EXPECT_EQ(error_of(R"({"logging": {"level": "loud"}})"),
             "/logging/level: unknown value \"loud\" (expected one of: trace, debug, info, warn, error, off)");
   EXPECT_EQ(error_of(R"({"source": {"synthetic": {"rate": 100}}})"),
