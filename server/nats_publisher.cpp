@@ -123,6 +123,10 @@ NatsPublisher::NatsPublisher(const StreamInfo& info, Metrics& metrics, const Nat
   // only covers the moment between a disconnect and the sender seeing it.
   check(natsOptions_SetReconnectBufSize(c.options, 256 * 1024), "reconnect buffer");
   check(natsOptions_SetSendAsap(c.options, true), "send asap");  // the sender thread is the batcher
+  // A broker that stops reading (its socket buffers full) fails a write after 200 ms instead of
+  // blocking the sender thread for ever: the hand-off drops (counted) meanwhile, and shutdown,
+  // which joins that thread, is not held (e2e_nats.py's stalled broker).
+  check(natsOptions_SetWriteDeadline(c.options, 200), "write deadline");
   check(natsOptions_SetDisconnectedCB(c.options, &Connection::on_disconnected, &c), "callbacks");
   check(natsOptions_SetReconnectedCB(c.options, &Connection::on_reconnected, &c), "callbacks");
   check(natsOptions_SetErrorHandler(c.options, &Connection::on_error, &c), "callbacks");
