@@ -24,7 +24,7 @@ import time
 
 import websockets
 
-from legikd_harness import check, finish, http_get, metric, start
+from legikd_harness import check, finish, http_get, metric, rss_kib, start
 
 PREFIX = "legik.e2e"
 
@@ -349,14 +349,6 @@ class FakeBroker(threading.Thread):
         self.server.close()
         for c in self.conns:
             c.close()
-
-
-def rss_kib(proc):
-    with open(f"/proc/{proc.pid}/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return -1
 
 
 def silent_broker(legikd, scratch):

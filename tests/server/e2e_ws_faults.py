@@ -27,7 +27,7 @@ import urllib.request
 
 import websockets
 
-from legikd_harness import check, finish, start
+from legikd_harness import check, finish, rss_kib, start
 
 SANITIZED = "--sanitized" in sys.argv
 MAX_CLIENTS = 8
@@ -48,14 +48,6 @@ def start_legikd(legikd, scratch):
     if SANITIZED:
         env["ASAN_OPTIONS"] = env.get("ASAN_OPTIONS", "") + ":quarantine_size_mb=16"
     return start([legikd, "--config", config], stderr=open(os.path.join(scratch, "legikd.log"), "w"), env=env)
-
-
-def rss_kib(proc):
-    with open(f"/proc/{proc.pid}/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    return -1
 
 
 def get(port, path):

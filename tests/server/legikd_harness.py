@@ -30,6 +30,15 @@ def start(cmd, stderr=subprocess.PIPE, env=None, seconds=60):
     return proc, int(line.split()[-1].rsplit(":", 1)[1])
 
 
+def rss_kib(proc):
+    """The resident set of process `proc` in KiB (-1 when /proc does not say)."""
+    with open(f"/proc/{proc.pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return -1
+
+
 def finish(what):
     """Exits 1 when a check failed, else prints that every check of `what` passed."""
     if FAILURES:
