@@ -18,19 +18,29 @@ void SenderThread::deliver(std::shared_ptr<WsClient> client, SharedText text, Ki
 }
 
 void SenderThread::drain() {
-  {
+  if (next_ == draining_.size()) {
+    draining_.clear();  // releases the clients and texts here
+    next_ = 0;
     const std::lock_guard lock(mutex_);
     std::swap(inbox_, draining_);
-    drain_posted_ = false;
+    if (draining_.empty()) {
+      drain_posted_ = false;
+      return;
+    }
   }
-  for (Delivery& d : draining_) {
+  seen_.clear();
+  for (; next_ < draining_.size(); ++next_) {
+    Delivery& d = draining_[next_];
+    if (std::find(seen_.begin(), seen_.end(), d.client.get()) != seen_.end()) break;  // next pass
+    seen_.push_back(d.client.get());
     if (d.kind == Kind::Reply) {
       d.client->send_reply(std::move(d.text));
     } else {
       d.client->send(std::move(d.text), d.kind == Kind::Frame);
     }
+    d = {};
   }
-  draining_.clear();  // releases the clients and texts here, before the next drain
+  asio::post(io_, [this] { drain(); });  // after the write completions this pass posted
 }
 
 SenderThreads::SenderThreads(std::size_t count) {

@@ -3,7 +3,10 @@
 // The WebSocket sender threads (outputs.ws_threads > 1): each owns an io_context and the client
 // sockets assigned to it at accept (the least loaded thread). The pipeline thread hands a frame's
 // shared text to a client through its thread's inbox: one mutex-guarded vector per thread and
-// at most one posted drain at a time, so the hand-off copies a pointer, not the text.
+// at most one posted drain at a time, so the hand-off copies a pointer, not the text. A drain
+// gives each client at most one message per pass and posts the next pass behind the write
+// completions it caused: a burst (the thread was not scheduled for a while) reaches a client one
+// frame per write, as on the server thread, instead of overflowing its drop-oldest queue at once.
 
 #include <atomic>
 #include <cstddef>
@@ -47,7 +50,9 @@ class SenderThread {
   std::mutex mutex_;
   std::vector<Delivery> inbox_;     //!< guarded by mutex_
   std::vector<Delivery> draining_;  //!< this thread only (keeps its capacity)
-  bool drain_posted_ = false;       //!< guarded by mutex_
+  std::size_t next_ = 0;            //!< this thread only: the first of draining_ not delivered
+  std::vector<const WsClient*> seen_;  //!< this thread only: the clients of the current pass
+  bool drain_posted_ = false;       //!< guarded by mutex_; true until a drain finds nothing left
 };
 
 class SenderThreads {

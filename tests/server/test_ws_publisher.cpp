@@ -167,6 +167,37 @@ TEST(SenderThreads, DeliveriesRunOnTheSenderThreadInOrderSharingTheText) {
   senders.stop();  // idempotent
 }
 
+// A burst for one client is given one message per pass, other work of the thread (here a
+// marker posted after the burst was handed over) runs between passes.
+TEST(SenderThreads, ABurstForOneClientIsDeliveredOneMessagePerPass) {
+  SenderThreads senders(1);
+  SenderThread& thread = senders.assign();
+  auto a = std::make_shared<ThreadRecordingClient>();
+  std::promise<void> hold;
+  std::shared_future<void> held = hold.get_future().share();
+  asio::post(thread.io(), [held] { held.wait(); });  // the thread is busy while the burst arrives
+  std::vector<SharedText> texts;
+  for (int i = 0; i < 5; ++i) {
+    texts.push_back(std::make_shared<const std::string>(std::to_string(i)));
+    thread.deliver(a, texts.back(), SenderThread::Kind::Frame);
+  }
+  std::size_t seen_by_marker = 99;
+  asio::post(thread.io(), [&] {
+    const std::lock_guard lock(a->mutex);
+    seen_by_marker = a->frames.size();
+  });
+  hold.set_value();
+  for (int pass = 0; pass < 100; ++pass) {  // each flush lets at least one more pass run
+    flush(thread);
+    const std::lock_guard lock(a->mutex);
+    if (a->frames.size() == texts.size()) break;
+  }
+  const std::lock_guard lock(a->mutex);
+  ASSERT_EQ(a->frames.size(), texts.size());
+  for (std::size_t i = 0; i < texts.size(); ++i) EXPECT_EQ(a->frames[i].get(), texts[i].get()) << i;
+  EXPECT_EQ(seen_by_marker, 1u);  // the first pass gave it one frame, then the marker ran
+}
+
 TEST(SenderThreads, CountZeroIsOnePerCore) {
   EXPECT_EQ(ws_thread_count(3), 3u);
   EXPECT_EQ(ws_thread_count(0), std::max(1u, std::thread::hardware_concurrency()));
