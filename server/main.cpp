@@ -74,7 +74,7 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");
   app.add_option("--ws-sndbuf", f.ws_sndbuf, "SO_SNDBUF of each client socket in bytes (default: system)");
   app.add_option("--ws-threads", f.ws_threads,
-                 "WebSocket sender threads (default 0 = one per core; 1 = on the server's thread)")
+                 "WebSocket sender threads (default 0 = cores - 1, 1 on 2 cores; 1 = on the server's thread)")
       ->check(CLI::Range(0, static_cast<int>(legik::server::kMaxWsThreads)));
   app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
   app.add_option("--allow-host", f.hosts, "a Host name served besides IP addresses and localhost (repeatable; * = any)");

@@ -97,7 +97,7 @@ struct OutputsConfig {
   std::size_t ws_queue = 8;                 //!< frames queued per client (drop-oldest)
   std::size_t max_clients = 64;
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
-  //! WebSocket sender threads: 0 = one per core; 1 = the clients on the io_context thread.
+  //! WebSocket sender threads: 0 = cores - 1 (1 on 2 cores); 1 = the clients on the io_context thread.
   std::size_t ws_threads = 0;
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
   //! Host header names served besides IP literals and localhost (DNS rebinding); "*": any.

@@ -79,7 +79,10 @@ std::vector<std::size_t> SenderThreads::sessions() const {
 
 std::size_t ws_thread_count(std::size_t configured) noexcept {
   if (configured > 0) return configured;
-  return std::max(1u, std::thread::hardware_concurrency());
+  // One core stays with the server thread (source, solve, serialisation): on 2 cores that is no
+  // sender thread at all, which measured better than two there (docs/benchmarks.md, issue 17).
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores > 2 ? cores - 1 : 1;
 }
 
 }  // namespace legik::server

@@ -76,7 +76,8 @@ class SenderThreads {
   std::vector<asio::executor_work_guard<asio::io_context::executor_type>> work_;
 };
 
-//! outputs.ws_threads resolved: 0 is the number of cores.
+//! outputs.ws_threads resolved: 0 is one per core but the server thread's (cores - 1), and on
+//! two cores or fewer 1 (the clients on the server thread).
 [[nodiscard]] std::size_t ws_thread_count(std::size_t configured) noexcept;
 
 }  // namespace legik::server

@@ -25,7 +25,7 @@ TEST(ServerConfig, DefaultsServeTheSyntheticTrialOnLoopback) {
   EXPECT_EQ(c.outputs.listen, "127.0.0.1:8080");
   EXPECT_DOUBLE_EQ(c.budget_us, 1000.0);
   EXPECT_EQ(c.outputs.ws_queue, 8u);
-  EXPECT_EQ(c.outputs.ws_threads, 0u);  // one per core
+  EXPECT_EQ(c.outputs.ws_threads, 0u);  // auto: cores - 1
 }
 
 TEST(ServerConfig, ChainKeysAndServerKeysShareOneFile) {

@@ -151,8 +151,16 @@ TEST(SenderThreads, DeliveriesRunOnTheSenderThreadInOrderSharingTheText) {
     first.deliver(a, texts.back(), SenderThread::Kind::Frame);
     second.deliver(b, texts.back(), SenderThread::Kind::Frame);
   }
-  flush(first);
-  flush(second);
+  // A drain gives each client one message per pass and posts the next pass behind other work,
+  // so one flush is not enough: flush until both have everything (bounded).
+  const auto delivered = [](ThreadRecordingClient& c) {
+    const std::lock_guard lock(c.mutex);
+    return c.frames.size();
+  };
+  for (int pass = 0; pass < 100000 && (delivered(*a) < texts.size() || delivered(*b) < texts.size()); ++pass) {
+    flush(first);
+    flush(second);
+  }
   for (auto* c : {a.get(), b.get()}) {
     const std::lock_guard lock(c->mutex);
     EXPECT_EQ(c->threads.size(), 1u);
@@ -200,7 +208,8 @@ TEST(SenderThreads, ABurstForOneClientIsDeliveredOneMessagePerPass) {
 
 TEST(SenderThreads, CountZeroIsOnePerCore) {
   EXPECT_EQ(ws_thread_count(3), 3u);
-  EXPECT_EQ(ws_thread_count(0), std::max(1u, std::thread::hardware_concurrency()));
+  const unsigned cores = std::thread::hardware_concurrency();
+  EXPECT_EQ(ws_thread_count(0), cores > 2 ? cores - 1 : 1u);  // a core stays with the server thread
 }
 
 }  // namespace
