@@ -20,7 +20,7 @@ import time
 
 import websockets
 
-from legikd_harness import check, finish, http_get, metric
+from legikd_harness import check, collect_frames, finish, http_get, metric
 
 
 
@@ -75,25 +75,12 @@ async def read_hello(ws):
     return hello
 
 
-async def collect(ws, seconds):
-    frames = []
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        try:
-            msg = json.loads(await asyncio.wait_for(ws.recv(), max(0.01, end - time.monotonic())))
-        except asyncio.TimeoutError:
-            break
-        if msg["op"] == "frame":
-            frames.append(msg)
-    return frames
-
-
 async def fast_client(port, hello_out):
     async with websockets.connect(f"ws://127.0.0.1:{port}/stream", subprotocols=["legik.v1"]) as ws:
         check(ws.subprotocol == "legik.v1", "subprotocol legik.v1 negotiated")
         hello = await read_hello(ws)
         hello_out.append(hello)
-        frames = await collect(ws, 3.0)
+        frames = await collect_frames(ws, 3.0)
         check(len(frames) > 200, f"fast client got {len(frames)} frames in 3 s at 120 Hz")
         seqs = [f["seq"] for f in frames]
         gaps = [b - a for a, b in zip(seqs, seqs[1:]) if b - a != 1]
@@ -140,7 +127,7 @@ async def slow_client(port):
                                   subprotocols=["legik.v1"], max_queue=1, read_limit=4096) as ws:
         await read_hello(ws)
         await asyncio.sleep(2.5)  # does not read: its queue on the server overflows
-        frames = await collect(ws, 0.5)
+        frames = await collect_frames(ws, 0.5)
         seqs = [f["seq"] for f in frames]
         check(any(b - a > 1 for a, b in zip(seqs, seqs[1:])) or (seqs and seqs[0] > 60),
               f"slow client's own seq shows the gaps ({seqs[:10]})")

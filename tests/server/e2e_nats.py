@@ -24,7 +24,7 @@ import time
 
 import websockets
 
-from legikd_harness import check, finish, http_get, metric, rss_kib, start
+from legikd_harness import check, collect_frames, finish, http_get, metric, rss_kib, start
 
 PREFIX = "legik.e2e"
 
@@ -71,30 +71,28 @@ class NatsClient(threading.Thread):
     def send(self, data):
         self.sock.sendall(data)
 
+    def _receive(self):
+        """Appends what the socket has (nothing on a socket timeout) to the buffer."""
+        try:
+            chunk = self.sock.recv(65536)
+        except socket.timeout:
+            return
+        if not chunk:
+            raise ConnectionError("nats-server closed the connection")
+        self.buf += chunk
+
     def read_line(self, seconds):
         end = time.monotonic() + seconds
         while b"\r\n" not in self.buf:
             if time.monotonic() > end:
                 raise TimeoutError("no line from nats-server")
-            try:
-                chunk = self.sock.recv(65536)
-            except socket.timeout:
-                continue
-            if not chunk:
-                raise ConnectionError("nats-server closed the connection")
-            self.buf += chunk
+            self._receive()
         line, self.buf = self.buf.split(b"\r\n", 1)
         return line
 
     def read_bytes(self, n):
         while len(self.buf) < n + 2:
-            try:
-                chunk = self.sock.recv(65536)
-            except socket.timeout:
-                continue
-            if not chunk:
-                raise ConnectionError("nats-server closed the connection")
-            self.buf += chunk
+            self._receive()
         data, self.buf = self.buf[:n], self.buf[n + 2:]
         return data
 
@@ -169,14 +167,7 @@ async def ws_frames(port, seconds, out, hello_out=None):
         hello = json.loads(await asyncio.wait_for(ws.recv(), 5))
         if hello_out is not None:
             hello_out.append(hello)
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            try:
-                msg = json.loads(await asyncio.wait_for(ws.recv(), max(0.01, end - time.monotonic())))
-            except asyncio.TimeoutError:
-                break
-            if msg["op"] == "frame":
-                out.append(msg)
+        out.extend(await collect_frames(ws, seconds))
 
 
 def consecutive(seqs):
@@ -391,7 +382,6 @@ def stalled_broker(legikd, scratch):
         rss_early = rss_kib(proc)
         asyncio.run(ws_frames(port, 4.0, ws))
         rss_late = rss_kib(proc)
-        seqs = [f["seq"] for f in ws]
         check(len(ws) > 3000, f"stalled broker: WebSocket frames keep coming ({len(ws)} in 7 s at 1000 Hz)")
         _, _, text = http_get(port, "/metrics")
         dropped = metric(text, "legik_nats_dropped_total") or 0

@@ -1,9 +1,12 @@
 """What the legikd process tests share: bounded start-up (the listen line), checks that print
 as they go, HTTP GET and /metrics values, and the exit status of a test script."""
+import asyncio
+import json
 import os
 import select
 import subprocess
 import sys
+import time
 import urllib.request
 
 FAILURES = []
@@ -86,3 +89,17 @@ def enter_network_namespace(what):
     env = dict(os.environ, LEGIK_IN_NETNS="1")
     r = subprocess.run(["unshare", "--net", sys.executable, *sys.argv], env=env)
     sys.exit(r.returncode)
+
+
+async def collect_frames(ws, seconds):
+    """The frames a WebSocket client receives for `seconds` (other messages skipped)."""
+    frames = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        try:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), max(0.01, end - time.monotonic())))
+        except asyncio.TimeoutError:
+            break
+        if msg["op"] == "frame":
+            frames.append(msg)
+    return frames
