@@ -18,8 +18,9 @@
 
 namespace legik::server {
 
-//! Most chains a stream can carry (subscription masks are sized by it).
-inline constexpr std::size_t kMaxChains = 8;
+//! Most chains a stream can carry (subscription masks are sized by it): two legs of up to 16
+//! subjects.
+inline constexpr std::size_t kMaxChains = 32;
 
 //! One published chain, fixed for the session: names in `hello`, joint order of every frame.
 struct ChainInfo {
@@ -33,9 +34,32 @@ struct ChainInfo {
   //! bone model (solver/bone_model.hpp) maps onto bones. Not published.
   std::vector<std::string> roles;
   //! The marker set the chain runs on ("plug-in-gait", "plug-in-gait-no-heel" for the heel-less
-  //! hip -> knee -> ankle -> toe chain, "explicit", ...). Last, so that aggregate initialisers
-  //! of the fields above stay valid.
+  //! hip -> knee -> ankle -> toe chain, "explicit", ...).
   std::string markerset;
+  //! The subject (person) the chain belongs to: the label prefix without ':' or the NatNet
+  //! marker-set name; "" for the one unnamed subject of an unprefixed recording. Last, so that
+  //! aggregate initialisers of the fields above stay valid.
+  std::string subject;
+};
+
+//! What a subject is doing, as hello and `subjects` announce it.
+enum class SubjectState { Calibrating, Tracking, Absent };
+
+[[nodiscard]] constexpr std::string_view to_string(SubjectState s) noexcept {
+  switch (s) {
+    case SubjectState::Calibrating: return "calibrating";
+    case SubjectState::Tracking: return "tracking";
+    case SubjectState::Absent: return "absent";
+  }
+  return "absent";
+}
+
+//! One subject of the stream: its chains (indices into StreamInfo::chains, contiguous) and state.
+struct SubjectInfo {
+  std::string name;                 //!< == ChainInfo::subject of its chains
+  std::vector<std::size_t> chains;  //!< indices into StreamInfo::chains
+  SubjectState state = SubjectState::Calibrating;
+  std::size_t unmatched = 0;        //!< its labels no chain uses (reported, not fatal)
 };
 
 //! Where frames come from.
@@ -51,6 +75,8 @@ struct StreamInfo {
   SourceInfo source;
   std::string up = "+z";  //!< "+y" or "+z"
   std::vector<ChainInfo> chains;
+  //! Every subject, in the order of its first chain; one (name "") for a single-subject stream.
+  std::vector<SubjectInfo> subjects;
 };
 
 //! Status of a whole frame, as in the protocol.

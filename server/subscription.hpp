@@ -24,10 +24,14 @@ enum class JointField : std::uint8_t {
 inline constexpr std::uint8_t kAllJointFields = 1 | 2 | 4;
 
 struct Subscription {
+  [[nodiscard]] static constexpr std::array<std::uint32_t, kMaxChains> all_joints() noexcept {
+    std::array<std::uint32_t, kMaxChains> m{};
+    m.fill(0xFFFFFFFFu);
+    return m;
+  }
+
   std::uint32_t chain_mask = 0xFFFFFFFFu;   //!< bit c: chain c of StreamInfo::chains is sent
-  std::array<std::uint32_t, kMaxChains> joint_mask{  //!< bit j of [c]: joint j of chain c
-      0xFFFFFFFFu, 0xFFFFFFFFu, 0xFFFFFFFFu, 0xFFFFFFFFu,
-      0xFFFFFFFFu, 0xFFFFFFFFu, 0xFFFFFFFFu, 0xFFFFFFFFu};
+  std::array<std::uint32_t, kMaxChains> joint_mask = all_joints();  //!< bit j of [c]: joint j of chain c
   std::uint8_t fields = kAllJointFields;    //!< JointField bits
   std::uint32_t divisor = 1;                //!< send frames whose seq % divisor == 0
   double rate_hz = 0.0;                     //!< effective rate: source rate / divisor
