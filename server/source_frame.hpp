@@ -32,6 +32,10 @@ class FramePublisher {
   //! keeping up (a replay at speed max hands over its next frame only then). Lossy outputs (UDP)
   //! never hold back.
   [[nodiscard]] virtual bool ready_for_next() const noexcept { return true; }
+  //! The stream's chains changed between two frames (a subject was added: StreamInfo::chains and
+  //! ::subjects grew; existing chains keep their indices). Called on the io thread before the
+  //! first frame with the new chains; may allocate.
+  virtual void on_stream_changed(const StreamInfo& info) { (void)info; }
 };
 
 //! Nanoseconds of CLOCK_REALTIME (the protocol's *_ns clock).
