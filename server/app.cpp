@@ -17,6 +17,7 @@
 #include "server/result_json.hpp"
 #include "server/solver_switch.hpp"
 #include "server/source_trial.hpp"
+#include "server/subject_solver.hpp"
 
 namespace legik::server {
 namespace {
@@ -52,6 +53,63 @@ std::string new_session_id() {
   return fmt::format("{:016x}", v);
 }
 
+namespace {
+
+//! Calls `f` for every frame: what the app watches the subjects' states with.
+class FrameCallback final : public FramePublisher {
+ public:
+  explicit FrameCallback(std::function<void()> f) : f_(std::move(f)) {}
+  void publish(const FrameRecord&) override { f_(); }
+
+ private:
+  std::function<void()> f_;
+};
+
+//! Frames of every unsolved chain after which a subject counts as absent: a quarter second.
+std::size_t absent_after_frames(double rate_hz) {
+  return static_cast<std::size_t>(std::max(1.0, std::round(rate_hz / 4.0)));
+}
+
+}  // namespace
+
+// --model auto (the default) picks each subject's model from its own labels (leg_solver_factory);
+// a set_algorithm switch picks the same again.
+std::unique_ptr<FrameSolver> App::make_solver(const ChainConfig& chains, const Trial& stream, bool live) {
+  return std::make_unique<SubjectSolver>(stream, leg_solver_factory(chains, live ? &live_ : nullptr, &resolved_models_),
+                                         absent_after_frames(stream.rate));
+}
+
+SubjectSolver& App::subject_solver() noexcept {
+  // The switchable solver's current model is always built by make_solver.
+  return static_cast<SubjectSolver&>(solver_->current());
+}
+
+void App::announce_subjects() {
+  info_.subjects = subject_solver().subjects();
+  for (const SubjectInfo& s : info_.subjects) {
+    spdlog::info("subject {}: {}", s.name.empty() ? "(unnamed)" : s.name, to_string(s.state));
+  }
+  ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
+  if (nats_) nats_->set_hello(*ctx_->hello);
+  ws_.broadcast(std::make_shared<const std::string>(subjects_message(info_)));
+}
+
+void App::on_labels_changed(const std::vector<std::string>& labels) {
+  stream_labels_.labels = labels;
+  record_labels_ = labels;
+  const std::size_t added = subject_solver().add_subjects(stream_labels_);
+  if (added == 0) return;
+  const SubjectSolver& subjects = subject_solver();
+  for (std::size_t i = subjects.subjects().size() - added; i < subjects.subjects().size(); ++i) {
+    spdlog::info("new subject {}: {}", subjects.subjects()[i].name, subjects.notes()[i]);
+  }
+  info_.chains = solver_->chains();
+  pipeline_->on_stream_changed(info_);
+  (void)subject_solver().take_state_change();
+  announce_subjects();
+  if (recorder_) start_next_recording();
+}
+
 // A live source first waits for the server's model definitions and rate (its labels); a replay
 // source loads or generates its trial. The live source's solver calibrates from the stream.
 Trial App::open_source() {
@@ -78,11 +136,6 @@ App::App(const ServerConfig& config) : config_(config) {
   const bool max_replay = config_.source.kind != "natnet" && is_max_speed(config_.source.speed);
   config_.chains.solver.deadline_us = max_replay ? 0.0 : leg_solve_deadline_us(config_.budget_us);
   Trial trial = open_source();
-  // --model auto (the default) picks the model once, from the source's labels; a later
-  // set_algorithm switch keeps it.
-  std::string model_note;
-  config_.chains = resolve_model(config_.chains, trial.labels, &model_note);
-  if (!model_note.empty()) spdlog::info("{}", model_note);
   live_.seconds = kDefaultLiveCalibrationSeconds;
   live_.rate_hz = trial.rate;
   live_.source = trial.source;
@@ -91,23 +144,30 @@ App::App(const ServerConfig& config) : config_(config) {
     stream_labels_.rate = trial.rate;
     stream_labels_.source = trial.source;
   }
-  std::string marker_set;
-  // set_algorithm rebuilds the model with the other algorithm/variant, calibrated as the first
-  // one was: from the replayed trial (the source owns it by then), or live from the stream.
-  auto switchable = std::make_unique<SwitchableSolver>(
+  // set_algorithm rebuilds every subject's model with the other algorithm/variant, calibrated as
+  // the first one was: from the replayed trial (the source owns it by then), or live from the
+  // stream (with the subjects found so far).
+  solver_ = std::make_unique<SwitchableSolver>(
       [this](const std::string& algorithm, const std::string& variant) {
         ChainConfig chains = config_.chains;
         chains.algorithm = algorithm;
         chains.variant = variant;
-        std::string unused;
-        if (replay_ != nullptr) return make_leg_solver(chains, replay_->trial(), nullptr, unused);
-        return make_leg_solver(chains, stream_labels_, &live_, unused);
+        if (replay_ != nullptr) return make_solver(chains, replay_->trial(), false);
+        return make_solver(chains, stream_labels_, true);
       },
-      make_leg_solver(config_.chains, trial, source_ ? &live_ : nullptr, marker_set));
-  switchable->on_switched([this] { on_algorithm_switched(); });
-  AlgorithmControl* algorithms = switchable.get();
-  solver_ = std::move(switchable);
-  spdlog::info("marker set: {}", marker_set);
+      make_solver(config_.chains, trial, source_ != nullptr));
+  solver_->on_switched([this] { on_algorithm_switched(); });
+  AlgorithmControl* algorithms = solver_.get();
+  const SubjectSolver& subjects = subject_solver();
+  for (std::size_t i = 0; i < subjects.subjects().size(); ++i) {
+    const std::string& name = subjects.subjects()[i].name;
+    if (name.empty()) {
+      spdlog::info("marker set: {}", subjects.notes()[i]);
+    } else {
+      spdlog::info("subject {}: {}", name, subjects.notes()[i]);
+    }
+  }
+  info_.subjects = subjects.subjects();
 
   info_.session = new_session_id();
   // The synthetic trial and C3D/TRC lab files are Z up, a NatNet stream as --natnet-up says;
@@ -124,6 +184,10 @@ App::App(const ServerConfig& config) : config_(config) {
 
   pipeline_ = std::make_unique<Pipeline>(
       io_, *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up)});
+  subject_watch_ = std::make_unique<FrameCallback>([this] {
+    if (subject_solver().take_state_change()) announce_subjects();
+  });
+  pipeline_->add_publisher(*subject_watch_);
   pipeline_->add_publisher(ws_);
   if (!config_.outputs.udp.empty()) {
     std::vector<udp::endpoint> destinations;
@@ -277,6 +341,7 @@ void App::on_tick() {
 // Frames from now on carry the new names (the writers read info_); new clients get a new hello.
 void App::on_algorithm_switched() {
   info_.chains = solver_->chains();
+  info_.subjects = subject_solver().subjects();
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   if (nats_) nats_->set_hello(*ctx_->hello);
   spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,

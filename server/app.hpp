@@ -20,11 +20,14 @@
 #include "server/net.hpp"
 #include "server/pipeline.hpp"
 #include "server/frame_source.hpp"
+#include "server/leg_solver_setup.hpp"
 #include "server/leg_tracker_solver.hpp"
 #include "server/recorder.hpp"
 #include "server/replay_source.hpp"
 #include "server/server_config.hpp"
 #include "server/server_context.hpp"
+#include "server/solver_switch.hpp"
+#include "server/subject_solver.hpp"
 #include "server/udp_publisher.hpp"
 #include "server/vmc_publisher.hpp"
 #include "server/ws_listener.hpp"
@@ -59,6 +62,13 @@ class App {
  private:
   void on_tick();
   void on_algorithm_switched();
+  //! Builds the solver of every subject of `stream` (live: calibrating from the stream).
+  [[nodiscard]] std::unique_ptr<FrameSolver> make_solver(const ChainConfig& chains, const Trial& stream, bool live);
+  [[nodiscard]] SubjectSolver& subject_solver() noexcept;
+  //! A subject changed state or was added: hello, every client and the log learn it.
+  void announce_subjects();
+  //! A live source's labels grew (a new asset): its subjects are added without a restart.
+  void on_labels_changed(const std::vector<std::string>& labels);
   void start_next_recording();
   [[nodiscard]] Trial open_source();
   void wait_for_sessions(int polls_left);
@@ -73,7 +83,9 @@ class App {
   asio::io_context io_;
   Metrics metrics_;
   StreamInfo info_;
-  std::unique_ptr<FrameSolver> solver_;
+  std::unique_ptr<SwitchableSolver> solver_;  //!< over a SubjectSolver
+  //! Announces subject state changes after each solve, before the frame's other publishers.
+  std::unique_ptr<FramePublisher> subject_watch_;
   WsPublisher ws_{info_, metrics_};
   std::unique_ptr<UdpPublisher> udp_;
   std::unique_ptr<VmcPublisher> vmc_;
@@ -89,6 +101,7 @@ class App {
   ReplaySource* replay_ = nullptr;  //!< source_ when it is a replay (its trial recalibrates)
   Trial stream_labels_;             //!< a live source's labels and rate (no frames)
   LiveCalibration live_;            //!< how a live source's solver calibrates
+  ResolvedModels resolved_models_;  //!< each subject's model, kept by algorithm switches
   std::unique_ptr<WsListener> listener_;
   tcp::endpoint endpoint_;
   asio::signal_set signals_{io_, SIGINT, SIGTERM};

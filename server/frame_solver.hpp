@@ -20,6 +20,8 @@ class FrameSolver {
   virtual void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept = 0;
   //! Forgets warm-start state (after a seek or a loop).
   virtual void reset() noexcept {}
+  //! True while the solver still collects its live calibration (its chains are not solved yet).
+  [[nodiscard]] virtual bool calibrating() const noexcept { return false; }
 };
 
 }  // namespace legik::server

@@ -3,6 +3,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include <spdlog/spdlog.h>
+
 #include "config/config_error.hpp"
 #include "config/leg_setup.hpp"
 #include "solver/leg_model.hpp"
@@ -39,6 +41,26 @@ std::unique_ptr<FrameSolver> make_leg_solver(const ChainConfig& chains, const Tr
                                               : setup->markerset + " (" + setup->markerset_note + ")";
   if (description.empty()) description = solver->marker_set_description();
   return solver;
+}
+
+SubjectSolverFactory leg_solver_factory(ChainConfig chains, const LiveCalibration* live, ResolvedModels* resolved) {
+  return [chains = std::move(chains), live, resolved](const Trial& subject, const std::string& name,
+                                                      std::string& note) {
+    if (resolved != nullptr) {
+      if (const auto it = resolved->find(name); it != resolved->end()) {
+        ChainConfig own = it->second;
+        own.algorithm = chains.algorithm;
+        own.variant = chains.variant;
+        return make_leg_solver(own, subject, live, note);
+      }
+    }
+    std::string model_note;
+    const ChainConfig own = resolve_model(chains, subject.labels, &model_note);
+    if (!model_note.empty()) spdlog::info("{}{}", name.empty() ? std::string() : "subject " + name + ": ", model_note);
+    auto solver = make_leg_solver(own, subject, live, note);
+    if (resolved != nullptr) resolved->insert_or_assign(name, own);
+    return solver;
+  };
 }
 
 }  // namespace legik::server

@@ -4,6 +4,7 @@
 // `legik solve --config`, read by config/leg_setup.hpp): marker set, explicit chains, per-joint
 // constraints and calibration (the stream's own trial, a separate calibration trial, or live).
 
+#include <map>
 #include <memory>
 #include <string>
 
@@ -11,6 +12,7 @@
 #include "protocol/trial.hpp"
 #include "server/frame_solver.hpp"
 #include "server/leg_tracker_solver.hpp"
+#include "server/subject_solver.hpp"
 
 namespace legik::server {
 
@@ -29,5 +31,16 @@ namespace legik::server {
                                                            const Trial& stream,
                                                            const LiveCalibration* live,
                                                            std::string& description);
+
+//! The model each subject was resolved to (by name): what a later rebuild of the subject keeps.
+using ResolvedModels = std::map<std::string, ChainConfig>;
+
+//! The factory of one subject's solver: `--model auto` resolved from the subject's own labels
+//! (logged with the subject's name), then make_leg_solver over its trial; live calibration from the
+//! stream when `live` is non-null. With `resolved`, a subject found there keeps its model and takes
+//! only `chains`' algorithm and variant (an algorithm switch), and a new one is added to it.
+//! `live` and `resolved` must outlive the factory.
+[[nodiscard]] SubjectSolverFactory leg_solver_factory(ChainConfig chains, const LiveCalibration* live,
+                                                      ResolvedModels* resolved = nullptr);
 
 }  // namespace legik::server

@@ -52,6 +52,7 @@ class LegTrackerSolver final : public FrameSolver {
   //! What marker set the tracker uses and why.
   [[nodiscard]] const std::string& marker_set_description() const noexcept;
   [[nodiscard]] bool calibrated() const noexcept;
+  [[nodiscard]] bool calibrating() const noexcept override { return !calibrated(); }
   //! Live calibration: frames buffered so far / needed (0 / 0 for a trial-calibrated solver).
   [[nodiscard]] std::size_t calibration_frames() const noexcept;
   [[nodiscard]] std::size_t calibration_frames_needed() const noexcept;

@@ -10,14 +10,33 @@
 namespace legik::server {
 
 FrameStatus frame_status(const std::vector<ChainFrame>& chains, bool over_budget) noexcept {
+  return frame_status(chains, {}, over_budget);
+}
+
+// A subject none of whose chains has inputs is absent (it left the volume, or has not come in):
+// it does not make the frames of the others partial. With one subject, or when every subject is
+// absent, the count is over every chain as before.
+FrameStatus frame_status(const std::vector<ChainFrame>& chains, std::span<const ChainInfo> infos,
+                         bool over_budget) noexcept {
   std::size_t missing = 0;
+  std::size_t absent = 0;  // chains of absent subjects
   bool degraded = over_budget;
-  for (const ChainFrame& c : chains) {
-    if (c.status == SolveStatus::InvalidInput) ++missing;
-    if (c.status == SolveStatus::Degraded) degraded = true;
+  for (std::size_t c = 0; c < chains.size();) {
+    // The run of chains of one subject (chains are contiguous per subject).
+    std::size_t end = c + 1;
+    while (end < chains.size() && end < infos.size() && infos[end].subject == infos[c].subject) ++end;
+    if (infos.size() < chains.size()) end = chains.size();
+    std::size_t run_missing = 0;
+    for (std::size_t k = c; k < end; ++k) {
+      if (chains[k].status == SolveStatus::InvalidInput) ++run_missing;
+      if (chains[k].status == SolveStatus::Degraded) degraded = true;
+    }
+    missing += run_missing;
+    if (run_missing == end - c) absent += run_missing;
+    c = end;
   }
   if (!chains.empty() && missing == chains.size()) return FrameStatus::Invalid;
-  if (missing > 0) return FrameStatus::Partial;
+  if (missing > absent) return FrameStatus::Partial;
   return degraded ? FrameStatus::Degraded : FrameStatus::Ok;
 }
 
@@ -25,10 +44,19 @@ Pipeline::Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics,
                    PipelineOptions options)
     : io_(io), solver_(solver), metrics_(metrics), options_(options),
       rotate_(!options.output_rotation.isIdentity()) {
+  size_chains();
+}
+
+void Pipeline::size_chains() {
   record_.chains.resize(solver_.chains().size());
   for (std::size_t c = 0; c < record_.chains.size(); ++c) {
     record_.chains[c].joint_count = solver_.chains()[c].joints.size();
   }
+}
+
+void Pipeline::on_stream_changed(const StreamInfo& info) {
+  size_chains();
+  for (FramePublisher* p : publishers_) p->on_stream_changed(info);
 }
 
 void Pipeline::on_frame(const SourceFrame& frame) {
@@ -71,7 +99,7 @@ void Pipeline::process(const SourceFrame& frame) {
   const bool over_budget =
       static_cast<double>(record_.t.solved_ns - record_.t.rx_ns) / 1000.0 > options_.budget_us;
   if (over_budget) ++metrics_.counters.frames_over_budget;
-  record_.status = frame_status(record_.chains, over_budget);
+  record_.status = frame_status(record_.chains, solver_.chains(), over_budget);
   if (record_.status == FrameStatus::Degraded) ++metrics_.counters.frames_degraded;
   record_.seq = next_seq_++;
   record_.source_frame = frame.source_frame;

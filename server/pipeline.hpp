@@ -6,6 +6,7 @@
 // as degraded.
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "server/frame_solver.hpp"
@@ -39,6 +40,9 @@ class Pipeline {
   //! Solves and publishes `frame` now (what the posted handler runs; tests call it directly).
   void process(const SourceFrame& frame);
   [[nodiscard]] const FrameRecord& last() const noexcept { return record_; }
+  //! The solver's chains grew (a subject was added): sizes the frame's chains again and tells
+  //! every publisher, before the next frame. Allocates.
+  void on_stream_changed(const StreamInfo& info);
   //! No frame waits to be solved and every publisher would take the next one without dropping
   //! it for a consumer that keeps up (FramePublisher::ready_for_next): what a replay at speed max
   //! waits for before it hands over its next frame.
@@ -46,6 +50,7 @@ class Pipeline {
 
  private:
   void run_pending();
+  void size_chains();
 
   asio::io_context& io_;
   FrameSolver& solver_;
@@ -63,5 +68,9 @@ class Pipeline {
 
 //! The status of a frame from its chains and whether it made the budget.
 [[nodiscard]] FrameStatus frame_status(const std::vector<ChainFrame>& chains, bool over_budget) noexcept;
+//! The same, where a subject (ChainInfo::subject of `infos`, one per chain) with every chain
+//! missing inputs is absent and does not make the frame partial unless every subject is absent.
+[[nodiscard]] FrameStatus frame_status(const std::vector<ChainFrame>& chains, std::span<const ChainInfo> infos,
+                                       bool over_budget) noexcept;
 
 }  // namespace legik::server

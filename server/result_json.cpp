@@ -70,6 +70,10 @@ void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
                   const ChainInfo& info, const Subscription& sub) {
   append(out, "{\"name\":");
   append_json_string(out, info.name);
+  if (!info.subject.empty()) {
+    append(out, ",\"subject\":");
+    append_json_string(out, info.subject);
+  }
   // Which algorithm solved this frame: it can change live (set_algorithm).
   append(out, ",\"algorithm\":");
   append_json_string(out, info.algorithm);
@@ -147,17 +151,40 @@ std::string_view FrameWriter::write(const FrameRecord& frame, const StreamInfo& 
   return {buf_.data(), buf_.size()};
 }
 
-std::string hello_message(const StreamInfo& info, std::string_view server) {
+namespace {
+
+nlohmann::json chain_list(const StreamInfo& info) {
   nlohmann::json chains = nlohmann::json::array();
   for (const ChainInfo& c : info.chains) {
-    chains.push_back({{"name", c.name},
-                      {"model", c.model},
-                      {"algorithm", c.algorithm},
-                      {"variant", c.variant},
-                      {"markerset", c.markerset},
-                      {"joints", c.joints},
-                      {"inputs", c.inputs}});
+    nlohmann::json chain = {{"name", c.name},
+                            {"model", c.model},
+                            {"algorithm", c.algorithm},
+                            {"variant", c.variant},
+                            {"markerset", c.markerset},
+                            {"joints", c.joints},
+                            {"inputs", c.inputs}};
+    if (!c.subject.empty()) chain["subject"] = c.subject;
+    chains.push_back(std::move(chain));
   }
+  return chains;
+}
+
+nlohmann::json subject_list(const StreamInfo& info) {
+  nlohmann::json subjects = nlohmann::json::array();
+  for (const SubjectInfo& s : info.subjects) {
+    nlohmann::json names = nlohmann::json::array();
+    for (const std::size_t c : s.chains) {
+      if (c < info.chains.size()) names.push_back(info.chains[c].name);
+    }
+    subjects.push_back({{"name", s.name}, {"state", to_string(s.state)}, {"chains", std::move(names)},
+                        {"unmatched", s.unmatched}});
+  }
+  return subjects;
+}
+
+}  // namespace
+
+std::string hello_message(const StreamInfo& info, std::string_view server) {
   const nlohmann::json j = {
       {"op", "hello"},
       {"schema", "legik/1"},
@@ -167,7 +194,13 @@ std::string hello_message(const StreamInfo& info, std::string_view server) {
        {{"kind", info.source.kind}, {"name", info.source.name}, {"rate_hz", info.source.rate_hz}}},
       {"up", info.up},
       {"units", "m"},
-      {"chains", std::move(chains)}};
+      {"chains", chain_list(info)},
+      {"subjects", subject_list(info)}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string subjects_message(const StreamInfo& info) {
+  const nlohmann::json j = {{"op", "subjects"}, {"subjects", subject_list(info)}, {"chains", chain_list(info)}};
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
@@ -176,9 +209,9 @@ std::string subscribed_message(const Subscription& sub, const StreamInfo& info) 
   nlohmann::json joints = nlohmann::json::array();
   for (std::size_t c = 0; c < info.chains.size(); ++c) {
     if (!sub.wants_chain(c)) continue;
-    chains.push_back(info.chains[c].name);
+    chains.push_back(chain_key(info.chains[c]));
     for (std::size_t k = 0; k < info.chains[c].joints.size(); ++k) {
-      if (sub.wants_joint(c, k)) joints.push_back(info.chains[c].name + "." + info.chains[c].joints[k]);
+      if (sub.wants_joint(c, k)) joints.push_back(chain_key(info.chains[c]) + "." + info.chains[c].joints[k]);
     }
   }
   nlohmann::json fields = nlohmann::json::array();

@@ -35,6 +35,9 @@ void append_json_number(fmt::memory_buffer& out, double v);
 
 //! `hello`: schema, server, session, source, up, units, chains.
 [[nodiscard]] std::string hello_message(const StreamInfo& info, std::string_view server);
+//! {"op":"subjects"}: every subject with its state and chains, and the full chain list (as in
+//! hello), sent to every client when a subject changes state or is added.
+[[nodiscard]] std::string subjects_message(const StreamInfo& info);
 //! `subscribed`: the effective subscription (names resolved back from the masks).
 [[nodiscard]] std::string subscribed_message(const Subscription& sub, const StreamInfo& info);
 //! `error` with a machine-readable code ("bad_request", ...) and a message for humans.

@@ -49,6 +49,8 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   [[nodiscard]] std::optional<std::chrono::steady_clock::time_point> next_switch() const noexcept {
     return next_switch_;
   }
+  //! The solver frames go to now (replaced by a switch).
+  [[nodiscard]] FrameSolver& current() noexcept { return *current_; }
   //! Called after every successful switch (the app refreshes hello and the stream info).
   void on_switched(std::function<void()> callback) { on_switched_ = std::move(callback); }
 

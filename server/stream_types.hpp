@@ -42,6 +42,12 @@ struct ChainInfo {
   std::string subject;
 };
 
+//! The chain's name qualified by its subject ("A:left"), or the bare name ("left") without one:
+//! what `subscribe` and `subscribed` name a chain by.
+[[nodiscard]] inline std::string chain_key(const ChainInfo& c) {
+  return c.subject.empty() ? c.name : c.subject + ":" + c.name;
+}
+
 //! What a subject is doing, as hello and `subjects` announce it.
 enum class SubjectState { Calibrating, Tracking, Absent };
 

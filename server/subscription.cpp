@@ -1,5 +1,6 @@
 #include "server/subscription.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -14,13 +15,6 @@ struct BadRequest {
   std::string message;
 };
 
-std::optional<std::size_t> find_chain(const StreamInfo& info, std::string_view name) {
-  for (std::size_t c = 0; c < info.chains.size(); ++c) {
-    if (info.chains[c].name == name) return c;
-  }
-  return std::nullopt;
-}
-
 const json& string_array(const json& j, const char* key) {
   const json& v = j.at(key);
   if (!v.is_array()) throw BadRequest{fmt::format("'{}' must be an array of strings", key)};
@@ -30,14 +24,43 @@ const json& string_array(const json& j, const char* key) {
   return v;
 }
 
+// A chain name ("left") selects that chain of every subject; "A:left" only subject A's.
+std::uint32_t chains_named(const StreamInfo& info, std::string_view name) {
+  std::uint32_t mask = 0;
+  for (std::size_t c = 0; c < info.chains.size() && c < kMaxChains; ++c) {
+    if (info.chains[c].name == name || chain_key(info.chains[c]) == name) mask |= 1u << c;
+  }
+  return mask;
+}
+
 void apply_chains(const json& j, const StreamInfo& info, Subscription& s) {
-  s.chain_mask = 0;
+  std::uint32_t mask = 0;
   for (const json& e : string_array(j, "chains")) {
     const auto name = e.get<std::string>();
-    const auto c = find_chain(info, name);
-    if (!c) throw BadRequest{fmt::format("unknown chain '{}' in 'chains'", name)};
-    s.chain_mask |= 1u << *c;
+    const std::uint32_t m = chains_named(info, name);
+    if (m == 0) throw BadRequest{fmt::format("unknown chain '{}' in 'chains'", name)};
+    mask |= m;
   }
+  s.chain_mask &= mask;
+}
+
+// `subjects` keeps the chains of the subjects named (with `chains`, both must select a chain).
+void apply_subjects(const json& j, const StreamInfo& info, Subscription& s) {
+  std::uint32_t mask = 0;
+  for (const json& e : string_array(j, "subjects")) {
+    const auto name = e.get<std::string>();
+    const auto it = std::find_if(info.subjects.begin(), info.subjects.end(),
+                                 [&](const SubjectInfo& sub) { return sub.name == name; });
+    if (it == info.subjects.end()) {
+      std::string known;
+      for (const SubjectInfo& sub : info.subjects) known += (known.empty() ? "" : ", ") + ("'" + sub.name + "'");
+      throw BadRequest{fmt::format("unknown subject '{}' in 'subjects' (the stream has {})", name, known)};
+    }
+    for (const std::size_t c : it->chains) {
+      if (c < kMaxChains) mask |= 1u << c;
+    }
+  }
+  s.chain_mask &= mask;
 }
 
 // A joint name selects that joint in every chain that has it; "<chain>.<joint>" also matches.
@@ -49,7 +72,8 @@ void apply_joints(const json& j, const StreamInfo& info, Subscription& s) {
     for (std::size_t c = 0; c < info.chains.size() && c < kMaxChains; ++c) {
       const auto& joints = info.chains[c].joints;
       for (std::size_t k = 0; k < joints.size(); ++k) {
-        if (joints[k] == name || info.chains[c].name + "." + joints[k] == name) {
+        if (joints[k] == name || info.chains[c].name + "." + joints[k] == name ||
+            chain_key(info.chains[c]) + "." + joints[k] == name) {
           s.joint_mask[c] |= 1u << k;
           found = true;
         }
@@ -98,6 +122,8 @@ Subscription parse_or_throw(std::string_view text, const StreamInfo& info) {
     if (key == "op") continue;
     if (key == "chains") {
       apply_chains(j, info, s);
+    } else if (key == "subjects") {
+      apply_subjects(j, info, s);
     } else if (key == "joints") {
       apply_joints(j, info, s);
     } else if (key == "fields") {
@@ -109,7 +135,7 @@ Subscription parse_or_throw(std::string_view text, const StreamInfo& info) {
       s.stats = value.get<bool>();
     } else {
       throw BadRequest{fmt::format(
-          "unknown key '{}' in subscribe (expected chains, joints, fields, rate_hz, stats)", key)};
+          "unknown key '{}' in subscribe (expected chains, subjects, joints, fields, rate_hz, stats)", key)};
     }
   }
   return s;

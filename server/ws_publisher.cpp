@@ -70,6 +70,13 @@ void WsPublisher::send_stats() {
   }
 }
 
+void WsPublisher::broadcast(const SharedText& text) {
+  for (std::size_t i = 0; i < clients_.size(); ++i) {
+    const std::shared_ptr<WsClient> client = clients_[i];
+    client->send(text, false);
+  }
+}
+
 void WsPublisher::close_all() {
   const auto clients = std::move(clients_);
   clients_.clear();

@@ -72,6 +72,8 @@ class WsPublisher final : public FramePublisher {
   [[nodiscard]] bool ready_for_next() const noexcept override;
   //! The once-a-second `stats` message to the clients that asked for it.
   void send_stats();
+  //! Sends `text` to every client (never dropped): stream announcements such as `subjects`.
+  void broadcast(const SharedText& text);
   //! Closes every client with 1001 and forgets them.
   void close_all();
   [[nodiscard]] std::size_t client_count() const noexcept { return clients_.size(); }

@@ -172,6 +172,8 @@ legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cp
 legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
 legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp
                LIBS legik::server)
+legik_add_test(test_subject_solver SOURCES server/test_subject_solver.cpp support/alloc_guard.cpp
+               LIBS legik::server)
 # legikd's live NatNet source: natnet-sim -> legikd --natnet -> python3-websockets (issue 6), and
 # the NatNet fault tests of issue 8 (garbage flood, emulator restarts). Loopback, ephemeral ports.
 foreach(mode stream garbage restart multicast)
@@ -190,3 +192,9 @@ add_test(NAME e2e_record
                  $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_record
                  ${PROJECT_SOURCE_DIR}/../shared/data)
 set_tests_properties(e2e_record PROPERTIES TIMEOUT 240 LABELS e2e)
+# Several people in one stream (issue 16): a two-subject recording through legikd's replay.
+add_test(NAME e2e_subjects
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_subjects.py
+                 $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_subjects
+                 ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(e2e_subjects PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77 LABELS e2e)

@@ -326,7 +326,7 @@ async def control_flood(port, requests=400):
         got = 0
         while got < requests:
             msg = await recv_json(flooder, 10)
-            if msg["op"] == "frame":
+            if msg["op"] in ("frame", "subjects"):  # frames and announcements are not replies
                 continue
             got += 1
             key = msg.get("code", msg["op"])

@@ -76,7 +76,7 @@ TEST(Subscription, BadRequestsNameWhatIsWrong) {
   EXPECT_EQ(parse_error(R"({"chains":"left"})", info), "'chains' must be an array of strings");
   EXPECT_EQ(parse_error(R"({"stats":1})", info), "'stats' must be true or false");
   EXPECT_EQ(parse_error(R"({"rates":5})", info),
-            "unknown key 'rates' in subscribe (expected chains, joints, fields, rate_hz, stats)");
+            "unknown key 'rates' in subscribe (expected chains, subjects, joints, fields, rate_hz, stats)");
   EXPECT_EQ(parse_error(R"({"chains":[)", info), "malformed JSON");
   EXPECT_EQ(parse_error(R"([1,2])", info), "a message must be a JSON object");
 }

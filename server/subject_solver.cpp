@@ -1,0 +1,153 @@
+#include "server/subject_solver.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace legik::server {
+namespace {
+
+bool chain_unsolved(const ChainFrame& c) noexcept {
+  return c.status == SolveStatus::InvalidInput && !c.calibrating;
+}
+
+SubjectState state_of(std::span<const ChainFrame> chains, std::size_t unsolved_run, std::size_t absent_after,
+                      SubjectState previous) noexcept {
+  if (std::any_of(chains.begin(), chains.end(), [](const ChainFrame& c) { return c.calibrating; })) {
+    return SubjectState::Calibrating;
+  }
+  if (unsolved_run == 0) return SubjectState::Tracking;
+  // A short dropout keeps the state it had (no announcement per occluded frame).
+  return unsolved_run >= absent_after ? SubjectState::Absent : previous;
+}
+
+}  // namespace
+
+SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after)
+    : factory_(std::move(factory)), absent_after_(std::max<std::size_t>(absent_after, 1)) {
+  const std::vector<Subject> subjects = find_subjects(stream);
+  several_ = subjects.size() > 1;
+  stream_labels_ = stream.labels.size();
+  std::string first_error;
+  for (const Subject& s : subjects) {
+    try {
+      add(stream, s);
+    } catch (const std::exception& e) {
+      // With one subject the stream is unusable: say why exactly as the single solver does.
+      if (!several_) throw;
+      if (first_error.empty()) first_error = e.what();
+      parts_.push_back(Part{s.prefix, nullptr, {}, {}, {}, false, 0});
+      subjects_.push_back(SubjectInfo{s.name, {}, SubjectState::Absent, s.points.size()});
+      notes_.push_back(std::string("unmatched: ") + e.what());
+    }
+  }
+  if (chains_.empty()) {
+    throw std::invalid_argument("no subject of " + stream.source + " can be solved: " + first_error);
+  }
+}
+
+void SubjectSolver::add(const Trial& stream, const Subject& subject) {
+  Part part;
+  part.prefix = subject.prefix;
+  std::string note;
+  if (several_) {
+    part.solver = factory_(subject_trial(stream, subject), subject.name, note);
+    part.stream_index = subject.points;
+  } else {
+    // One subject: the labels as they are (prefix and all), as `legik solve` takes a one-subject file.
+    part.solver = factory_(stream, subject.name, note);
+    part.stream_index.resize(stream.labels.size());
+    for (std::size_t k = 0; k < part.stream_index.size(); ++k) part.stream_index[k] = k;
+    part.identity = true;
+  }
+  part.markers.assign(part.stream_index.size(), Marker::missing());
+  part.out.resize(part.solver->chains().size());
+  SubjectInfo info{subject.name, {},
+                   part.solver->calibrating() ? SubjectState::Calibrating : SubjectState::Tracking, 0};
+  for (std::size_t c = 0; c < part.solver->chains().size(); ++c) {
+    ChainInfo chain = part.solver->chains()[c];
+    chain.subject = subject.name;
+    part.out[c].joint_count = chain.joints.size();
+    info.chains.push_back(chains_.size());
+    chains_.push_back(std::move(chain));
+  }
+  parts_.push_back(std::move(part));
+  subjects_.push_back(std::move(info));
+  notes_.push_back(std::move(note));
+}
+
+std::size_t SubjectSolver::add_subjects(const Trial& stream) {
+  const std::vector<Subject> subjects = find_subjects(stream);
+  if (!several_ && subjects.size() > 1) {
+    // The first subject was taken with its labels as they are; a stream that turns out to have
+    // several keeps it so (its stream indices are unchanged) and solves the new ones on their own.
+    several_ = true;
+  }
+  std::size_t added = 0;
+  for (const Subject& s : subjects) {
+    const bool known = std::any_of(parts_.begin(), parts_.end(), [&](const Part& p) { return p.prefix == s.prefix; });
+    if (known) continue;
+    try {
+      add(stream, s);
+    } catch (const std::exception& e) {
+      parts_.push_back(Part{s.prefix, nullptr, {}, {}, {}, false, 0});
+      subjects_.push_back(SubjectInfo{s.name, {}, SubjectState::Absent, s.points.size()});
+      notes_.push_back(std::string("unmatched: ") + e.what());
+    }
+    ++added;
+  }
+  stream_labels_ = stream.labels.size();
+  if (added > 0) state_changed_ = true;
+  return added;
+}
+
+void SubjectSolver::solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept {
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < parts_.size(); ++i) {
+    Part& p = parts_[i];
+    if (!p.solver) continue;
+    if (p.identity && markers.size() == p.stream_index.size()) {
+      p.solver->solve(markers, p.out);
+    } else {
+      for (std::size_t k = 0; k < p.stream_index.size(); ++k) {
+        const std::size_t m = p.stream_index[k];
+        p.markers[k] = m < markers.size() ? markers[m] : Marker::missing();
+      }
+      p.solver->solve(p.markers, p.out);
+    }
+    const std::size_t n = std::min(p.out.size(), out.size() - std::min(out.size(), first));
+    std::copy_n(p.out.begin(), n, out.begin() + static_cast<std::ptrdiff_t>(first));
+    first += p.out.size();
+    const bool unsolved = std::all_of(p.out.begin(), p.out.end(), chain_unsolved);
+    p.unsolved_run = unsolved ? p.unsolved_run + 1 : 0;
+    const SubjectState state = state_of(p.out, p.unsolved_run, absent_after_, subjects_[i].state);
+    if (state != subjects_[i].state) {
+      subjects_[i].state = state;
+      state_changed_ = true;
+    }
+  }
+}
+
+void SubjectSolver::reset() noexcept {
+  for (Part& p : parts_) {
+    if (p.solver) p.solver->reset();
+  }
+}
+
+bool SubjectSolver::calibrating() const noexcept {
+  return std::any_of(parts_.begin(), parts_.end(), [](const Part& p) { return p.solver && p.solver->calibrating(); });
+}
+
+bool SubjectSolver::take_state_change() noexcept {
+  const bool changed = state_changed_;
+  state_changed_ = false;
+  return changed;
+}
+
+const SubjectInfo* subject_of(const StreamInfo& info, std::size_t chain) noexcept {
+  for (const SubjectInfo& s : info.subjects) {
+    if (std::find(s.chains.begin(), s.chains.end(), chain) != s.chains.end()) return &s;
+  }
+  return nullptr;
+}
+
+}  // namespace legik::server

@@ -1,0 +1,170 @@
+#!/usr/bin/env python3
+"""Several people in one stream through legikd (issue 16), on real trials.
+
+* replay: `legik combine` puts two real gait trials into one recording (B offset 3 m and 0.5 s
+  later, labels `A:LKNE`, `B:LKNE`); legikd replaying it at speed max announces both subjects in
+  hello, tags every chain with its subject, and each subject's per-joint err_m of every frame
+  equals that of its own trial replayed alone, to 0.1 mm. A `subscribe` with `subjects` gets only
+  that subject's chains; a subject unknown to the stream is a bad_request naming it.
+
+Usage: e2e_subjects.py LEGIKD LEGIK SCRATCH [DATA]. Loopback only; every wait is bounded."""
+import asyncio
+import json
+import os
+import subprocess
+import sys
+import time
+
+import websockets
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from legikd_harness import check, finish, start  # noqa: E402
+
+URI = "ws://127.0.0.1:{}/stream"
+TOL_M = 1e-4
+
+
+async def whole_pass(port, first, count, subscribe=None):
+    """hello and every frame of one pass (seek to frame 0, then source frames first .. first+count-1)."""
+    async with websockets.connect(URI.format(port), subprotocols=["legik.v1"], max_queue=None) as ws:
+        hello = json.loads(await asyncio.wait_for(ws.recv(), 10))
+        if subscribe is not None:
+            await ws.send(json.dumps(dict(subscribe, op="subscribe")))
+        await ws.send(json.dumps({"op": "seek", "frame": 0}))
+        frames, seeked = [], False
+        end = time.monotonic() + 90
+        while time.monotonic() < end and len(frames) < count:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            if msg["op"] == "replay":
+                seeked = True
+            elif msg["op"] == "frame" and seeked:
+                if not frames and msg["source_frame"] != first:
+                    continue  # solved before the seek took effect
+                frames.append(msg)
+        return hello, frames
+
+
+async def ask(port, request):
+    """The first reply to `request` that is not a frame or an announcement."""
+    async with websockets.connect(URI.format(port), subprotocols=["legik.v1"], max_queue=None) as ws:
+        await asyncio.wait_for(ws.recv(), 10)
+        await ws.send(json.dumps(request))
+        end = time.monotonic() + 10
+        while time.monotonic() < end:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            if msg["op"] not in ("frame", "subjects"):
+                return msg
+    return {}
+
+
+def inspect(legik, path):
+    out = subprocess.run([legik, "inspect", "--json", path], capture_output=True, text=True, timeout=60)
+    check(out.returncode == 0, f"legik inspect {path}: {out.stderr.strip()[-200:]}")
+    return json.loads(out.stdout)
+
+
+def replay(legikd, path, log, first, count, subscribe=None):
+    proc, port = start([legikd, "--listen", "127.0.0.1:0", "--status-interval", "0", "--replay", path,
+                        "--speed", "max", "--no-loop"], stderr=open(log, "w"))
+    try:
+        hello, frames = asyncio.run(asyncio.wait_for(whole_pass(port, first, count, subscribe), 120))
+        extra = {}
+        if subscribe is None:
+            extra["unknown"] = asyncio.run(asyncio.wait_for(ask(port, {"op": "subscribe", "subjects": ["Nobody"]}), 30))
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    return hello, frames, extra
+
+
+def errors(frames, subject):
+    """{source frame: {(chain, joint): err_m}} of one subject's chains."""
+    out = {}
+    for f in frames:
+        row = {}
+        for c in f["chains"]:
+            if c.get("subject", "") != subject:
+                continue
+            for j in c["joints"]:
+                row[(c["name"], j["name"])] = j.get("err_m")
+        out[f["source_frame"]] = row
+    return out
+
+
+def compare(both, alone, shift, who):
+    """Every err_m of `alone` (frame k) against `both` (frame k + shift)."""
+    compared, worst, missing = 0, 0.0, 0
+    for k, row in alone.items():
+        other = both.get(k + shift)
+        if other is None:
+            missing += 1
+            continue
+        for key, e in row.items():
+            if e is None:
+                continue
+            got = other.get(key)
+            if got is None:
+                missing += 1
+                continue
+            worst = max(worst, abs(got - e))
+            compared += 1
+    check(compared >= len(alone) > 100 and missing == 0 and worst <= TOL_M,
+          f"{who}: per-joint err_m of every frame equals its trial replayed alone ({compared} compared, "
+          f"{missing} missing, worst difference {worst * 1000:.4f} mm)")
+
+
+def main():
+    legikd, legik, scratch = sys.argv[1:4]
+    data = os.environ.get("LEGIK_TEST_DATA") or (sys.argv[4] if len(sys.argv) > 4 else "")
+    os.makedirs(scratch, exist_ok=True)
+    a = os.path.join(data, "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d")
+    b = os.path.join(data, "c3d/btk/PiG/PiG_Motion3_FF.c3d")
+    if not (data and os.path.exists(a) and os.path.exists(b)):
+        if os.environ.get("LEGIK_REQUIRE_TEST_DATA") == "1":
+            check(False, f"shared trials {a}, {b} missing and LEGIK_REQUIRE_TEST_DATA=1")
+            finish("subjects")
+        print(f"SKIP: the shared real trials are not there ({a}); set LEGIK_TEST_DATA", flush=True)
+        sys.exit(77)
+    two = os.path.join(scratch, "two.c3d")
+    r = subprocess.run([legik, "combine", two, a, b, "--names", "A,B", "--offset", "0,0,0,3,1,0", "--shift", "0,0.5"],
+                       capture_output=True, text=True, timeout=120)
+    check(r.returncode == 0, f"legik combine: {r.stderr.strip()[-300:]}")
+    info_two, info_a, info_b = inspect(legik, two), inspect(legik, a), inspect(legik, b)
+    shift = round(0.5 * info_b["rate"])
+
+    hello, frames, extra = replay(legikd, two, os.path.join(scratch, "two.log"), info_two["first_frame"], info_two["frames"])
+    names = [s["name"] for s in hello.get("subjects", [])]
+    check(names == ["A", "B"], f"hello lists both subjects ({names})")
+    check(all(s["chains"] == ["left", "right"] for s in hello.get("subjects", [])),
+          f"each subject has its two legs ({[s.get('chains') for s in hello.get('subjects', [])]})")
+    check([c.get("subject") for c in hello["chains"]] == ["A", "A", "B", "B"],
+          f"every hello chain names its subject ({[c.get('subject') for c in hello['chains']]})")
+    check(len(frames) == info_two["frames"], f"the whole combined pass arrived ({len(frames)} of {info_two['frames']})")
+    check(all([c.get("subject") for c in f["chains"]] == ["A", "A", "B", "B"] for f in frames),
+          "every frame chain names its subject")
+    check(extra["unknown"].get("code") == "bad_request" and "Nobody" in extra["unknown"].get("message", ""),
+          f"subscribing to an unknown subject names it ({extra['unknown']})")
+
+    _, frames_a, _ = replay(legikd, a, os.path.join(scratch, "a.log"), info_a["first_frame"], info_a["frames"])
+    _, frames_b, _ = replay(legikd, b, os.path.join(scratch, "b.log"), info_b["first_frame"], info_b["frames"])
+    first_two = frames[0]["source_frame"] if frames else 0
+    both = {k - first_two: v for k, v in errors(frames, "A").items()}
+    alone = {k - frames_a[0]["source_frame"]: v for k, v in errors(frames_a, frames_a[0]["chains"][0].get("subject", "")).items()} if frames_a else {}
+    compare(both, alone, 0, "subject A")
+    both = {k - first_two: v for k, v in errors(frames, "B").items()}
+    alone = {k - frames_b[0]["source_frame"]: v for k, v in errors(frames_b, frames_b[0]["chains"][0].get("subject", "")).items()} if frames_b else {}
+    compare(both, alone, shift, "subject B (3 m away, 0.5 s later)")
+    # While B has not come in yet, A's frames are not partial.
+    early = [f["status"] for f in frames[:shift]]
+    check(early and all(s in ("ok", "degraded") for s in early),
+          f"A's frames before B appears are ok, not partial ({sorted(set(early))})")
+
+    _, only_b, _ = replay(legikd, two, os.path.join(scratch, "only_b.log"), info_two["first_frame"], 50,
+                         {"subjects": ["B"]})
+    check(only_b and all([c.get("subject") for c in f["chains"]] == ["B", "B"] for f in only_b),
+          f"subscribe subjects [B] gets only B's chains ({len(only_b)} frames)")
+    finish("subjects")
+
+
+if __name__ == "__main__":
+    main()
