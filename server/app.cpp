@@ -74,9 +74,19 @@ std::size_t absent_after_frames(double rate_hz) {
 
 // --model auto (the default) picks each subject's model from its own labels (leg_solver_factory);
 // a set_algorithm switch picks the same again.
+// Subjects the config lists take their name and chain keys from it (config `subjects`).
 std::unique_ptr<FrameSolver> App::make_solver(const ChainConfig& chains, const Trial& stream, bool live) {
-  return std::make_unique<SubjectSolver>(stream, leg_solver_factory(chains, live ? &live_ : nullptr, &resolved_models_),
-                                         absent_after_frames(stream.rate));
+  SubjectNames names;
+  std::map<std::string, ChainConfig> own;
+  for (const SubjectConfig& s : config_.subjects) {
+    names[s.prefix] = s.name;
+    ChainConfig c = s.chains;
+    c.solver.deadline_us = chains.solver.deadline_us;
+    own[s.name] = std::move(c);
+  }
+  return std::make_unique<SubjectSolver>(
+      stream, leg_solver_factory(chains, live ? &live_ : nullptr, &resolved_models_, std::move(own)),
+      absent_after_frames(stream.rate), std::move(names));
 }
 
 SubjectSolver& App::subject_solver() noexcept {
@@ -168,6 +178,14 @@ App::App(const ServerConfig& config) : config_(config) {
     }
   }
   info_.subjects = subjects.subjects();
+  for (const SubjectConfig& s : config_.subjects) {
+    const bool found = std::any_of(info_.subjects.begin(), info_.subjects.end(),
+                                   [&](const SubjectInfo& i) { return i.name == s.name; });
+    if (!found) {
+      spdlog::warn("subject {} (labels {}...) is not in the {}", s.name, s.prefix,
+                   source_ ? "stream yet: it is added when its asset appears" : "recording");
+    }
+  }
 
   info_.session = new_session_id();
   // The synthetic trial and C3D/TRC lab files are Z up, a NatNet stream as --natnet-up says;

@@ -43,22 +43,25 @@ std::unique_ptr<FrameSolver> make_leg_solver(const ChainConfig& chains, const Tr
   return solver;
 }
 
-SubjectSolverFactory leg_solver_factory(ChainConfig chains, const LiveCalibration* live, ResolvedModels* resolved) {
-  return [chains = std::move(chains), live, resolved](const Trial& subject, const std::string& name,
-                                                      std::string& note) {
+SubjectSolverFactory leg_solver_factory(ChainConfig chains, const LiveCalibration* live, ResolvedModels* resolved,
+                                        std::map<std::string, ChainConfig> own) {
+  return [chains = std::move(chains), live, resolved, own = std::move(own)](
+             const Trial& subject, const std::string& name, std::string& note) {
     if (resolved != nullptr) {
       if (const auto it = resolved->find(name); it != resolved->end()) {
-        ChainConfig own = it->second;
-        own.algorithm = chains.algorithm;
-        own.variant = chains.variant;
-        return make_leg_solver(own, subject, live, note);
+        ChainConfig kept = it->second;
+        kept.algorithm = chains.algorithm;
+        kept.variant = chains.variant;
+        return make_leg_solver(kept, subject, live, note);
       }
     }
     std::string model_note;
-    const ChainConfig own = resolve_model(chains, subject.labels, &model_note);
+    const auto listed = own.find(name);
+    const ChainConfig resolved_config =
+        resolve_model(listed != own.end() ? listed->second : chains, subject.labels, &model_note);
     if (!model_note.empty()) spdlog::info("{}{}", name.empty() ? std::string() : "subject " + name + ": ", model_note);
-    auto solver = make_leg_solver(own, subject, live, note);
-    if (resolved != nullptr) resolved->insert_or_assign(name, own);
+    auto solver = make_leg_solver(resolved_config, subject, live, note);
+    if (resolved != nullptr) resolved->insert_or_assign(name, resolved_config);
     return solver;
   };
 }

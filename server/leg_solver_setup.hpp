@@ -40,7 +40,10 @@ using ResolvedModels = std::map<std::string, ChainConfig>;
 //! stream when `live` is non-null. With `resolved`, a subject found there keeps its model and takes
 //! only `chains`' algorithm and variant (an algorithm switch), and a new one is added to it.
 //! `live` and `resolved` must outlive the factory.
+//! `own`: the chain keys of the subjects the config lists (by name), used instead of `chains` for
+//! them.
 [[nodiscard]] SubjectSolverFactory leg_solver_factory(ChainConfig chains, const LiveCalibration* live,
-                                                      ResolvedModels* resolved = nullptr);
+                                                      ResolvedModels* resolved = nullptr,
+                                                      std::map<std::string, ChainConfig> own = {});
 
 }  // namespace legik::server

@@ -22,7 +22,7 @@ using nlohmann::json;
 
 const std::vector<std::string> kChainKeys = {"markerset", "model", "variant", "algorithm",
                                              "chains", "calibration", "solver"};
-const std::vector<std::string> kServerKeys = {"source", "budget_us", "outputs", "logging"};
+const std::vector<std::string> kServerKeys = {"source", "budget_us", "outputs", "logging", "subjects"};
 
 std::string join(const std::vector<std::string>& v) {
   std::string out;
@@ -334,6 +334,58 @@ std::string vmc_target(const std::string& text, const std::string& path) {
   return host + ":" + std::to_string(port);
 }
 
+namespace {
+
+// `subjects`: [{"name", "prefix" | "marker_set", chain keys...}]; each subject's chain keys over
+// the top-level ones (`chain`).
+std::vector<SubjectConfig> read_subjects(const json& j, const json& chain) {
+  if (!j.is_array()) throw ConfigError("/subjects", "expected an array of subjects ({\"name\", \"prefix\" or \"marker_set\", chain keys})");
+  std::vector<std::string> keys = {"name", "prefix", "marker_set"};
+  keys.insert(keys.end(), kChainKeys.begin(), kChainKeys.end());
+  std::vector<SubjectConfig> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string path = "/subjects/" + std::to_string(i);
+    const json& e = j[i];
+    object_at(e, path, keys);
+    SubjectConfig s;
+    if (!e.contains("name")) throw ConfigError(path + "/name", "missing: every subject needs a name");
+    s.name = get_string(e["name"], path + "/name");
+    if (s.name.empty() || s.name.find(':') != std::string::npos) {
+      throw ConfigError(path + "/name", "\"" + s.name + "\": a subject name must be non-empty and without ':'");
+    }
+    if (e.contains("prefix") == e.contains("marker_set")) {
+      throw ConfigError(path, "give exactly one of \"prefix\" (label prefix, e.g. \"p1:\") or \"marker_set\" (NatNet asset)");
+    }
+    if (e.contains("prefix")) {
+      s.prefix = get_string(e["prefix"], path + "/prefix");
+      if (s.prefix.empty()) throw ConfigError(path + "/prefix", "must not be empty (an unprefixed file is one subject)");
+      if (s.prefix.back() != ':') s.prefix += ':';
+    } else {
+      s.marker_set = get_string(e["marker_set"], path + "/marker_set");
+      if (s.marker_set.empty()) throw ConfigError(path + "/marker_set", "must not be empty");
+      s.prefix = s.marker_set + ":";
+    }
+    json own = chain;
+    for (const auto& key : kChainKeys) {
+      if (e.contains(key)) own[key] = e[key];
+    }
+    try {
+      s.chains = chain_config_from_json(own);
+    } catch (const ConfigError& err) {
+      const std::string what = err.what();
+      throw ConfigError(path + err.path(), err.path().empty() ? what : what.substr(err.path().size() + 2));
+    }
+    for (const SubjectConfig& o : out) {
+      if (o.name == s.name) throw ConfigError(path + "/name", "\"" + s.name + "\" is listed twice");
+      if (o.prefix == s.prefix) throw ConfigError(path, "prefix \"" + s.prefix + "\" is already subject " + o.name + "'s");
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace
+
 ServerConfig parse_server_config(std::string_view text) {
   const json j = parse_config_json(text);
   if (!j.is_object()) throw ConfigError("", "expected a JSON object");
@@ -346,6 +398,7 @@ ServerConfig parse_server_config(std::string_view text) {
     if (j.contains(key)) chain[key] = j[key];
   }
   c.chains = chain_config_from_json(chain);
+  if (j.contains("subjects")) c.subjects = read_subjects(j["subjects"], chain);
   if (j.contains("source")) read_source(j["source"], c.source);
   if (j.contains("budget_us")) c.budget_us = get_number(j["budget_us"], "/budget_us", 1.0, 1e7);
   if (j.contains("outputs")) read_outputs(j["outputs"], c.outputs);
@@ -494,6 +547,19 @@ json to_json(const ServerConfig& c) {
                                    {"scale", t.scale}, {"allow_remote", t.allow_remote}});
   }
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
+  if (!c.subjects.empty()) {
+    j["subjects"] = json::array();
+    for (const SubjectConfig& subject : c.subjects) {
+      json e = to_json(subject.chains);
+      e["name"] = subject.name;
+      if (subject.marker_set.empty()) {
+        e["prefix"] = subject.prefix;
+      } else {
+        e["marker_set"] = subject.marker_set;
+      }
+      j["subjects"].push_back(std::move(e));
+    }
+  }
   return j;
 }
 

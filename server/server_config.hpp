@@ -116,8 +116,20 @@ struct LoggingConfig {
   double status_interval_s = 5.0;  //!< periodic one-line status; 0 = off
 };
 
+//! One person of the stream, listed in the config (`subjects`): how to find its labels and the
+//! chain keys (markerset, model, variant, algorithm, chains, calibration, solver) it runs with,
+//! over the top-level ones. Subjects the stream has but the config does not list run with the
+//! top-level keys.
+struct SubjectConfig {
+  std::string name;        //!< the subject's name in every output
+  std::string prefix;      //!< its label prefix with the ':' ("p1:"); from marker_set: "SET:"
+  std::string marker_set;  //!< or: the NatNet marker set (Motive asset) it streams as
+  ChainConfig chains;      //!< the top-level chain keys with the subject's own over them
+};
+
 struct ServerConfig {
   ChainConfig chains;
+  std::vector<SubjectConfig> subjects;
   SourceConfig source;
   double budget_us = 1000.0;
   OutputsConfig outputs;

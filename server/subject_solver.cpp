@@ -22,8 +22,9 @@ SubjectState state_of(std::span<const ChainFrame> chains, std::size_t unsolved_r
 
 }  // namespace
 
-SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after)
-    : factory_(std::move(factory)), absent_after_(std::max<std::size_t>(absent_after, 1)) {
+SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after,
+                             SubjectNames names)
+    : factory_(std::move(factory)), absent_after_(std::max<std::size_t>(absent_after, 1)), names_(std::move(names)) {
   const std::vector<Subject> subjects = find_subjects(stream);
   several_ = subjects.size() > 1;
   stream_labels_ = stream.labels.size();
@@ -35,9 +36,7 @@ SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, 
       // With one subject the stream is unusable: say why exactly as the single solver does.
       if (!several_) throw;
       if (first_error.empty()) first_error = e.what();
-      parts_.push_back(Part{s.prefix, nullptr, {}, {}, {}, false, 0});
-      subjects_.push_back(SubjectInfo{s.name, {}, SubjectState::Absent, s.points.size()});
-      notes_.push_back(std::string("unmatched: ") + e.what());
+      add_unmatched(s, e);
     }
   }
   if (chains_.empty()) {
@@ -45,7 +44,16 @@ SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, 
   }
 }
 
-void SubjectSolver::add(const Trial& stream, const Subject& subject) {
+void SubjectSolver::add_unmatched(const Subject& subject, const std::exception& why) {
+  const auto named = names_.find(subject.prefix);
+  parts_.push_back(Part{subject.prefix, nullptr, {}, {}, {}, false, 0});
+  subjects_.push_back(SubjectInfo{named != names_.end() ? named->second : subject.name, {}, SubjectState::Absent,
+                                  subject.points.size()});
+  notes_.push_back(std::string("unmatched: ") + why.what());
+}
+
+void SubjectSolver::add(const Trial& stream, Subject subject) {
+  if (const auto named = names_.find(subject.prefix); named != names_.end()) subject.name = named->second;
   Part part;
   part.prefix = subject.prefix;
   std::string note;
@@ -89,9 +97,7 @@ std::size_t SubjectSolver::add_subjects(const Trial& stream) {
     try {
       add(stream, s);
     } catch (const std::exception& e) {
-      parts_.push_back(Part{s.prefix, nullptr, {}, {}, {}, false, 0});
-      subjects_.push_back(SubjectInfo{s.name, {}, SubjectState::Absent, s.points.size()});
-      notes_.push_back(std::string("unmatched: ") + e.what());
+      add_unmatched(s, e);
     }
     ++added;
   }

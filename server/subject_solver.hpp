@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -27,13 +28,17 @@ namespace legik::server {
 using SubjectSolverFactory = std::function<std::unique_ptr<FrameSolver>(const Trial& subject, const std::string& name,
                                                                         std::string& note)>;
 
+//! Names the config gives subjects, by label prefix ("p1:" -> "Patient"); others keep theirs.
+using SubjectNames = std::map<std::string, std::string>;
+
 class SubjectSolver final : public FrameSolver {
  public:
   //! Finds the subjects of `stream` and builds a solver for each. A subject the factory cannot
   //! solve is kept as unmatched (no chains, reported in subjects()) unless no subject can be
   //! solved: then the first subject's error is thrown. `absent_after` frames of a subject with
   //! every chain unsolved make it absent (one solved frame makes it tracking again).
-  SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after = 30);
+  SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after = 30,
+                SubjectNames names = {});
 
   [[nodiscard]] const std::vector<ChainInfo>& chains() const noexcept override { return chains_; }
   void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept override;
@@ -63,10 +68,12 @@ class SubjectSolver final : public FrameSolver {
     std::size_t unsolved_run = 0;            //!< consecutive frames with every chain unsolved
   };
 
-  void add(const Trial& stream, const Subject& subject);
+  void add(const Trial& stream, Subject subject);
+  void add_unmatched(const Subject& subject, const std::exception& why);
 
   SubjectSolverFactory factory_;
   std::size_t absent_after_;
+  SubjectNames names_;
   std::size_t stream_labels_ = 0;
   bool several_ = false;
   std::vector<Part> parts_;

@@ -54,3 +54,8 @@ add_executable(bench_real_trials bench_real_trials.cpp)
 target_include_directories(bench_real_trials PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_real_trials PRIVATE legik::config legik::protocol CLI11::CLI11 fmt::fmt)
 legik_target(bench_real_trials)
+# Several subjects in one stream (issue 16): legikd's SubjectSolver on N copies of real trials.
+add_executable(bench_subjects bench_subjects.cpp)
+target_include_directories(bench_subjects PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_subjects PRIVATE legik::server CLI11::CLI11 fmt::fmt)
+legik_target(bench_subjects)

@@ -60,6 +60,35 @@ TEST(ServerConfig, PrintedConfigParsesBackToTheSame) {
   EXPECT_DOUBLE_EQ(back.source.synthetic.rate_hz, 360.0);
 }
 
+TEST(ServerConfig, SubjectsTakeTheirOwnChainKeysOverTheTopLevelOnes) {
+  const ServerConfig c = parse_server_config(R"({
+    "algorithm": "ccd",
+    "subjects": [
+      {"name": "Patient", "prefix": "p1", "model": "thesis", "variant": "prior"},
+      {"name": "Player", "marker_set": "Skeleton1"}
+    ]})");
+  ASSERT_EQ(c.subjects.size(), 2U);
+  EXPECT_EQ(c.subjects[0].prefix, "p1:");
+  EXPECT_EQ(c.subjects[0].chains.model, "thesis");
+  EXPECT_EQ(c.subjects[0].chains.algorithm, "ccd") << "top-level keys apply where the subject says nothing";
+  EXPECT_EQ(c.subjects[1].prefix, "Skeleton1:");
+  EXPECT_EQ(c.subjects[1].marker_set, "Skeleton1");
+  const ServerConfig back = parse_server_config(to_json(c).dump());
+  EXPECT_EQ(to_json(back).dump(), to_json(c).dump());
+  EXPECT_EQ(error_of(R"({"subjects": {}})").rfind("/subjects: expected an array", 0), 0U);
+  EXPECT_EQ(error_of(R"({"subjects": [{"prefix": "a:"}]})"), "/subjects/0/name: missing: every subject needs a name");
+  EXPECT_EQ(error_of(R"({"subjects": [{"name": "A"}]})"),
+            "/subjects/0: give exactly one of \"prefix\" (label prefix, e.g. \"p1:\") or \"marker_set\" (NatNet asset)");
+  EXPECT_EQ(error_of(R"({"subjects": [{"name": "A", "prefix": "a:"}, {"name": "A", "prefix": "b:"}]})"),
+            "/subjects/1/name: \"A\" is listed twice");
+  EXPECT_EQ(error_of(R"({"subjects": [{"name": "A", "prefix": "a:"}, {"name": "B", "prefix": "a"}]})"),
+            "/subjects/1: prefix \"a:\" is already subject A's");
+  EXPECT_EQ(error_of(R"({"subjects": [{"name": "A", "prefix": "a:", "model": "robot"}]})").rfind("/subjects/0/model: ", 0),
+            0U) << error_of(R"({"subjects": [{"name": "A", "prefix": "a:", "model": "robot"}]})");
+  EXPECT_EQ(error_of(R"({"subjects": [{"name": "A", "prefix": "a:", "colour": 3}]})").rfind("/subjects/0/colour: unknown key", 0),
+            0U);
+}
+
 TEST(ServerConfig, SpeedMaxParsesAndPrintsAsMax) {
   const ServerConfig c = parse_server_config(R"({"source": {"kind": "synthetic", "speed": "max"}})");
   EXPECT_TRUE(is_max_speed(c.source.speed));
@@ -72,7 +101,7 @@ TEST(ServerConfig, SpeedMaxParsesAndPrintsAsMax) {
 TEST(ServerConfig, BadInputNamesItsJsonPath) {
   EXPECT_EQ(error_of(R"({"sourse": {}})"),
             "/sourse: unknown key (expected one of: markerset, model, variant, algorithm, chains, "
-            "calibration, solver, source, budget_us, outputs, logging)");
+            "calibration, solver, source, budget_us, outputs, logging, subjects)");
   EXPECT_EQ(error_of(R"({"source": {"kind": "webcam"}})"),
             "/source/kind: unknown value \"webcam\" (expected one of: synthetic, replay, natnet)");
   EXPECT_EQ(error_of(R"({"source": {"kind": "replay"}})"),

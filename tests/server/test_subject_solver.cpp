@@ -270,6 +270,22 @@ TEST(SubjectSolver, LiveSubjectsCalibrateOnTheirOwnAndASubjectAddedLaterKeepsThe
   EXPECT_NE(out[2].status, SolveStatus::InvalidInput);
 }
 
+TEST(SubjectSolver, SubjectsTheConfigListsTakeItsNameAndTheirOwnModel) {
+  const Trial a = walk(1.0);
+  const SubjectPart parts[] = {{&a, "p1", {0.0, 0.0, 0.0}, 0}, {&a, "p2", {3.0, 0.0, 0.0}, 0}};
+  const Trial t = combine_subjects(parts);
+  ChainConfig patient = exact_config();
+  patient.model = "thesis";
+  std::map<std::string, ChainConfig> own{{"Patient", patient}};
+  SubjectSolver s(t, leg_solver_factory(exact_config(), nullptr, nullptr, own), 30, SubjectNames{{"p1:", "Patient"}});
+  ASSERT_EQ(s.subjects().size(), 2U);
+  EXPECT_EQ(s.subjects()[0].name, "Patient");
+  EXPECT_EQ(s.subjects()[1].name, "p2");
+  EXPECT_EQ(s.chains()[0].subject, "Patient");
+  EXPECT_EQ(s.chains()[0].model, "thesis");
+  EXPECT_EQ(s.chains()[2].model, "tracked") << "a subject the config does not list: --model auto";
+}
+
 TEST(SubjectSolver, SolvingSeveralSubjectsDoesNotAllocate) {
   const Trial a = walk(2.0);
   std::vector<SubjectPart> parts;
