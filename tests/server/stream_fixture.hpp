@@ -17,10 +17,10 @@ inline server::StreamInfo two_chain_stream(double rate_hz = 120.0) {
   info.up = "+z";
   info.chains.push_back({"left", "thesis", "fabrik", "unconstrained",
                          {"LASI", "LKNE", "LHEE", "LTOE"}, {"LASI", "LTOE"}, {"origin", "knee", "heel", "toe"},
-                         "plug-in-gait"});
+                         "plug-in-gait", ""});
   info.chains.push_back({"right", "thesis", "fabrik", "unconstrained",
                          {"RASI", "RKNE", "RHEE", "RTOE"}, {"RASI", "RTOE"}, {"origin", "knee", "heel", "toe"},
-                         "plug-in-gait"});
+                         "plug-in-gait", ""});
   return info;
 }
 

@@ -18,8 +18,8 @@ namespace legik::server {
 namespace {
 
 std::vector<ChainInfo> two_chains() {
-  ChainInfo left{"left", "thesis", "fabrik", "constrained", {"LASI", "LKNE", "left.hip"}, {}, {}, "explicit"};
-  ChainInfo right{"right", "thesis", "fabrik", "constrained", {"LASI", "RKNE"}, {}, {}, "explicit"};
+  ChainInfo left{"left", "thesis", "fabrik", "constrained", {"LASI", "LKNE", "left.hip"}, {}, {}, "explicit", ""};
+  ChainInfo right{"right", "thesis", "fabrik", "constrained", {"LASI", "RKNE"}, {}, {}, "explicit", ""};
   return {left, right};
 }
 
