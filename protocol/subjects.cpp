@@ -42,6 +42,18 @@ std::vector<Subject> find_subjects(const Trial& trial) {
   return subjects;
 }
 
+std::string subject_prefix(std::string_view name) { return name.empty() ? std::string() : std::string(name) + ":"; }
+
+void push_solved_label(std::vector<std::string>& out, std::string_view prefix, std::string_view base,
+                       std::string_view suffix) {
+  const std::string stem = std::string(prefix) + std::string(base);
+  std::string label = stem + std::string(suffix);
+  for (int k = 2; std::find(out.begin(), out.end(), label) != out.end(); ++k) {
+    label = stem + std::to_string(k) + std::string(suffix);
+  }
+  out.push_back(std::move(label));
+}
+
 Trial subject_trial(const Trial& trial, const Subject& subject) {
   Trial t;
   t.source = trial.source;

@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "protocol/trial.hpp"
@@ -28,6 +29,16 @@ struct Subject {
 //! The trial of one subject: its points only, labels without the prefix, everything else
 //! (rate, frames, units, warnings) as in `trial`, declared_subjects empty.
 [[nodiscard]] Trial subject_trial(const Trial& trial, const Subject& subject);
+
+//! The label prefix of the subject named `name` in a recording of several people: "A" -> "A:"
+//! (as `legik combine` and a NatNet stream's marker sets write them); "" for the unnamed subject.
+[[nodiscard]] std::string subject_prefix(std::string_view name);
+
+//! Appends the label of a solved point as `legik solve` and `legikd --record` name them:
+//! prefix + base + suffix ("A:" "LKNE" "_fabrik" -> "A:LKNE_fabrik"); a label `out` has already
+//! gets a number after the base ("LASI2_fabrik": both chains may use the same point).
+void push_solved_label(std::vector<std::string>& out, std::string_view prefix, std::string_view base,
+                       std::string_view suffix);
 
 //! One part of a combined recording (for test recordings of several people and natnet-sim).
 struct SubjectPart {

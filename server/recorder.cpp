@@ -8,6 +8,7 @@
 
 #include "protocol/c3d_stream_writer.hpp"
 #include "protocol/file_error.hpp"
+#include "protocol/subjects.hpp"
 
 namespace legik::server {
 namespace {
@@ -26,7 +27,8 @@ C3dStreamLayout layout_of(std::span<const std::string> markers, const std::vecto
   const std::vector<std::string> joints = recorded_joint_labels(chains);
   l.labels.insert(l.labels.end(), joints.begin(), joints.end());
   for (const ChainInfo& c : chains) {
-    for (const std::string& j : c.joints) l.descriptions.push_back(c.name + " " + j + " solved by legikd " + c.algorithm);
+    const std::string who = c.subject.empty() ? c.name : c.subject + " " + c.name;
+    for (const std::string& j : c.joints) l.descriptions.push_back(who + " " + j + " solved by legikd " + c.algorithm);
   }
   l.rate = rate_hz;
   return l;
@@ -37,17 +39,15 @@ C3dStreamLayout layout_of(std::span<const std::string> markers, const std::vecto
 std::vector<std::string> recorded_joint_labels(const std::vector<ChainInfo>& chains) {
   std::vector<std::string> out;
   for (const ChainInfo& c : chains) {
+    const std::string prefix = subject_prefix(c.subject);
     for (const std::string& joint : c.joints) {
       const auto dot = joint.find('.');
       const std::string base = dot == std::string::npos
                                    ? joint
                                    : std::string(c.name == "left" ? "L_" : c.name == "right" ? "R_" : c.name + "_") +
                                          joint.substr(dot + 1);
-      std::string label = base + "_" + c.algorithm;
-      for (int k = 2; std::find(out.begin(), out.end(), label) != out.end(); ++k) {
-        label = base + std::to_string(k) + "_" + c.algorithm;
-      }
-      out.push_back(label);
+      // A joint named after a stream label that carries the prefix already keeps it once.
+      push_solved_label(out, base.starts_with(prefix) ? std::string() : prefix, base, "_" + c.algorithm);
     }
   }
   return out;

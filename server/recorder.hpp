@@ -1,8 +1,9 @@
 #pragma once
 
 // legikd --record FILE.c3d: every published frame's input markers (under the stream's labels) and
-// solved joints (as points "<label>_<algorithm>", like `legik solve` writes them; invalid where the
-// chain was not solved) go to a C3D file through C3dStreamWriter.
+// solved joints (as points "<label>_<algorithm>", a named subject's "A:<label>_<algorithm>", like
+// `legik solve` writes them; invalid where the chain was not solved) go to a C3D file through
+// C3dStreamWriter.
 //
 // The receive path only copies the frame into a preallocated buffer. Once a second (App's tick),
 // or earlier when the buffer is full, the buffer is handed to a writer thread that writes it,
@@ -104,7 +105,8 @@ class Recorder final : public FramePublisher {
 
 //! The recorded names of the solved joints, chain by chain: "<marker>_<algorithm>" for a joint
 //! that is a marker, "<L|R>_<joint>_<algorithm>" for a joint centre ("left.hip" -> "L_hip_lsq"),
-//! made unique as `legik solve` does (a second "LASI_fabrik" becomes "LASI2_fabrik").
+//! behind the chain's subject prefix when it has one ("A:LKNE_fabrik", "A:L_hip_lsq"), made
+//! unique as `legik solve` does (push_solved_label: a second "LASI_fabrik" becomes "LASI2_fabrik").
 [[nodiscard]] std::vector<std::string> recorded_joint_labels(const std::vector<ChainInfo>& chains);
 
 }  // namespace legik::server

@@ -1,6 +1,6 @@
 #include "tools/solved_points.hpp"
 
-#include <algorithm>
+#include "protocol/subjects.hpp"
 
 namespace legik::cli {
 namespace {
@@ -35,12 +35,6 @@ std::vector<std::size_t> estimate_points(const SolvedTrial& run, std::size_t leg
   return out;
 }
 
-void push_unique(std::vector<std::string>& out, const std::string& base, const std::string& suffix) {
-  std::string label = base + suffix;
-  for (int k = 2; std::find(out.begin(), out.end(), label) != out.end(); ++k) label = base + std::to_string(k) + suffix;
-  out.push_back(label);
-}
-
 }  // namespace
 
 std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
@@ -51,12 +45,12 @@ std::vector<std::string> solved_point_labels(const SolvedTrial& run) {
       const std::string marker = joint_marker(run, leg, j);
       const std::string base = marker.empty() ? std::string(leg == 0 ? "L_" : "R_") + layout.joint_names[j] : marker;
       // Both chains may use the same point (e.g. a shared root): keep the labels unique.
-      push_unique(out, run.subject_prefix + base, "_" + run.algorithm);
+      push_solved_label(out, run.subject_prefix, base, "_" + run.algorithm);
     }
   }
   for (std::size_t leg = 0; leg < 2; ++leg) {
     for (std::size_t p : estimate_points(run, leg)) {
-      push_unique(out, run.subject_prefix + run.layouts[leg].point_markers[p], "_est_" + run.algorithm);
+      push_solved_label(out, run.subject_prefix, run.layouts[leg].point_markers[p], "_est_" + run.algorithm);
     }
   }
   return out;

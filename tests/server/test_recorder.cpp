@@ -45,6 +45,43 @@ TEST(Recorder, JointLabelsFollowLegikSolve) {
             (std::vector<std::string>{"LASI_fabrik", "LKNE_fabrik", "L_hip_fabrik", "LASI2_fabrik", "RKNE_fabrik"}));
 }
 
+TEST(Recorder, ANamedSubjectsJointLabelsCarryItsPrefix) {
+  std::vector<ChainInfo> chains;
+  for (const char* name : {"A", "B"}) {
+    for (ChainInfo c : two_chains()) {
+      c.subject = name;
+      chains.push_back(c);
+    }
+  }
+  EXPECT_EQ(recorded_joint_labels(chains),
+            (std::vector<std::string>{"A:LASI_fabrik", "A:LKNE_fabrik", "A:L_hip_fabrik", "A:LASI2_fabrik",
+                                      "A:RKNE_fabrik", "B:LASI_fabrik", "B:LKNE_fabrik", "B:L_hip_fabrik",
+                                      "B:LASI2_fabrik", "B:RKNE_fabrik"}));
+  // Joints named after stream labels that carry the prefix already: prefixed once.
+  ChainInfo prefixed{"left", "thesis", "fabrik", "constrained", {"A:LASI", "A:LKNE"}, {}, {}, "explicit", "A"};
+  EXPECT_EQ(recorded_joint_labels({prefixed}), (std::vector<std::string>{"A:LASI_fabrik", "A:LKNE_fabrik"}));
+}
+
+TEST(Recorder, ATwoSubjectRecordingNamesEveryPoint) {
+  const auto path = test::scratch_dir("recorder_subjects") / "rec.c3d";
+  const std::vector<std::string> labels = {"A:LASI", "A:LKNE", "B:LASI", "B:RKNE"};
+  std::vector<ChainInfo> chains = two_chains();
+  chains[0].subject = "A";
+  chains[1].subject = "B";
+  std::vector<Marker> markers;
+  {
+    Recorder rec(path.string(), labels, chains, 100.0);
+    for (std::size_t k = 0; k < 4; ++k) rec.publish(frame(k, markers));
+    rec.finish();
+  }
+  const C3dFile f = read_c3d(path);
+  EXPECT_EQ(f.point_labels(), (std::vector<std::string>{"A:LASI", "A:LKNE", "B:LASI", "B:RKNE", "A:LASI_fabrik",
+                                                        "A:LKNE_fabrik", "A:L_hip_fabrik", "B:LASI_fabrik",
+                                                        "B:RKNE_fabrik"}));
+  const Trial t = to_trial(f);
+  EXPECT_EQ(t.frame(2)[7].y, 2.0) << "B's solved root";
+}
+
 TEST(Recorder, WritesMarkersAndJointsAndCountsThem) {
   const auto path = test::scratch_dir("recorder") / "rec.c3d";
   const std::vector<std::string> labels = {"LASI", "LKNE", "RKNE"};
