@@ -134,13 +134,14 @@ void read_vmc(const json& j, std::vector<VmcTargetConfig>& out) {
       out.push_back(t);
       continue;
     }
-    const json& v = object_at(j[i], p, {"target", "bundle", "rate_hz", "scale", "allow_remote"});
+    const json& v = object_at(j[i], p, {"target", "bundle", "rate_hz", "scale", "allow_remote", "subject"});
     if (!v.contains("target")) throw ConfigError(p + "/target", "missing (HOST:PORT of the VMC receiver)");
     t.target = get_string(v["target"], p + "/target");
     if (v.contains("bundle")) t.bundle = get_bool(v["bundle"], p + "/bundle");
     if (v.contains("rate_hz")) t.rate_hz = get_number(v["rate_hz"], p + "/rate_hz", 0.0, 10000.0);
     if (v.contains("scale")) t.scale = get_number(v["scale"], p + "/scale", 0.01, 100.0);
     if (v.contains("allow_remote")) t.allow_remote = get_bool(v["allow_remote"], p + "/allow_remote");
+    if (v.contains("subject")) t.subject = get_string(v["subject"], p + "/subject");
     out.push_back(t);
   }
 }
@@ -491,7 +492,8 @@ json to_json(const ServerConfig& c) {
   }
   for (const VmcTargetConfig& t : c.outputs.vmc) {
     j["outputs"]["vmc"].push_back({{"target", t.target}, {"bundle", t.bundle}, {"rate_hz", t.rate_hz},
-                                   {"scale", t.scale}, {"allow_remote", t.allow_remote}});
+                                   {"scale", t.scale}, {"allow_remote", t.allow_remote},
+                                   {"subject", t.subject}});
   }
   j["logging"] = {{"level", c.logging.level}, {"status_interval_s", c.logging.status_interval_s}};
   return j;

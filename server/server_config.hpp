@@ -49,6 +49,9 @@ struct VmcTargetConfig {
   double rate_hz = 0.0;       //!< 0 = every frame; else an integer divisor of the source rate
   double scale = 1.0;         //!< avatar scale on top of the subject's own offsets
   bool allow_remote = false;  //!< a target that is not on loopback must say so
+  //! The subject (person) whose legs this target drives (ChainInfo::subject); "" = the stream's
+  //! first subject. A VMC receiver drives one avatar per target.
+  std::string subject;
 };
 
 //! How UDP JSON goes to multicast destinations of outputs.udp: `outputs.udp_multicast`.

@@ -5,7 +5,9 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
+#include "config/config_error.hpp"
 #include "server/udp_publisher.hpp"
 
 namespace legik::server {
@@ -21,6 +23,7 @@ std::vector<VmcTarget> vmc_targets(const std::vector<VmcTargetConfig>& config, d
     t.to = parse_udp_destination(vmc_target(c.target, "/outputs/vmc/" + std::to_string(i) + "/target"));
     t.bundle = c.bundle;
     t.scale = c.scale;
+    t.subject = c.subject;
     if (c.rate_hz > 0.0) {
       const double ratio = source_rate_hz / c.rate_hz;
       const double every = std::round(ratio);
@@ -37,9 +40,10 @@ std::vector<VmcTarget> vmc_targets(const std::vector<VmcTargetConfig>& config, d
 }
 
 VmcPublisher::VmcPublisher(asio::io_context& io, Metrics& metrics, const std::vector<ChainInfo>& chains,
-                           const Mat3& to_bone_frame, std::vector<VmcTarget> targets)
-    : metrics_(metrics), bones_(chains, to_bone_frame, "VMC"), targets_(std::move(targets)),
-      start_ns_(realtime_ns()) {
+                           const Mat3& to_bone_frame, std::vector<VmcTarget> targets, bool subjects_can_appear)
+    : metrics_(metrics), to_bone_frame_(to_bone_frame), targets_(std::move(targets)),
+      target_subject_(targets_.size(), kNoSubject), start_ns_(realtime_ns()) {
+  resolve_targets(chains, subjects_can_appear, false);
   for (const VmcTarget& t : targets_) {
     auto s = std::make_unique<udp::socket>(io, udp::v4());
     s->non_blocking(true);
@@ -50,14 +54,68 @@ VmcPublisher::VmcPublisher(asio::io_context& io, Metrics& metrics, const std::ve
   }
 }
 
+void VmcPublisher::resolve_targets(const std::vector<ChainInfo>& chains, bool subjects_can_appear, bool started) {
+  subjects_ = subjects_of(chains);
+  if (subjects_.empty() && !subjects_can_appear) {
+    throw std::invalid_argument("VMC output: needs the two leg chains, the stream has 0");
+  }
+  bones_.resize(subjects_.size());
+  posed_.assign(subjects_.size(), false);
+  for (std::size_t k = 0; k < subjects_.size(); ++k) {
+    if (bones_[k]) continue;
+    try {
+      bones_[k].emplace(chains, subjects_[k], to_bone_frame_, "VMC");
+    } catch (const std::invalid_argument& e) {
+      if (!started) throw;
+      // A new subject that is not two legs: its targets keep waiting, the others keep sending.
+      spdlog::error("{}", e.what());
+    }
+  }
+  for (std::size_t i = 0; i < targets_.size(); ++i) {
+    if (target_subject_[i] != kNoSubject) continue;  // existing subjects keep their index
+    const std::string& name = targets_[i].subject;
+    const SubjectChains* s = name.empty() ? (subjects_.empty() ? nullptr : &subjects_.front())
+                                          : find_subject(subjects_, name);
+    if (s == nullptr && !subjects_can_appear) {
+      throw ConfigError(fmt::format("/outputs/vmc/{}/subject", i),
+                        fmt::format("\"{}\": the stream has no such subject (subjects: {})", name,
+                                    subject_list(subjects_)));
+    }
+    if (s == nullptr) {
+      if (!started) {
+        spdlog::warn("VMC target {}: no subject \"{}\" in the stream yet (subjects: {}); nothing is sent to it "
+                     "until one appears",
+                     i, name, subject_list(subjects_));
+      }
+      continue;
+    }
+    const auto k = static_cast<std::size_t>(s - subjects_.data());
+    if (!bones_[k]) continue;
+    target_subject_[i] = k;
+    if (started) spdlog::info("VMC target {} now sends subject \"{}\"", i, s->name);
+  }
+}
+
+void VmcPublisher::on_stream_changed(const StreamInfo& info) { resolve_targets(info.chains, true, true); }
+
+const BoneFrame& VmcPublisher::bones() const noexcept {
+  static const BoneFrame none{};
+  if (target_subject_.empty() || target_subject_.front() == kNoSubject) return none;
+  return bones_[target_subject_.front()]->bones();
+}
+
 void VmcPublisher::publish(const FrameRecord& frame) {
-  bool due = false;
-  for (const VmcTarget& t : targets_) due = due || frame.seq % t.every == 0;
-  if (!due || frame.chains.size() < 2) return;
-  bones_.update(frame);
+  std::fill(posed_.begin(), posed_.end(), false);
   const auto time_s = static_cast<float>(static_cast<double>(frame.t.pub_ns - start_ns_) * 1e-9);
   for (std::size_t i = 0; i < targets_.size(); ++i) {
-    if (frame.seq % targets_[i].every == 0) send_frame(i, time_s);
+    const std::size_t k = target_subject_[i];
+    if (k == kNoSubject || frame.seq % targets_[i].every != 0) continue;
+    if (subjects_[k].first + 2 > frame.chains.size()) continue;
+    if (!posed_[k]) {
+      bones_[k]->update(frame);
+      posed_[k] = true;
+    }
+    send_frame(i, bones_[k]->bones(), time_s);
   }
 }
 
@@ -72,7 +130,7 @@ void VmcPublisher::write_bone(std::string_view address, std::string_view name, c
 }
 
 // Bundled: the whole frame in one packet. Plain: each message is sent as it is written.
-void VmcPublisher::send_frame(std::size_t target, float time_s) {
+void VmcPublisher::send_frame(std::size_t target, const BoneFrame& bones, float time_s) {
   const VmcTarget& t = targets_[target];
   const auto next = [this, &t, target] {
     if (!t.bundle) {
@@ -88,7 +146,7 @@ void VmcPublisher::send_frame(std::size_t target, float time_s) {
   write_bone("/VMC/Ext/Root/Pos", "root", Vec3::Zero(), Quat::Identity(), 1.0);
   next();
   for (Bone b : all_bones()) {
-    const BonePose& p = bones_.bones()[static_cast<std::size_t>(b)];
+    const BonePose& p = bones[static_cast<std::size_t>(b)];
     if (!p.local_tracked) continue;
     write_bone("/VMC/Ext/Bone/Pos", bone_name(b), p.local_pos, p.local_rot, t.scale);
     next();

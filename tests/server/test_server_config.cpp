@@ -169,7 +169,7 @@ TEST(ServerConfigNatNet, BadNatNetValuesNameTheirPath) {
 TEST(ServerConfigVmc, TargetsAsStringsOrObjects) {
   const ServerConfig c = parse_server_config(R"({"outputs": {"vmc": ["localhost",
       {"target": "127.0.0.2:39540", "bundle": false, "rate_hz": 60, "scale": 1.25},
-      {"target": "192.0.2.7:39539", "allow_remote": true}]}})");
+      {"target": "192.0.2.7:39539", "allow_remote": true, "subject": "B"}]}})");
   ASSERT_EQ(c.outputs.vmc.size(), 3u);
   EXPECT_EQ(vmc_target(c.outputs.vmc[0].target, "t"), "127.0.0.1:39539");
   EXPECT_TRUE(c.outputs.vmc[0].bundle);
@@ -177,13 +177,19 @@ TEST(ServerConfigVmc, TargetsAsStringsOrObjects) {
   EXPECT_DOUBLE_EQ(c.outputs.vmc[1].rate_hz, 60.0);
   EXPECT_DOUBLE_EQ(c.outputs.vmc[1].scale, 1.25);
   EXPECT_TRUE(c.outputs.vmc[2].allow_remote);
+  EXPECT_EQ(c.outputs.vmc[0].subject, "");  // the stream's first subject
+  EXPECT_EQ(c.outputs.vmc[2].subject, "B");
   const std::string printed = to_json(c).dump();
   EXPECT_EQ(to_json(parse_server_config(printed)).dump(), printed);
 }
 
 TEST(ServerConfigVmc, BadTargetsNameTheirPath) {
   EXPECT_EQ(error_of(R"({"outputs": {"vmc": [{"target": "127.0.0.1:1", "bundel": true}]}})"),
-            "/outputs/vmc/0/bundel: unknown key (expected one of: target, bundle, rate_hz, scale, allow_remote)");
+            "/outputs/vmc/0/bundel: unknown key (expected one of: target, bundle, rate_hz, scale, allow_remote, "
+            "subject)");
+  EXPECT_EQ(error_of(R"({"outputs": {"vmc": [{"target": "127.0.0.1:1", "subject": 2}]}})").rfind(
+                "/outputs/vmc/0/subject: ", 0),
+            0U);
   EXPECT_EQ(error_of(R"({"outputs": {"vmc": [{"bundle": true}]}})"),
             "/outputs/vmc/0/target: missing (HOST:PORT of the VMC receiver)");
   EXPECT_EQ(error_of(R"({"outputs": {"vmc": ["127.0.0.1:1", "192.168.1.20:39539"]}})"),

@@ -1,5 +1,6 @@
 // The VMC publisher: Unity axes, one bundle per frame (<= 1500 bytes) or plain messages, rate
-// divisors, untracked bones left out, a refusing target counted, no allocation per frame.
+// divisors, untracked bones left out, a refusing target counted, no allocation per frame; with
+// several subjects each target sends its own subject's legs (one that appears later included).
 
 #include "server/vmc_publisher.hpp"
 
@@ -9,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "config/config_error.hpp"
 #include "server/output_axes.hpp"
 #include "tests/server/udp_receive.hpp"
 #include "tests/server/walk_frames.hpp"
@@ -35,6 +37,14 @@ struct VmcTest : ::testing::Test {
   }
 
   std::vector<std::string> receive_all() { return test::receive_all(rx); }
+
+  //! Allocations made by publishing `f` once more (after a first publish settled the shapes).
+  static std::size_t allocations_of_publish(VmcPublisher& pub, const FrameRecord& f) {
+    pub.publish(f);
+    const test::AllocGuard guard;
+    pub.publish(f);
+    return guard.count();
+  }
 };
 
 const std::vector<std::string> kLegBones{"Hips", "LeftUpperLeg", "LeftLowerLeg", "LeftFoot", "LeftToes",
@@ -43,6 +53,15 @@ const std::vector<std::string> kLegBones{"Hips", "LeftUpperLeg", "LeftLowerLeg",
 // OSC strings are NUL-terminated: look for the name with its terminator.
 bool has_string(const std::string& packet, const std::string& s) {
   return packet.find(s + '\0') != std::string::npos;
+}
+
+// The n-th float after a bone's name in an OSC message (0 = position x).
+float bone_float(const std::string& packet, const std::string& name, std::size_t n) {
+  const std::size_t at = packet.find(name + '\0');
+  const std::size_t f = at + (name.size() / 4 + 1) * 4 + 4 * n;
+  std::uint32_t u = 0;
+  for (int i = 0; i < 4; ++i) u = (u << 8) | static_cast<unsigned char>(packet[f + static_cast<std::size_t>(i)]);
+  return std::bit_cast<float>(u);
 }
 
 TEST(VmcAxes, UnityConversionIsTheMirrorOfX) {
@@ -127,17 +146,10 @@ TEST_F(VmcTest, ScaleMultipliesPositions) {
   two.publish(walk_frame(4));
   const auto bundle = receive_all();
   ASSERT_EQ(bundle.size(), 1u);
-  // The Hips message's position y (its height): the float after the name and x.
-  const auto height = [](const std::string& packet, const std::string& name) {
-    const std::size_t at = packet.find(name + '\0');
-    const std::size_t f = at + (name.size() / 4 + 1) * 4 + 4;
-    std::uint32_t u = 0;
-    for (int i = 0; i < 4; ++i) u = (u << 8) | static_cast<unsigned char>(packet[f + static_cast<std::size_t>(i)]);
-    return std::bit_cast<float>(u);
-  };
+  // The Hips message's position y (its height).
   ASSERT_GE(plain.size(), 2u);
-  const float x1 = height(plain[1], "Hips");
-  const float x2 = height(bundle[0], "Hips");
+  const float x1 = bone_float(plain[1], "Hips", 1);
+  const float x2 = bone_float(bundle[0], "Hips", 1);
   EXPECT_GT(x1, 0.5f);
   EXPECT_FLOAT_EQ(x2, 2.0f * x1);
 }
@@ -158,16 +170,78 @@ TEST_F(VmcTest, ARefusingTargetIsCountedNotFatal) {
 
 TEST_F(VmcTest, PublishDoesNotAllocate) {
   VmcPublisher pub(io, metrics, leg_chains(), z_up_to_y_up, {target(), target(false)});
-  const FrameRecord f = walk_frame(2);
-  pub.publish(f);
-  std::size_t count = 0;
-  {
-    const test::AllocGuard guard;
-    pub.publish(f);
-    count = guard.count();
-  }
-  EXPECT_EQ(count, 0u);
+  EXPECT_EQ(allocations_of_publish(pub, walk_frame(2)), 0u);
   EXPECT_EQ(receive_all().size(), 2u * 13u);
+}
+
+TEST_F(VmcTest, EachTargetSendsItsOwnSubject) {
+  VmcTarget b = target();
+  b.subject = "B";
+  // Target 0 names no subject (the first: A), target 1 names B.
+  VmcPublisher pub(io, metrics, test::two_subject_chains(), z_up_to_y_up, {target(), b});
+  EXPECT_EQ(pub.target_subject(0), 0u);
+  EXPECT_EQ(pub.target_subject(1), 1u);
+  // B walks 2 m further along the source's +x: the Hips' Unity x (-x) is 2 m less.
+  pub.publish(test::two_subject_frame(3, Vec3(2.0, 0.0, 0.0)));
+  const auto got = receive_all();
+  ASSERT_EQ(got.size(), 2u);
+  for (const std::string& packet : got) {
+    for (const std::string& bone : kLegBones) EXPECT_TRUE(has_string(packet, bone)) << bone;
+  }
+  EXPECT_NEAR(bone_float(got[1], "Hips", 0) - bone_float(got[0], "Hips", 0), -2.0f, 1e-4f);
+  EXPECT_NEAR(bone_float(got[1], "Hips", 1), bone_float(got[0], "Hips", 1), 1e-5f);
+  // B not solved: its target sends no bones, A's still all of them.
+  FrameRecord f = test::two_subject_frame(4, Vec3(2.0, 0.0, 0.0));
+  f.chains[2].status = f.chains[3].status = SolveStatus::InvalidInput;
+  pub.publish(f);
+  const auto next = receive_all();
+  ASSERT_EQ(next.size(), 2u);
+  EXPECT_TRUE(has_string(next[0], "Hips"));
+  EXPECT_FALSE(has_string(next[1], "Hips"));
+  EXPECT_FALSE(has_string(next[1], "LeftLowerLeg"));
+  EXPECT_TRUE(has_string(next[1], "/VMC/Ext/OK"));
+}
+
+TEST_F(VmcTest, AnUnknownSubjectIsAConfigErrorWhenTheSubjectsAreFixed) {
+  VmcTarget c = target();
+  c.subject = "C";
+  try {
+    VmcPublisher pub(io, metrics, test::two_subject_chains(), z_up_to_y_up, {target(), c});
+    ADD_FAILURE() << "no error for subject C";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "/outputs/vmc/1/subject: \"C\": the stream has no such subject (subjects: A, B)");
+  }
+}
+
+TEST_F(VmcTest, ASubjectThatAppearsLaterIsSentFromThen) {
+  VmcTarget b = target();
+  b.subject = "B";
+  std::vector<ChainInfo> a_only = test::two_subject_chains();
+  a_only.resize(2);
+  VmcPublisher pub(io, metrics, a_only, z_up_to_y_up, {b}, true);
+  EXPECT_EQ(pub.target_subject(0), VmcPublisher::kNoSubject);
+  FrameRecord a_frame = test::walk_frame(0);
+  pub.publish(a_frame);
+  EXPECT_TRUE(receive_all().empty());
+  EXPECT_EQ(metrics.counters.vmc_packets, 0u);
+  StreamInfo info;
+  info.chains = test::two_subject_chains();
+  pub.on_stream_changed(info);
+  EXPECT_EQ(pub.target_subject(0), 1u);
+  pub.publish(test::two_subject_frame(1, Vec3(0.0, 1.0, 0.0)));
+  const auto got = receive_all();
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_TRUE(has_string(got[0], "RightFoot"));
+  // Without the option the same target is a start-up error.
+  EXPECT_THROW({ VmcPublisher p(io, metrics, a_only, z_up_to_y_up, {b}); }, ConfigError);
+}
+
+TEST_F(VmcTest, PublishingTwoSubjectsDoesNotAllocate) {
+  VmcTarget b = target(false);
+  b.subject = "B";
+  VmcPublisher pub(io, metrics, test::two_subject_chains(), z_up_to_y_up, {target(), b});
+  EXPECT_EQ(allocations_of_publish(pub, test::two_subject_frame(2, Vec3(1.0, 0.0, 0.0))), 0u);
+  EXPECT_EQ(receive_all().size(), 2u * (1u + 12u));
 }
 
 TEST(VmcChains, NeedTwoLegsWithAKnee) {

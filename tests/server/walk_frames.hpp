@@ -49,4 +49,28 @@ inline server::FrameRecord walk_frame(std::uint64_t seq) {
   return f;
 }
 
+//! Two subjects' leg chains: "A" (chains 0, 1) then "B" (chains 2, 3), thesis roles.
+inline std::vector<server::ChainInfo> two_subject_chains() {
+  std::vector<server::ChainInfo> chains;
+  for (const char* name : {"A", "B"}) {
+    for (server::ChainInfo c : leg_chains()) {
+      c.subject = name;
+      chains.push_back(c);
+    }
+  }
+  return chains;
+}
+
+//! Frame `seq` of two people: A walks the walk, B the same walk `b_offset` metres away (source
+//! axes); the markers are A's.
+inline server::FrameRecord two_subject_frame(std::uint64_t seq, const Vec3& b_offset) {
+  server::FrameRecord f = walk_frame(seq);
+  f.chains.resize(4);
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    f.chains[2 + leg] = f.chains[leg];
+    for (std::size_t j = 0; j < f.chains[leg].joint_count; ++j) f.chains[2 + leg].pos[j] += b_offset;
+  }
+  return f;
+}
+
 }  // namespace legik::test
