@@ -1,6 +1,9 @@
 #include "server/natnet_publisher.hpp"
 
 #include <algorithm>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
 
 #include "config/config_error.hpp"
 #include "legik/version.hpp"
@@ -38,12 +41,10 @@ NatNetPublisher::NatNetPublisher(asio::io_context& io, Metrics& metrics, const N
                                  NatNetOutputStream stream)
     : metrics_(metrics),
       stream_(std::move(stream)),
-      bones_(stream_.chains, stream_.to_bone_frame, "NatNet"),
-      skeleton_(config.skeleton_name, 1),
+      naming_(parse_bone_naming(config.naming).value_or(BoneNaming::Motive)),
+      coordinates_(parse_skeleton_coordinates(config.coordinates).value_or(SkeletonCoordinates::Local)),
       server_(io, natnet_server_options(config), metrics.counters.natnet_server) {
-  skeleton_.set_naming(parse_bone_naming(config.naming).value_or(BoneNaming::Motive));
-  skeleton_.set_coordinates(parse_skeleton_coordinates(config.coordinates).value_or(SkeletonCoordinates::Local));
-  frame_.skeletons.resize(1);
+  add_skeletons(stream_.chains, false);
   server_.on_request([this](const std::string& command) { return on_request(command); });
   server_.on_model_def([this](std::vector<std::byte>& out) { write_model_def(out); });
   server_.on_frame_request([this](std::vector<std::byte>& out) {
@@ -52,8 +53,45 @@ NatNetPublisher::NatNetPublisher(asio::io_context& io, Metrics& metrics, const N
   server_.start();
 }
 
+// Skeleton ids follow the subjects' order (1, 2, ...); a named subject's skeleton is named after
+// it, the unnamed one's after the marker set (skeleton_name).
+void NatNetPublisher::add_skeletons(const std::vector<ChainInfo>& chains, bool started) {
+  const std::vector<SubjectChains> subjects = subjects_of(chains);
+  if (!started && subjects.empty()) {
+    throw std::invalid_argument("NatNet output: needs the two leg chains, the stream has 0");
+  }
+  for (std::size_t k = subjects_seen_; k < subjects.size(); ++k) {
+    const SubjectChains& s = subjects[k];
+    try {
+      bones_.emplace_back(chains, s, stream_.to_bone_frame, "NatNet");
+    } catch (const std::invalid_argument& e) {
+      if (!started) throw;
+      spdlog::error("{}; it gets no skeleton", e.what());
+      continue;
+    }
+    skeletons_.emplace_back(s.name.empty() ? stream_.set_name : s.name, static_cast<std::int32_t>(k + 1));
+    skeletons_.back().set_naming(naming_);
+    skeletons_.back().set_coordinates(coordinates_);
+    if (started) spdlog::info("NatNet output: skeleton {} (id {}) added", skeletons_.back().name(), k + 1);
+  }
+  subjects_seen_ = std::max(subjects_seen_, subjects.size());
+  frame_.skeletons.resize(skeletons_.size());
+}
+
+void NatNetPublisher::on_stream_changed(const StreamInfo& info) {
+  const std::size_t before = skeletons_.size();
+  add_skeletons(info.chains, true);
+  if (skeletons_.size() != before) models_changed_frames_ = kModelsChangedFrames;
+}
+
+void NatNetPublisher::set_marker_labels(std::vector<std::string> labels) {
+  if (labels == stream_.labels) return;
+  stream_.labels = std::move(labels);
+  models_changed_frames_ = kModelsChangedFrames;
+}
+
 nn::ModelDef NatNetPublisher::model_def() const {
-  return natnet_output_model_def(stream_.set_name, stream_.labels, skeleton_);
+  return natnet_output_model_def(stream_.set_name, stream_.labels, skeletons_);
 }
 
 void NatNetPublisher::write_model_def(std::vector<std::byte>& out) {
@@ -68,21 +106,29 @@ void NatNetPublisher::write_model_def(std::vector<std::byte>& out) {
 std::optional<nn::Message> NatNetPublisher::on_request(const std::string& command) {
   if (command == "FrameRate") return nn::Response::from_float(static_cast<float>(stream_.rate_hz));
   if (const auto c = parse_skeleton_command(command)) {
-    if (c->naming && *c->naming != skeleton_.naming()) {
-      skeleton_.set_naming(*c->naming);
+    if (c->naming && *c->naming != naming_) {
+      naming_ = *c->naming;
+      for (NatNetSkeleton& s : skeletons_) s.set_naming(naming_);
       models_changed_frames_ = kModelsChangedFrames;
     }
-    if (c->coordinates) skeleton_.set_coordinates(*c->coordinates);
+    if (c->coordinates) {
+      coordinates_ = *c->coordinates;
+      for (NatNetSkeleton& s : skeletons_) s.set_coordinates(coordinates_);
+    }
   }
   return std::nullopt;  // RESPONSE int32 0
 }
 
 void NatNetPublisher::publish(const FrameRecord& frame) {
-  const BoneFrame& bones = bones_.update(frame);
-  if (skeleton_.learn_rest(bones)) models_changed_frames_ = kModelsChangedFrames;
-  nn::marker_frame(frame.markers, stream_.set_name, stream_.marker_axes, frame_);
-  frame_.skeletons.resize(1);
-  skeleton_.fill(bones, frame_.skeletons[0]);
+  for (std::size_t k = 0; k < skeletons_.size(); ++k) {
+    const BoneFrame& bones = bones_[k].update(frame);
+    if (skeletons_[k].learn_rest(bones)) models_changed_frames_ = kModelsChangedFrames;
+    skeletons_[k].fill(bones, frame_.skeletons[k]);
+  }
+  // The markers the MODELDEF's marker set describes (a grown source's new ones once
+  // set_marker_labels names them).
+  nn::marker_frame(frame.markers.first(std::min(frame.markers.size(), stream_.labels.size())), stream_.set_name,
+                   stream_.marker_axes, frame_);
   if (first_capture_ns_ < 0) first_capture_ns_ = frame.t.capture_ns;
   frame_.frame_number = static_cast<std::int32_t>(frame.source_frame);
   frame_.timestamp = static_cast<double>(frame.t.capture_ns - first_capture_ns_) * 1e-9;

@@ -207,10 +207,10 @@ void NatNetSkeleton::fill(const BoneFrame& bones, nn::SkeletonData& out) const {
 }
 
 nn::ModelDef natnet_output_model_def(const std::string& set_name, const std::vector<std::string>& labels,
-                                     const NatNetSkeleton& skeleton) {
+                                     std::span<const NatNetSkeleton> skeletons) {
   nn::ModelDef model;
   model.descriptions.emplace_back(nn::MarkerSetDesc{set_name, labels});
-  model.descriptions.emplace_back(skeleton.description());
+  for (const NatNetSkeleton& s : skeletons) model.descriptions.emplace_back(s.description());
   return model;
 }
 

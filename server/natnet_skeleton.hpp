@@ -97,9 +97,14 @@ class NatNetSkeleton {
 };
 
 //! The MODELDEF of the NatNet output: the source's marker set (`set_name`, its labels in
-//! order) and the skeleton.
+//! order) and the skeletons (one per subject), in order.
 [[nodiscard]] natnet::ModelDef natnet_output_model_def(const std::string& set_name,
                                                        const std::vector<std::string>& labels,
-                                                       const NatNetSkeleton& skeleton);
+                                                       std::span<const NatNetSkeleton> skeletons);
+[[nodiscard]] inline natnet::ModelDef natnet_output_model_def(const std::string& set_name,
+                                                              const std::vector<std::string>& labels,
+                                                              const NatNetSkeleton& skeleton) {
+  return natnet_output_model_def(set_name, labels, std::span<const NatNetSkeleton>(&skeleton, 1));
+}
 
 }  // namespace legik::server

@@ -1,7 +1,8 @@
 // legikd's NatNet server output in process, over loopback sockets: CONNECT -> SERVERINFO, frames
 // with the skeleton to the connected client (parsed with our parser), the "models changed" bit
 // once the rest pose is learnt, SetProperty naming before the next MODELDEF, no allocation per
-// frame, and the cost of one publish.
+// frame, and the cost of one publish; one skeleton per subject, a subject added live joining the
+// MODELDEF.
 
 #include "server/natnet_publisher.hpp"
 
@@ -131,6 +132,107 @@ TEST_F(NatNetPublisherTest, GarbageIsCountedAndUnanswered) {
   EXPECT_EQ(id_of(got[0]), static_cast<std::uint16_t>(nn::MessageId::Response));
   EXPECT_EQ(metrics.counters.natnet_server.bad_requests, 1U);
   EXPECT_EQ(metrics.counters.natnet_server.requests, 1U);
+}
+
+TEST_F(NatNetPublisherTest, OneSkeletonPerSubjectNamedAfterIt) {
+  NatNetOutputStream two = stream();
+  two.chains = test::two_subject_chains();
+  NatNetPublisher pub(io, metrics, config(), std::move(two));
+  const nn::ModelDef model = pub.model_def();
+  ASSERT_EQ(model.descriptions.size(), 3U);
+  EXPECT_EQ(std::get<nn::MarkerSetDesc>(model.descriptions[0]).name, "legik");
+  const auto& a = std::get<nn::SkeletonDesc>(model.descriptions[1]);
+  const auto& b = std::get<nn::SkeletonDesc>(model.descriptions[2]);
+  EXPECT_EQ(a.name, "A");
+  EXPECT_EQ(a.id, 1);
+  EXPECT_EQ(b.name, "B");
+  EXPECT_EQ(b.id, 2);
+  EXPECT_EQ(a.bones[0].name, "A_Hip");
+  EXPECT_EQ(b.bones[13].name, "B_LThigh");
+
+  send(pub, nn::Connect{});
+  received();
+  pub.publish(test::two_subject_frame(1, Vec3(2.0, 0.0, 0.0)));
+  const auto got = received();
+  ASSERT_EQ(got.size(), 1U);
+  nn::Frame f;
+  ASSERT_TRUE(nn::parse_frame(got[0], nn::NatNetVersion{3, 1}, f).ok());
+  ASSERT_EQ(f.skeletons.size(), 2U);
+  EXPECT_EQ(f.skeletons[0].id, 1);
+  EXPECT_EQ(f.skeletons[1].id, 2);
+  ASSERT_EQ(f.skeletons[1].bones.size(), 21U);
+  EXPECT_EQ(f.skeletons[0].bones[0].id, (1 << 16) | 1);
+  EXPECT_EQ(f.skeletons[1].bones[0].id, (2 << 16) | 1);
+  // Local coordinates: the Hip is in the world; B's 2 m along the source's x (Motive x).
+  EXPECT_NEAR(f.skeletons[1].bones[0].pos.x - f.skeletons[0].bones[0].pos.x, 2.0F, 1e-4F);
+  EXPECT_TRUE(f.skeletons[1].bones[0].tracking_valid());
+}
+
+TEST_F(NatNetPublisherTest, ASubjectAddedLiveJoinsTheModelDefinition) {
+  NatNetOutputStream one = stream();
+  one.chains = test::two_subject_chains();
+  one.chains.resize(2);  // A only
+  NatNetPublisher pub(io, metrics, config(), std::move(one));
+  send(pub, nn::Connect{});
+  received();
+  std::vector<std::vector<std::byte>> got;
+  for (std::uint64_t s = 0; s < 120; ++s) {  // A's rest learnt, the flag gone (drained as it goes)
+    pub.publish(test::walk_frame(s));
+    got = received();
+  }
+  nn::Frame f;
+  ASSERT_TRUE(nn::parse_frame(got.back(), nn::NatNetVersion{3, 1}, f).ok());
+  ASSERT_EQ(f.skeletons.size(), 1U);
+  EXPECT_EQ(f.params & nn::kFrameModelsChanged, 0);
+  EXPECT_TRUE(pub.skeleton().rest_learned());
+
+  StreamInfo info;
+  info.chains = test::two_subject_chains();
+  pub.on_stream_changed(info);
+  ASSERT_EQ(pub.skeletons().size(), 2U);
+  EXPECT_TRUE(pub.skeletons()[0].rest_learned());  // A keeps its id and rest pose
+  EXPECT_EQ(pub.skeletons()[1].name(), "B");
+  EXPECT_EQ(pub.skeletons()[1].id(), 2);
+  pub.publish(test::two_subject_frame(120, Vec3(1.0, 0.0, 0.0)));
+  got = received();
+  ASSERT_EQ(got.size(), 1U);
+  ASSERT_TRUE(nn::parse_frame(got[0], nn::NatNetVersion{3, 1}, f).ok());
+  ASSERT_EQ(f.skeletons.size(), 2U);
+  EXPECT_EQ(f.params & nn::kFrameModelsChanged, nn::kFrameModelsChanged);  // clients re-request
+  send(pub, nn::RequestModelDef{});
+  got = received();
+  ASSERT_EQ(got.size(), 1U);
+  nn::ModelDef model;
+  ASSERT_TRUE(nn::parse_model_def(got[0], nn::NatNetVersion{3, 1}, model).ok());
+  ASSERT_EQ(model.descriptions.size(), 3U);
+  EXPECT_EQ(std::get<nn::SkeletonDesc>(model.descriptions[2]).name, "B");
+  pub.publish(test::two_subject_frame(121, Vec3(1.0, 0.0, 0.0)));
+  got = received();
+  ASSERT_TRUE(nn::parse_frame(got.back(), nn::NatNetVersion{3, 1}, f).ok());
+  EXPECT_EQ(f.params & nn::kFrameModelsChanged, 0);  // the MODELDEF went out
+}
+
+TEST_F(NatNetPublisherTest, GrownMarkerLabelsJoinTheMarkerSet) {
+  NatNetOutputStream s = stream();
+  std::vector<std::string> labels = s.labels;
+  s.labels.resize(labels.size() - 5);  // the source's first sets
+  NatNetPublisher pub(io, metrics, config(), std::move(s));
+  send(pub, nn::Connect{});
+  received();
+  pub.publish(test::walk_frame(0));
+  pub.publish(test::walk_frame(1));
+  auto got = received();
+  nn::Frame f;
+  ASSERT_TRUE(nn::parse_frame(got.back(), nn::NatNetVersion{3, 1}, f).ok());
+  ASSERT_EQ(f.marker_sets.size(), 1U);
+  EXPECT_EQ(f.marker_sets[0].markers.size(), labels.size() - 5);  // as the MODELDEF says
+  pub.set_marker_labels(labels);
+  EXPECT_EQ(std::get<nn::MarkerSetDesc>(pub.model_def().descriptions[0]).markers, labels);
+  pub.publish(test::walk_frame(2));
+  got = received();
+  ASSERT_TRUE(nn::parse_frame(got.back(), nn::NatNetVersion{3, 1}, f).ok());
+  EXPECT_EQ(f.marker_sets[0].markers.size(), labels.size());
+  EXPECT_EQ(f.params & nn::kFrameModelsChanged, nn::kFrameModelsChanged);
 }
 
 TEST_F(NatNetPublisherTest, PublishDoesNotAllocateAndItsCostIsSmall) {
