@@ -54,6 +54,53 @@ void quantiles_json(fmt::memory_buffer& out, const LatencyHistogram& h) {
                  h.quantile(0.50), h.quantile(0.95), h.quantile(0.99), h.max(), h.count());
 }
 
+// A Prometheus label value: backslash, double quote and newline escaped.
+void label_value(fmt::memory_buffer& out, std::string_view v) {
+  for (const char ch : v) {
+    if (ch == '\\' || ch == '"') {
+      out.push_back('\\');
+      out.push_back(ch);
+    } else if (ch == '\n') {
+      out.push_back('\\');
+      out.push_back('n');
+    } else {
+      out.push_back(ch);
+    }
+  }
+}
+
+constexpr int state_value(SubjectState s) noexcept {
+  switch (s) {
+    case SubjectState::Calibrating: return 0;
+    case SubjectState::Tracking: return 1;
+    case SubjectState::Absent: return 2;
+  }
+  return 2;
+}
+
+void subjects_text(fmt::memory_buffer& out, const std::vector<SubjectCounters>& subjects) {
+  auto o = fmt::appender(out);
+  fmt::format_to(o, "# HELP legik_subject_state Each subject's state: 0 calibrating, 1 tracking, 2 absent.\n"
+                    "# TYPE legik_subject_state gauge\n");
+  for (const SubjectCounters& s : subjects) {
+    fmt::format_to(o, "legik_subject_state{{subject=\"");
+    label_value(out, s.name);
+    fmt::format_to(o, "\"}} {}\n", state_value(s.state));
+  }
+  fmt::format_to(o, "# HELP legik_subject_chain_solves_total Chain frames per subject by solve status "
+                    "(missing_input: not solved, inputs missing or still calibrating).\n"
+                    "# TYPE legik_subject_chain_solves_total counter\n");
+  for (const SubjectCounters& s : subjects) {
+    for (const auto& [status, n] : {std::pair<std::string_view, std::uint64_t>{"converged", s.converged},
+                                    {"degraded", s.degraded},
+                                    {"missing_input", s.missing_input}}) {
+      fmt::format_to(o, "legik_subject_chain_solves_total{{subject=\"");
+      label_value(out, s.name);
+      fmt::format_to(o, "\",status=\"{}\"}} {}\n", status, n);
+    }
+  }
+}
+
 }  // namespace
 
 double LatencyHistogram::bound(std::size_t i) noexcept {
@@ -100,6 +147,43 @@ void Metrics::roll_window() noexcept {
   last_total_us = window_total_us;
   window_solve_us.reset();
   window_total_us.reset();
+}
+
+void Metrics::set_subjects(const StreamInfo& info) {
+  const bool same = subjects.size() == info.subjects.size() &&
+                    std::equal(subjects.begin(), subjects.end(), info.subjects.begin(),
+                               [](const SubjectCounters& a, const SubjectInfo& b) { return a.name == b.name; });
+  if (!same) {
+    std::vector<SubjectCounters> next;
+    next.reserve(info.subjects.size());
+    for (const SubjectInfo& s : info.subjects) {
+      const auto it = std::find_if(subjects.begin(), subjects.end(),
+                                   [&](const SubjectCounters& c) { return c.name == s.name; });
+      next.push_back(it != subjects.end() ? *it : SubjectCounters{s.name});
+    }
+    subjects = std::move(next);
+  }
+  chain_subject_ = filled_no_subject();
+  for (std::size_t k = 0; k < info.subjects.size(); ++k) {
+    subjects[k].state = info.subjects[k].state;
+    for (const std::size_t c : info.subjects[k].chains) {
+      if (c < chain_subject_.size()) chain_subject_[c] = static_cast<std::uint8_t>(k);
+    }
+  }
+}
+
+void Metrics::count_subject_chains(const std::vector<ChainFrame>& chains) noexcept {
+  const std::size_t n = std::min(chains.size(), chain_subject_.size());
+  for (std::size_t c = 0; c < n; ++c) {
+    const std::uint8_t k = chain_subject_[c];
+    if (k == kNoSubject) continue;
+    SubjectCounters& s = subjects[k];
+    switch (chains[c].status) {
+      case SolveStatus::Converged: ++s.converged; break;
+      case SolveStatus::Degraded: ++s.degraded; break;
+      case SolveStatus::InvalidInput: ++s.missing_input; break;
+    }
+  }
 }
 
 std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clients) {
@@ -188,6 +272,7 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   for (const OutputInfo& x : m.outputs) {
     if (x.errors != nullptr) fmt::format_to(o, "legik_output_errors_total{{output=\"{}\"}} {}\n", x.kind, *x.errors);
   }
+  subjects_text(out, m.subjects);
   histogram_text(out, "legik_solve_seconds", "Per-frame solve time.", m.solve_us);
   histogram_text(out, "legik_total_seconds", "Receive to publish time.", m.total_us);
   histogram_text(out, "legik_record_flush_seconds", "Recording flush time (write + fdatasync).", m.record_flush_us);
@@ -220,6 +305,15 @@ std::string stats_message(const Metrics& m, const ClientStats& you) {
     }
     fmt::format_to(fmt::appender(out), "],\"packets\":{},\"errors\":{}}}", x.packets ? *x.packets : 0,
                    x.errors ? *x.errors : 0);
+  }
+  fmt::format_to(fmt::appender(out), "],\"subjects\":[");
+  for (std::size_t i = 0; i < m.subjects.size(); ++i) {
+    const SubjectCounters& s = m.subjects[i];
+    fmt::format_to(fmt::appender(out), "{}{{\"name\":", i > 0 ? "," : "");
+    append_json_string(out, s.name);
+    fmt::format_to(fmt::appender(out),
+                   ",\"state\":\"{}\",\"chains\":{{\"converged\":{},\"degraded\":{},\"missing_input\":{}}}}}",
+                   to_string(s.state), s.converged, s.degraded, s.missing_input);
   }
   fmt::format_to(fmt::appender(out), "]}}");
   return fmt::to_string(out);

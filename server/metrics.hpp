@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "server/stream_types.hpp"
+
 namespace legik::server {
 
 //! A latency histogram in microseconds with fixed bucket bounds (1-1.5-2-3-5-7 per decade,
@@ -100,6 +102,15 @@ struct OutputInfo {
   const std::uint64_t* errors = nullptr;
 };
 
+//! One subject's figures: its state and its chains' per-frame solves by status.
+struct SubjectCounters {
+  std::string name;  //!< SubjectInfo::name ("" for the one unnamed subject)
+  SubjectState state = SubjectState::Calibrating;
+  std::uint64_t converged = 0;      //!< chain frames solved within tolerance
+  std::uint64_t degraded = 0;       //!< chain frames solved as degraded
+  std::uint64_t missing_input = 0;  //!< chain frames not solved: inputs missing, or still calibrating
+};
+
 //! Everything the server measures. Owned by the app, shared by reference (io_context thread).
 struct Metrics {
   Counters counters;
@@ -112,15 +123,35 @@ struct Metrics {
   LatencyHistogram last_total_us;
   LatencyHistogram record_flush_us;  //!< recording: each flush (write + fdatasync), writer thread
 
+  //! Per subject (StreamInfo::subjects order); empty until set_subjects.
+  std::vector<SubjectCounters> subjects;
+
   void record_latency(double solve, double total) noexcept;
   //! Called once a second: the current window becomes the last one.
   void roll_window() noexcept;
+  //! Takes the stream's subjects (names, states, which chain is whose): at start, when a subject
+  //! is added (existing subjects keep their counts) and when a state changes. Allocates only
+  //! when the subject names change.
+  void set_subjects(const StreamInfo& info);
+  //! Counts each chain's status for its subject (chains beyond those set_subjects saw are not
+  //! counted). Never allocates.
+  void count_subject_chains(const std::vector<ChainFrame>& chains) noexcept;
+
+ private:
+  static constexpr std::uint8_t kNoSubject = 0xff;
+  std::array<std::uint8_t, kMaxChains> chain_subject_ = filled_no_subject();  //!< index into subjects
+  static constexpr std::array<std::uint8_t, kMaxChains> filled_no_subject() noexcept {
+    std::array<std::uint8_t, kMaxChains> a{};
+    a.fill(kNoSubject);
+    return a;
+  }
 };
 
 //! Prometheus text exposition format (version 0.0.4) of `m` and the connected clients.
 [[nodiscard]] std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clients);
 
-//! The `stats` message for one client (its own sent/dropped counts included).
+//! The `stats` message for one client (its own sent/dropped counts included), with each
+//! subject's state and chain-solve counts (`subjects`).
 [[nodiscard]] std::string stats_message(const Metrics& m, const ClientStats& you);
 
 //! One log line: rates, drops, clients and latency of the last second.

@@ -73,6 +73,7 @@ void Pipeline::process(const SourceFrame& frame) {
   if (over_budget) ++metrics_.counters.frames_over_budget;
   record_.status = frame_status(record_.chains, over_budget);
   if (record_.status == FrameStatus::Degraded) ++metrics_.counters.frames_degraded;
+  metrics_.count_subject_chains(record_.chains);
   record_.seq = next_seq_++;
   record_.source_frame = frame.source_frame;
   record_.markers = frame.markers;

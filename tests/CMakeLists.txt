@@ -105,7 +105,7 @@ legik_add_test(test_cli_interactive SOURCES tools/test_cli_interactive.cpp LIBS 
 add_dependencies(test_cli_interactive legik)
 legik_add_test(test_result_json SOURCES server/test_result_json.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_subscription SOURCES server/test_subscription.cpp LIBS legik::server)
-legik_add_test(test_server_metrics SOURCES server/test_metrics.cpp LIBS legik::server)
+legik_add_test(test_server_metrics SOURCES server/test_metrics.cpp support/alloc_guard.cpp LIBS legik::server)
 legik_add_test(test_server_config SOURCES server/test_server_config.cpp LIBS legik::server)
 target_compile_definitions(test_server_config PRIVATE LEGIK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 legik_add_test(test_pipeline SOURCES server/test_pipeline.cpp LIBS legik::server)

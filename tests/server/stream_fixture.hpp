@@ -24,6 +24,25 @@ inline server::StreamInfo two_chain_stream(double rate_hz = 120.0) {
   return info;
 }
 
+//! two_chain_stream's chains for subjects "A" (chains 0, 1) and "B" (chains 2, 3), A tracking,
+//! B calibrating.
+inline server::StreamInfo two_subject_stream(double rate_hz = 120.0) {
+  server::StreamInfo one = two_chain_stream(rate_hz);
+  server::StreamInfo info = one;
+  info.chains.clear();
+  for (const char* name : {"A", "B"}) {
+    server::SubjectInfo s{name, {}, server::SubjectState::Calibrating, 0};
+    for (server::ChainInfo c : one.chains) {
+      c.subject = name;
+      s.chains.push_back(info.chains.size());
+      info.chains.push_back(c);
+    }
+    info.subjects.push_back(s);
+  }
+  info.subjects[0].state = server::SubjectState::Tracking;
+  return info;
+}
+
 //! Frame `seq` with chain c joint j at (c, j, seq/1000) and its marker 1 cm above in z;
 //! the right heel marker is not seen.
 inline server::FrameRecord sample_frame(std::uint64_t seq) {

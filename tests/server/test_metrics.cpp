@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/server/stream_fixture.hpp"
+#include "tests/support/alloc_guard.hpp"
+
 namespace legik::server {
 namespace {
 
@@ -118,6 +121,72 @@ TEST(Metrics, OutputsAreListedWithTheirPacketAndErrorCounts) {
   EXPECT_NE(text.find("legik_output_errors_total{output=\"vmc\"} 3\n"), std::string::npos);
   EXPECT_EQ(text.find("legik_output_errors_total{output=\"udp\"}"), std::string::npos) << "no error counter, no sample";
   EXPECT_TRUE(nlohmann::json::parse(stats_message(Metrics{}, {1, 0, 0}))["outputs"].empty());
+}
+
+// Per subject: its state and its chains' solves by status (A: chains 0, 1; B: chains 2, 3).
+TEST(Metrics, SubjectsHaveTheirStateAndChainCounts) {
+  Metrics m;
+  StreamInfo info = test::two_subject_stream();
+  m.set_subjects(info);
+  std::vector<ChainFrame> chains(4);
+  chains[0].status = chains[1].status = SolveStatus::Converged;
+  chains[2].status = SolveStatus::Degraded;
+  chains[3].status = SolveStatus::InvalidInput;
+  for (int k = 0; k < 3; ++k) m.count_subject_chains(chains);
+  ASSERT_EQ(m.subjects.size(), 2u);
+  EXPECT_EQ(m.subjects[0].converged, 6u);
+  EXPECT_EQ(m.subjects[1].degraded, 3u);
+  EXPECT_EQ(m.subjects[1].missing_input, 3u);
+  std::string text = prometheus_text(m, {});
+  EXPECT_NE(text.find("# TYPE legik_subject_state gauge\nlegik_subject_state{subject=\"A\"} 1\n"
+                      "legik_subject_state{subject=\"B\"} 0\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("legik_subject_chain_solves_total{subject=\"A\",status=\"converged\"} 6\n"), std::string::npos);
+  EXPECT_NE(text.find("legik_subject_chain_solves_total{subject=\"B\",status=\"degraded\"} 3\n"), std::string::npos);
+  EXPECT_NE(text.find("legik_subject_chain_solves_total{subject=\"B\",status=\"missing_input\"} 3\n"),
+            std::string::npos);
+  auto j = nlohmann::json::parse(stats_message(m, {1, 0, 0}));
+  ASSERT_EQ(j["subjects"].size(), 2u);
+  EXPECT_EQ(j["subjects"][1]["name"], "B");
+  EXPECT_EQ(j["subjects"][1]["state"], "calibrating");
+  EXPECT_EQ(j["subjects"][1]["chains"]["missing_input"], 3);
+  EXPECT_EQ(j["subjects"][0]["chains"]["converged"], 6);
+
+  // A state change allocates nothing; B leaves.
+  info.subjects[1].state = SubjectState::Absent;
+  std::size_t allocations = 0;
+  {
+    const test::AllocGuard guard;
+    m.set_subjects(info);
+    m.count_subject_chains(chains);
+    allocations = guard.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_NE(prometheus_text(m, {}).find("legik_subject_state{subject=\"B\"} 2\n"), std::string::npos);
+
+  // A subject added live: the others keep their counts; its chains count from now on.
+  info.chains.push_back(info.chains[0]);
+  info.chains.back().subject = "C \"x\"";
+  info.subjects.push_back({"C \"x\"", {4}, SubjectState::Calibrating, 0});
+  m.set_subjects(info);
+  chains.resize(5);
+  m.count_subject_chains(chains);
+  ASSERT_EQ(m.subjects.size(), 3u);
+  EXPECT_EQ(m.subjects[0].converged, 10u);
+  EXPECT_EQ(m.subjects[2].missing_input, 1u);
+  text = prometheus_text(m, {});
+  EXPECT_NE(text.find("legik_subject_state{subject=\"C \\\"x\\\"\"} 0\n"), std::string::npos) << text;
+}
+
+TEST(Metrics, NoSubjectsNoSeries) {
+  Metrics m;
+  std::vector<ChainFrame> chains(2);
+  m.count_subject_chains(chains);  // before set_subjects: nothing to count
+  const std::string text = prometheus_text(m, {});
+  EXPECT_NE(text.find("# TYPE legik_subject_state gauge\n"), std::string::npos);
+  EXPECT_EQ(text.find("legik_subject_state{"), std::string::npos);
+  EXPECT_TRUE(nlohmann::json::parse(stats_message(m, {1, 0, 0}))["subjects"].empty());
 }
 
 TEST(Metrics, StatusLineReportsPerSecondRates) {

@@ -58,6 +58,20 @@ TEST_F(PipelineTest, SolvesAndPublishesWithStageTimesAndSeq) {
   EXPECT_EQ(metrics.solve_us.count(), 3u);
 }
 
+TEST_F(PipelineTest, EachSubjectsChainsAreCountedByStatus) {
+  StreamInfo info;
+  info.subjects = {{"A", {0}, SubjectState::Tracking, 0}, {"B", {1}, SubjectState::Calibrating, 0}};
+  metrics.set_subjects(info);
+  auto m = markers(6, 1.0);
+  pipeline.process(frame_of(m, 1));
+  m[4] = Marker::missing();  // chain 1's input
+  pipeline.process(frame_of(m, 2));
+  ASSERT_EQ(metrics.subjects.size(), 2u);
+  EXPECT_EQ(metrics.subjects[0].converged, 2u);
+  EXPECT_EQ(metrics.subjects[1].converged, 1u);
+  EXPECT_EQ(metrics.subjects[1].missing_input, 1u);
+}
+
 TEST_F(PipelineTest, NewestWinsWhenFramesArriveFasterThanTheyAreSolved) {
   const auto a = markers(6, 1.0);
   const auto b = markers(6, 2.0);
