@@ -212,6 +212,23 @@ TEST_F(NatNetPublisherTest, ASubjectAddedLiveJoinsTheModelDefinition) {
   EXPECT_EQ(f.params & nn::kFrameModelsChanged, 0);  // the MODELDEF went out
 }
 
+TEST_F(NatNetPublisherTest, PublishingTwoSkeletonsDoesNotAllocate) {
+  NatNetOutputStream two = stream();
+  two.chains = test::two_subject_chains();
+  NatNetPublisher pub(io, metrics, config(), std::move(two));
+  send(pub, nn::Connect{});
+  for (std::uint64_t s = 0; s < 4; ++s) pub.publish(test::two_subject_frame(s, Vec3(1.0, 0.0, 0.0)));  // shapes settle
+  const FrameRecord f = test::two_subject_frame(5, Vec3(1.0, 0.0, 0.0));
+  std::size_t count = 0;
+  {
+    const test::AllocGuard guard;
+    pub.publish(f);
+    count = guard.count();
+  }
+  EXPECT_EQ(count, 0U);
+  EXPECT_EQ(metrics.counters.natnet_server.frames, 5U);
+}
+
 TEST_F(NatNetPublisherTest, GrownMarkerLabelsJoinTheMarkerSet) {
   NatNetOutputStream s = stream();
   std::vector<std::string> labels = s.labels;
