@@ -269,6 +269,13 @@ def config_checks(legikd, scratch):
     r = subprocess.run([legikd, "--listen", "127.0.0.1:0", "--config", write_rate_config(scratch)],
                        capture_output=True, text=True, timeout=30)
     check(r.returncode == 2 and "rate_hz" in r.stderr, "a VMC rate that does not divide the source rate is refused")
+    # The synthetic walk is one unnamed subject: a target naming another is refused at start.
+    path = os.path.join(scratch, "subject.json")
+    with open(path, "w") as f:
+        json.dump({"outputs": {"vmc": [{"target": "127.0.0.1:39541", "subject": "Nobody"}]}}, f)
+    r = subprocess.run([legikd, "--listen", "127.0.0.1:0", "--config", path], capture_output=True, text=True, timeout=30)
+    check(r.returncode == 2 and "/outputs/vmc/0/subject" in r.stderr and "Nobody" in r.stderr,
+          "a VMC target naming a subject the stream does not have is refused at start")
 
 
 def write_rate_config(scratch):
