@@ -96,6 +96,7 @@ SubjectSolver& App::subject_solver() noexcept {
 
 void App::announce_subjects() {
   info_.subjects = subject_solver().subjects();
+  metrics_.set_subjects(info_);
   for (const SubjectInfo& s : info_.subjects) {
     spdlog::info("subject {}: {}", s.name.empty() ? "(unnamed)" : s.name, to_string(s.state));
   }
@@ -114,6 +115,9 @@ void App::on_labels_changed(const std::vector<std::string>& labels) {
     spdlog::info("new subject {}: {}", subjects.subjects()[i].name, subjects.notes()[i]);
   }
   info_.chains = solver_->chains();
+  info_.subjects = subject_solver().subjects();
+  metrics_.set_subjects(info_);
+  if (natnet_) natnet_->set_marker_labels(labels);
   pipeline_->on_stream_changed(info_);
   (void)subject_solver().take_state_change();
   announce_subjects();
@@ -199,6 +203,7 @@ App::App(const ServerConfig& config) : config_(config) {
   const UpAxis output_up = parse_up_axis(config_.outputs.up).value_or(source_up);
   info_.up = std::string(to_string(output_up));
   info_.chains = solver_->chains();
+  metrics_.set_subjects(info_);
 
   pipeline_ = std::make_unique<Pipeline>(
       io_, *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up)});
@@ -216,7 +221,8 @@ App::App(const ServerConfig& config) : config_(config) {
   }
   if (!config_.outputs.vmc.empty()) {
     vmc_ = std::make_unique<VmcPublisher>(io_, metrics_, info_.chains, up_rotation(output_up, UpAxis::Y),
-                                          vmc_targets(config_.outputs.vmc, info_.source.rate_hz));
+                                          vmc_targets(config_.outputs.vmc, info_.source.rate_hz),
+                                          /*subjects_can_appear=*/source_ != nullptr);
     pipeline_->add_publisher(*vmc_);
     OutputInfo listed{"vmc", {}, &metrics_.counters.vmc_packets, &metrics_.counters.vmc_errors};
     for (const VmcTargetConfig& t : config_.outputs.vmc) listed.targets.push_back(vmc_target(t.target, "vmc"));
@@ -360,6 +366,7 @@ void App::on_tick() {
 void App::on_algorithm_switched() {
   info_.chains = solver_->chains();
   info_.subjects = subject_solver().subjects();
+  metrics_.set_subjects(info_);
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   if (nats_) nats_->set_hello(*ctx_->hello);
   spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
