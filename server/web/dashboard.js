@@ -1,9 +1,11 @@
 // legikd live dashboard: one WebSocket to /stream (docs/stream-protocol.md), drawn with canvas.
-// Frames are kept as they arrive and drawn once per animation frame.
+// Frames are kept as they arrive and drawn once per animation frame. Every subject of the stream
+// is drawn in its colour; the subject picker narrows the planes and the error table to one.
 
 import { StreamConnection } from "./connection.js";
 import { ErrorPlot } from "./error_plot.js";
 import { PlaneView } from "./planes.js";
+import { Subjects } from "./subjects.js";
 
 const kErrorWindowSeconds = 10;
 const kDisplayRateHz = 60;       // asked of the server; the source may be faster
@@ -27,6 +29,7 @@ class Dashboard {
     this.planes = new PlaneView({ sagittal: $("plane-sagittal"), coronal: $("plane-coronal"),
       transverse: $("plane-transverse") });
     this.errors = new ErrorPlot($("error-plot"), document.querySelector("#errors tbody"), kErrorWindowSeconds);
+    this.subjects = new Subjects();
     this.conn = new StreamConnection(url, {
       onState: (state, detail) => this.onState(state, detail),
       onMessage: (msg) => this.onMessage(msg),
@@ -53,6 +56,9 @@ class Dashboard {
     this.replay = null;
     this.seeking = false;
     this.errors.reset();
+    this.subjects.reset();
+    this.picked = null;       // the subject picked (null: all)
+    this.models = new Map();  // subject -> the model its chains run
   }
 
   onState(state, detail) {
@@ -69,6 +75,7 @@ class Dashboard {
     switch (msg.op) {
       case "hello": return this.onHello(msg);
       case "frame": return this.onFrame(msg);
+      case "subjects": return this.onSubjects(msg);
       case "stats": return this.onStats(msg);
       case "subscribed": this.divisor = msg.divisor || 1; return undefined;
       case "replay": return this.onReplay(msg);
@@ -95,6 +102,8 @@ class Dashboard {
     const named = /NatNet (\d+(?:\.\d+)*)/.exec(src.name || "");
     setText("natnet-version", src.natnet_version || (named ? named[1] : "–"));
     this.planes.setUp(hello.up);
+    this.subjects.update(hello.subjects);
+    this.showSubjects();
     this.showChainAlgorithms(hello.chains || []);
     $("replay-panel").hidden = true;
     $("algorithm-panel").hidden = true;
@@ -130,6 +139,66 @@ class Dashboard {
     }
   }
 
+  // A subject was added or changed state: the full chain list and every subject's state. New
+  // chains are drawn from the next frame on (frames name their chains' subject).
+  onSubjects(msg) {
+    if (this.hello && Array.isArray(msg.chains)) this.hello.chains = msg.chains;
+    this.subjects.update(msg.subjects);
+    this.showSubjects();
+    if (Array.isArray(msg.chains)) this.showChainAlgorithms(msg.chains);
+  }
+
+  // The picker (all, or one subject by name) and the list of subjects with their state; both
+  // hidden while the stream has only the unnamed subject of an unprefixed recording.
+  showSubjects() {
+    const named = this.subjects.named();
+    $("subjects-panel").hidden = !named;
+    $("legend-legs").hidden = named;
+    $("legend-subjects").hidden = !named;
+    const list = named ? this.subjects.list : [];
+    if (this.picked !== null && !list.some((s) => s.name === this.picked)) this.pick(null);
+    const picker = $("subject-picker");
+    const names = list.map((s) => s.name);
+    const shown = [...picker.options].slice(1).map((o) => o.value);
+    if (shown.join("\n") !== names.join("\n")) {
+      picker.replaceChildren(new Option("all subjects", ""), ...names.map((n) => new Option(n || "(unnamed)", n)));
+    }
+    picker.selectedIndex = this.picked === null ? 0 : 1 + names.indexOf(this.picked);
+    $("subject-list").replaceChildren(...list.map((s) => {
+      const item = document.createElement("li");
+      item.dataset.subject = s.name;
+      const swatch = document.createElement("span");
+      swatch.className = "swatch";
+      const state = document.createElement("span");
+      state.className = "state";
+      item.append(swatch, s.name || "(unnamed)", state);
+      return item;
+    }));
+    this.showSubjectStates();
+  }
+
+  // Each subject's state, with the calibration progress of the latest frame; an absent subject's
+  // rows of the error table greyed.
+  showSubjectStates() {
+    const chains = this.latest ? this.latest.chains : [];
+    for (const row of document.querySelectorAll("#errors tbody tr")) {
+      row.classList.toggle("absent", this.subjects.state(row.dataset.subject) === "absent");
+    }
+    for (const item of $("subject-list").children) {
+      const name = item.dataset.subject;
+      const state = this.subjects.state(name);
+      item.dataset.state = state;
+      item.firstChild.style.background = state === "absent" ? "var(--dim)" : this.subjects.colour(name);
+      item.lastChild.textContent = this.subjects.describe(name, chains);
+    }
+  }
+
+  pick(subject) {
+    this.picked = subject;
+    this.errors.filter(subject);
+    this.planes.resetRange();
+  }
+
   // Live sources calibrate from the stream: "calibrating" chains say how far the window is.
   showCalibration(chains) {
     const c = chains.find((ch) => ch.status === "calibrating" && ch.calibration);
@@ -137,7 +206,8 @@ class Dashboard {
     if (c) {
       const { frames, needed } = c.calibration;
       this.calibrating = true;
-      setText("calibration", `collecting: ${frames} of ${needed} frames with every marker visible`);
+      const who = c.subject ? `${c.subject} ` : "";
+      setText("calibration", `${who}collecting: ${frames} of ${needed} frames with every marker visible`);
       bar.hidden = false;
       bar.max = Math.max(1, needed);
       bar.value = frames;
@@ -219,16 +289,27 @@ class Dashboard {
     this.showChainAlgorithms(a.chains);
   }
 
+  // chains: hello's, `algorithms`' or a frame's (frames name no model: the last one named is kept
+  // per subject). A named subject's chains read "A left fabrik".
   showChainAlgorithms(chains) {
+    for (const c of chains) if (c.model) this.models.set(c.subject || "", c.model);
+    const modelOf = (c) => this.models.get(c.subject || "") || this.models.values().next().value;
     // The tracked model has no thesis variant: only the thesis model names one.
     const text = chains.filter((c) => c.algorithm)
-      .map((c) => ((c.model || this.modelName) === "tracked" ? `${c.name} ${c.algorithm}` : `${c.name} ${c.algorithm}/${c.variant}`))
+      .map((c) => {
+        const name = c.subject ? `${c.subject} ${c.name}` : c.name;
+        return modelOf(c) === "tracked" ? `${name} ${c.algorithm}` : `${name} ${c.algorithm}/${c.variant}`;
+      })
       .join(" · ");
     if (text) setText("chain-algorithms", text);
-    const first = chains.find((c) => c.model);
-    // The tracked model has no thesis variant; the thesis model names its variant.
-    if (first) this.modelName = first.model;
-    if (first) setText("model", first.model === "thesis" ? `thesis (${first.variant})` : first.model);
+    // One model for every subject: its name; else each subject's.
+    const described = new Map();
+    for (const c of chains.filter((ch) => ch.model)) {
+      described.set(c.subject || "", c.model === "thesis" ? `thesis (${c.variant})` : c.model);
+    }
+    const models = [...new Set(described.values())];
+    if (models.length === 1) setText("model", models[0]);
+    else if (models.length > 1) setText("model", [...described].map(([s, m]) => `${s} ${m}`).join(" · "));
   }
 
   // Replay sources answer {"op":"replay"}; other sources (NatNet) report their state in /health.
@@ -261,6 +342,10 @@ class Dashboard {
       this.seeking = false;
       this.conn.send({ op: "seek", frame: Number(seek.value) });
     });
+    $("subject-picker").addEventListener("change", (e) => {
+      const i = e.target.selectedIndex;
+      this.pick(i <= 0 ? null : this.subjects.list[i - 1].name);
+    });
     $("apply-algorithm").addEventListener("click", () => {
       setText("last-message", "");
       this.switching = true;
@@ -270,7 +355,8 @@ class Dashboard {
 
   render(t) {
     requestAnimationFrame((next) => this.render(next));
-    this.planes.draw(this.latest ? this.latest.chains : null);
+    const chains = this.latest ? (this.latest.chains || []).filter((c) => this.subjects.shows(c, this.picked)) : null;
+    this.planes.draw(chains, (name) => this.subjects.colour(name));
     this.errors.draw(t);
     if (t - this.lastText >= kTextRefreshMs) {
       this.lastText = t;
@@ -288,6 +374,7 @@ class Dashboard {
     if (this.latest) {
       setText("source-frame", String(this.latest.source_frame));
       this.showChainAlgorithms((this.latest.chains || []).map((c) => ({ ...c })));
+      this.showSubjectStates();
       if (this.replay) setText("replay-frame", String(this.latest.source_frame - this.replay.first_frame));
     }
     const lat = this.pageLatencyMs.map((p) => p[1]).sort((a, b) => a - b);

@@ -1,5 +1,8 @@
 // Per-joint error (|solved − measured|, from each frame's err_m) over the last seconds: one
 // line per joint, and a table with the current value and the window's mean, in millimetres.
+// A named subject's joints are named "A:LKNE"; a filter shows one subject's only.
+
+import { qualified } from "./subjects.js";
 
 const kPalette = ["#1f6fd1", "#d4621b", "#1c8a3a", "#b3261e", "#7b3fbf", "#138a83", "#a0307a",
   "#5a6b00", "#444", "#c28f00", "#0b4f8a", "#8a4b0b"];
@@ -13,8 +16,19 @@ export class ErrorPlot {
   }
 
   reset() {
-    this.series = new Map();  // joint name -> {colour, t: [], mm: [], row}
+    this.series = new Map();  // qualified joint name -> {subject, colour, t: [], mm: [], row}
+    this.picked = null;       // the subject shown (null: every subject)
     this.tbody.replaceChildren();
+  }
+
+  // Shows `subject`'s joints only (null: every subject's). The others keep collecting.
+  filter(subject) {
+    this.picked = subject;
+    for (const s of this.series.values()) s.row.hidden = !this.visible(s);
+  }
+
+  visible(s) {
+    return this.picked === null || s.subject === this.picked;
   }
 
   // Adds a frame's errors at time `now` (ms, performance.now()).
@@ -22,12 +36,13 @@ export class ErrorPlot {
     for (const chain of frame.chains || []) {
       for (const j of chain.joints || []) {
         if (typeof j.err_m !== "number") continue;
-        this.seriesFor(j.name).push(now, j.err_m * 1000);
+        this.seriesFor(chain.subject || "", j.name).push(now, j.err_m * 1000);
       }
     }
   }
 
-  seriesFor(name) {
+  seriesFor(subject, joint) {
+    const name = qualified(subject, joint);
     let s = this.series.get(name);
     if (!s) {
       const colour = kPalette[this.series.size % kPalette.length];
@@ -40,9 +55,11 @@ export class ErrorPlot {
       const current = document.createElement("td");
       const mean = document.createElement("td");
       row.append(label, current, mean);
+      row.dataset.subject = subject;
       this.tbody.append(row);
-      s = { colour, t: [], mm: [], current, mean,
+      s = { subject, colour, t: [], mm: [], row, current, mean,
         push(t, mm) { this.t.push(t); this.mm.push(mm); } };
+      row.hidden = !this.visible(s);
       this.series.set(name, s);
     }
     return s;
@@ -60,7 +77,7 @@ export class ErrorPlot {
       let k = 0;
       while (k < s.t.length && s.t[k] < now - this.windowMs) ++k;
       if (k > 0) { s.t.splice(0, k); s.mm.splice(0, k); }
-      for (const v of s.mm) top = Math.max(top, v);
+      if (this.visible(s)) for (const v of s.mm) top = Math.max(top, v);
     }
     top = Math.ceil(top / 5) * 5;
     const x = (t) => left + (w - left - 4) * (1 - (now - t) / this.windowMs);
@@ -78,6 +95,7 @@ export class ErrorPlot {
       g.fillText(`−${sec} s`, x(now - sec * 1000) - 12, h - 4);
     }
     for (const s of this.series.values()) {
+      if (!this.visible(s)) continue;
       g.strokeStyle = s.colour;
       g.lineWidth = 1.5;
       g.beginPath();

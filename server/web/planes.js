@@ -1,9 +1,18 @@
 // Markers and solved joints of every chain on the three anatomical planes. The view is centred
-// on the pelvis (midpoint of the chains' first joints) and turned to the subject's heading
-// (from left minus right hip), so a walking subject stays in place and keeps facing right.
+// on the pelvis (midpoint of the chains' first joints) and turned to the heading of the first
+// solved chain's subject (from its left minus right hip), so a walking subject stays in place and keeps
+// facing right. Several subjects share the view, each in its subject's colour (right leg dashed).
 
 const kColors = { left: "#1f6fd1", right: "#d4621b" };
 const kOtherColors = ["#7b3fbf", "#138a83", "#a0307a", "#5a6b00"];
+const kRightDash = [7, 4];
+
+// How chain `i` is drawn: the unnamed subject's legs left blue, right orange (other chains from
+// a small palette); a named subject's legs in `subjectColour`, the right one dashed.
+function chainStyle(chain, i, subjectColour) {
+  if (subjectColour) return { colour: subjectColour, dash: chain.name === "right" ? kRightDash : [] };
+  return { colour: kColors[chain.name] || kOtherColors[i % kOtherColors.length], dash: [] };
+}
 
 const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
 const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -29,8 +38,9 @@ export class PlaneView {
     const roots = chains.map((c) => c.joints[0] && c.joints[0].pos).filter(Boolean);
     if (roots.length === 0) return null;
     const centre = scale(roots.reduce((s, p) => [s[0] + p[0], s[1] + p[1], s[2] + p[2]], [0, 0, 0]), 1 / roots.length);
-    const left = chains.find((c) => c.name === "left");
-    const right = chains.find((c) => c.name === "right");
+    const subject = chains.find((c) => c.joints[0] && c.joints[0].pos).subject || "";
+    const left = chains.find((c) => c.name === "left" && (c.subject || "") === subject);
+    const right = chains.find((c) => c.name === "right" && (c.subject || "") === subject);
     const lp = left && left.joints[0] && left.joints[0].pos;
     const rp = right && right.joints[0] && right.joints[0].pos;
     if (lp && rp) {
@@ -52,13 +62,21 @@ export class PlaneView {
     };
     return chains.map((c) => ({
       name: c.name,
+      subject: c.subject || "",
       solved: c.joints.map((j) => (j.pos ? body(j.pos) : null)),
       measured: c.joints.map((j) => (j.measured ? body(j.measured) : null)),
     }));
   }
 
-  draw(chains) {
-    const body = chains ? this.toBody(chains) : null;
+  // The view grows to fit what it drew; a new selection of subjects starts from the default again.
+  resetRange() {
+    this.halfRange = 0.6;
+  }
+
+  // chains: the frame's chains to draw (null or [] draws the axes only); colourOf(subject): a
+  // named subject's colour (null for the unnamed one).
+  draw(chains, colourOf = () => null) {
+    const body = chains && chains.length ? this.toBody(chains) : null;
     if (body) {
       for (const c of body) {
         for (const p of [...c.solved, ...c.measured]) {
@@ -68,12 +86,13 @@ export class PlaneView {
     }
     // Axes on screen: sagittal (forward → right, up), coronal viewed from the front (subject's
     // left → screen right, up), transverse from above (forward → up, subject's left → left).
-    this.drawPlane(this.canvases.sagittal, body, (p) => [p[0], p[2]], "forward →", "up ↑");
-    this.drawPlane(this.canvases.coronal, body, (p) => [p[1], p[2]], "left →", "up ↑");
-    this.drawPlane(this.canvases.transverse, body, (p) => [-p[1], p[0]], "right →", "forward ↑");
+    const styles = body ? body.map((c, i) => chainStyle(c, i, colourOf(c.subject))) : [];
+    this.drawPlane(this.canvases.sagittal, body, styles, (p) => [p[0], p[2]], "forward →", "up ↑");
+    this.drawPlane(this.canvases.coronal, body, styles, (p) => [p[1], p[2]], "left →", "up ↑");
+    this.drawPlane(this.canvases.transverse, body, styles, (p) => [-p[1], p[0]], "right →", "forward ↑");
   }
 
-  drawPlane(canvas, body, project, xLabel, yLabel) {
+  drawPlane(canvas, body, styles, project, xLabel, yLabel) {
     const g = canvas.getContext("2d");
     const w = canvas.width;
     const h = canvas.height;
@@ -95,10 +114,11 @@ export class PlaneView {
     g.fillText(`${(0.25 * s).toFixed(0)} px = 25 cm`, 4, h - 6);
     if (!body) return;
     body.forEach((c, i) => {
-      const colour = kColors[c.name] || kOtherColors[i % kOtherColors.length];
+      const { colour, dash } = styles[i];
       g.strokeStyle = colour;
       g.fillStyle = colour;
       g.lineWidth = 3;
+      g.setLineDash(dash);
       g.beginPath();
       let pen = false;
       for (const p of c.solved) {
@@ -108,6 +128,7 @@ export class PlaneView {
         pen = true;
       }
       g.stroke();
+      g.setLineDash([]);
       for (const p of c.solved) {
         if (!p) continue;
         const [x, y] = toScreen(p);

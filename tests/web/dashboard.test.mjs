@@ -1,5 +1,6 @@
 // The legikd dashboard in a real browser: headless Debian chromium driven by playwright-core,
-// against legikd on loopback replaying the synthetic trial.
+// against legikd on loopback replaying the synthetic trial, and against a scripted stream of
+// several subjects (the page from legikd, its WebSocket answered by this process).
 // Usage: node dashboard.test.mjs LEGIKD SCRATCH_DIR   (run.sh checks the prerequisites)
 // Fails on any console error or page error (except the refused WebSocket connections while
 // legikd restarts, which that step causes on purpose).
@@ -11,6 +12,8 @@ import { join } from "node:path";
 import { setTimeout as sleep } from "node:timers/promises";
 
 import { chromium } from "playwright-core";
+
+import { Subjects, kSubjectPalette } from "../../server/web/subjects.js";
 
 const kDeadlineMs = 55000;
 const [legikdPath, scratch] = process.argv.slice(2);
@@ -110,6 +113,200 @@ async function connects(page, server) {
   await waitText(page, "#model", (t) => t === "tracked", "the page shows the default model");
   await waitText(page, "#calibration", (t) => t.startsWith("done"), "the page shows the calibration done");
   check(await page.locator("#calibration-progress").isHidden(), "no calibration progress bar once calibrated");
+  // One unnamed subject (an unprefixed recording): no subject picker, the left/right legend.
+  check(await page.locator("#subjects-panel").isHidden(), "no subject picker for the unnamed subject");
+  check(await page.locator("#legend-legs").isVisible(), "the left blue / right orange legend");
+}
+
+// The page's subject bookkeeping (server/web/subjects.js, no DOM) on its own: a palette's worth
+// of subjects get distinct colours, the same subjects the same colours again (a reload), the
+// unnamed subject none; absent and unpicked subjects are not drawn.
+function subjectLogic() {
+  // A..J: some of these names hash to one palette slot; the later ones move to free slots.
+  const names = kSubjectPalette.map((_, i) => String.fromCharCode(65 + i));
+  const list = names.map((name) => ({ name, state: "tracking", chains: ["left", "right"] }));
+  const a = new Subjects();
+  a.update(list);
+  const colours = names.map((n) => a.colour(n));
+  check(new Set(colours).size === names.length, `${names.length} subjects, colours ${JSON.stringify(colours)}`);
+  const b = new Subjects();
+  b.update(list);
+  check(names.every((n, i) => b.colour(n) === colours[i]), "the same subjects get the same colours again");
+  b.update([]);  // a hello that predates subjects
+  check(b.list.length === 1 && b.list[0].name === "" && !b.named() && b.colour("") === null,
+    `no subjects listed: one unnamed subject without a colour (${JSON.stringify(b.list)})`);
+  a.update([{ name: "A", state: "tracking" }, { name: "B", state: "absent" }, { name: "C", state: "calibrating" }]);
+  check(a.shows({ subject: "A" }, null) && !a.shows({ subject: "B" }, null) && !a.shows({ subject: "A" }, "C"),
+    "shows: every present subject, or the picked one; never an absent one");
+  const calibrating = [{ subject: "C", name: "left", calibration: { frames: 12, needed: 360 } }];
+  check(a.describe("C", calibrating) === "calibrating: 12 of 360 frames" && a.describe("B", calibrating) === "absent",
+    `describe: ${a.describe("C", calibrating)} / ${a.describe("B", calibrating)}`);
+}
+
+// A scripted legik/1 stream of several subjects: hello, frames every 25 ms, `subjects` messages
+// when the test says. Each subject stands at its own lateral offset (metres, +y; +z up, facing +x).
+class FakeStream {
+  static kNeeded = 360;
+
+  constructor(subjects) {
+    this.subjects = subjects;  // [{name, state, y, frozen?}]
+    this.seq = 0;
+    this.ws = null;
+    this.timer = null;
+  }
+
+  static legs(y, sway) {
+    const leg = (side, dy) => ["HJC", "KNE", "ANK", "TOE"].map((j, k) => ({
+      name: `${side}${j}`,
+      pos: [[0, 0.02 + sway, 0, 0.15][k], y + dy, [0.9, 0.5, 0.08, 0.02][k]],
+    }));
+    return [["left", leg("L", 0.1)], ["right", leg("R", -0.1)]];
+  }
+
+  chainList() {
+    return this.subjects.flatMap((s) => FakeStream.legs(s.y, 0).map(([name, joints]) => ({
+      name, subject: s.name, model: "tracked", algorithm: "fabrik", variant: "unconstrained",
+      markerset: "plug-in-gait", joints: joints.map((j) => j.name), inputs: [] })));
+  }
+
+  subjectList() {
+    return this.subjects.map((s) => ({ name: s.name, state: s.state, chains: ["left", "right"], unmatched: 0 }));
+  }
+
+  // Takes the page's WebSocket (page.routeWebSocket); nothing reaches legikd.
+  attach(ws) {
+    this.ws = ws;
+    ws.onMessage(() => {});  // subscribe, algorithms, replay: a fake answers none of them
+    ws.onClose(() => { clearInterval(this.timer); this.ws = null; });
+    ws.send(JSON.stringify({ op: "hello", schema: "legik/1", server: "fake", session: "fake-1",
+      source: { kind: "natnet", name: "fake NatNet 4.1 @ 127.0.0.1", rate_hz: 40 }, up: "+z", units: "m",
+      chains: this.chainList(), subjects: this.subjectList() }));
+    this.timer = setInterval(() => this.frame(), 25);
+  }
+
+  // A subject keeps sending its last pose when `frozen` (what the page must not draw once the
+  // subject is absent); a calibrating one sends markers and its progress, no solved joints.
+  frame() {
+    this.seq += 1;
+    const sway = 0.05 * Math.sin(this.seq / 10);
+    const chains = this.subjects.flatMap((s) => FakeStream.legs(s.y, s.frozen ? 0 : sway).map(([name, joints]) => {
+      const calibrating = s.state === "calibrating";
+      return { name, subject: s.name, algorithm: "fabrik", variant: "unconstrained",
+        status: calibrating ? "calibrating" : "converged", iterations: 3, residual_m: calibrating ? null : 0.001,
+        ...(calibrating ? { calibration: { frames: 40, needed: FakeStream.kNeeded } } : {}),
+        joints: joints.map((j) => ({ name: j.name, pos: calibrating ? null : j.pos, measured: j.pos,
+          err_m: calibrating ? null : 0.004 })) };
+    }));
+    const now = BigInt(Date.now()) * 1000000n;
+    this.ws.send(`{"op":"frame","seq":${this.seq},"source_frame":${this.seq},"status":"ok",` +
+      `"t":{"capture_ns":${now},"rx_ns":${now},"solved_ns":${now},"pub_ns":${now}},` +
+      `"lat_us":{"solve":20,"total":40},"chains":${JSON.stringify(chains)}}`);
+  }
+
+  announce() {
+    this.ws.send(JSON.stringify({ op: "subjects", subjects: this.subjectList(), chains: this.chainList() }));
+  }
+}
+
+async function until(predicate, what, timeout = 5000) {
+  const start = Date.now();
+  let last;
+  while (Date.now() - start < timeout) {
+    last = await predicate();
+    if (last && last.ok) return last;
+    await sleep(50);
+  }
+  throw new Error(`${step}: ${what} (last: ${JSON.stringify(last)})`);
+}
+
+// The subject list as shown: name -> {state, text, colour (the swatch's rgb)}.
+const subjectItems = (page) => page.$$eval("#subject-list li", (items) => Object.fromEntries(items.map((li) => [
+  li.dataset.subject, { state: li.dataset.state, text: li.querySelector(".state").innerText,
+    colour: getComputedStyle(li.querySelector(".swatch")).backgroundColor }])));
+
+// How many pixels of each colour ("rgb(r, g, b)") the coronal plane has: the subjects stand side
+// by side in the front view.
+const colourPixels = (page, colours) => page.$eval("#plane-coronal", (canvas, wanted) => {
+  const rgb = wanted.map((c) => c.match(/\d+/g).map(Number));
+  const d = canvas.getContext("2d").getImageData(0, 0, canvas.width, canvas.height).data;
+  const counts = rgb.map(() => 0);
+  for (let p = 0; p < d.length; p += 4) {
+    rgb.forEach((c, k) => { if (d[p] === c[0] && d[p + 1] === c[1] && d[p + 2] === c[2] && d[p + 3] === 255) counts[k] += 1; });
+  }
+  return counts;
+}, colours);
+
+const kDrawn = 40;  // pixels of a subject's colour that mean its legs are drawn
+
+// Subjects: colours distinct per subject, the picker filters the planes and the error table, a
+// subject added by a `subjects` message is drawn from the next frames, an absent one is not drawn.
+async function subjectsShown(page, frames) {
+  const other = await page.context().newPage();
+  watchErrors(other, frames);
+  const stream = new FakeStream([{ name: "A", state: "tracking", y: 0 }, { name: "B", state: "calibrating", y: 1.2 }]);
+  await other.routeWebSocket(/\/stream$/, (ws) => stream.attach(ws));
+  await other.goto(page.url());
+  try {
+    await waitText(other, "#conn-state", (t) => t === "connected", "the page takes the scripted stream");
+    check(await other.locator("#subjects-panel").isVisible(), "the subject picker is shown for named subjects");
+    let items = await until(async () => {
+      const it = await subjectItems(other);
+      return { ok: it.B && it.B.text === `calibrating: 40 of ${FakeStream.kNeeded} frames`, it };
+    }, "B's calibration progress is listed");
+    check(items.it.A.state === "tracking" && items.it.A.text === "tracking", `A is listed tracking (${JSON.stringify(items.it.A)})`);
+    await waitText(other, "#calibration", (t) => t.startsWith("B collecting: 40 of 360"), "the calibration names the subject");
+    const colours = { A: items.it.A.colour, B: items.it.B.colour };
+    check(colours.A !== colours.B, `A and B have one colour (${colours.A})`);
+    // B calibrating: markers only, none of its colour; then B tracking: drawn next to A.
+    let px = await until(async () => { const c = await colourPixels(other, [colours.A, colours.B]); return { ok: c[0] > kDrawn, c }; },
+      "A's legs are drawn in A's colour");
+    check(px.c[1] === 0, `B is drawn while it calibrates (${px.c[1]} pixels of its colour)`);
+    stream.subjects[1].state = "tracking";
+    stream.announce();
+    await until(async () => { const c = await colourPixels(other, [colours.A, colours.B]); return { ok: c[0] > kDrawn && c[1] > kDrawn, c }; },
+      "A and B are drawn, each in its colour, once B tracks");
+    check((await subjectItems(other)).B.text === "tracking", "B is listed tracking");
+
+    // The picker: the planes and the error table show the picked subject only.
+    const pickerNames = await other.locator("#subject-picker option").allInnerTexts();
+    check(JSON.stringify(pickerNames) === JSON.stringify(["all subjects", "A", "B"]), `picker options ${JSON.stringify(pickerNames)}`);
+    const errorRows = () => other.$$eval("#errors tbody tr", (rows) => rows.filter((r) => !r.hidden).map((r) => r.innerText));
+    await until(async () => { const r = await errorRows(); return { ok: r.some((t) => t.startsWith("A:LKNE")) && r.some((t) => t.startsWith("B:LKNE")), r }; },
+      "the error table has both subjects' joints");
+    for (const [name, shown, hidden] of [["A", colours.A, colours.B], ["B", colours.B, colours.A]]) {
+      await other.selectOption("#subject-picker", name);
+      await until(async () => { const c = await colourPixels(other, [shown, hidden]); return { ok: c[0] > kDrawn && c[1] === 0, c }; },
+        `only ${name} is drawn once picked`);
+      const rows = await errorRows();
+      check(rows.length > 0 && rows.every((t) => t.startsWith(`${name}:`)), `${name} picked: error rows ${JSON.stringify(rows)}`);
+    }
+    await other.selectOption("#subject-picker", "");
+    await until(async () => { const c = await colourPixels(other, [colours.A, colours.B]); return { ok: c[0] > kDrawn && c[1] > kDrawn, c }; },
+      "all subjects drawn again");
+
+    // A third subject walks in: announced by a `subjects` message, drawn from the next frames.
+    stream.subjects.push({ name: "C", state: "tracking", y: -1.2 });
+    stream.announce();
+    items = await until(async () => { const it = await subjectItems(other); return { ok: it.C && it.C.text === "tracking", it }; },
+      "C is listed");
+    colours.C = items.it.C.colour;
+    check(new Set(Object.values(colours)).size === 3, `three subjects, three colours ${JSON.stringify(colours)}`);
+    await until(async () => { const c = await colourPixels(other, [colours.A, colours.B, colours.C]); return { ok: c.every((n) => n > kDrawn), c }; },
+      "C is drawn without a reload");
+    check((await other.locator("#subject-picker option").allInnerTexts()).includes("C"), "C can be picked");
+
+    // B leaves: the page hides it even though its frames still carry its last pose.
+    stream.subjects[1].state = "absent";
+    stream.subjects[1].frozen = true;
+    stream.announce();
+    await until(async () => { const c = await colourPixels(other, [colours.A, colours.B, colours.C]); return { ok: c[0] > kDrawn && c[1] === 0 && c[2] > kDrawn, c }; },
+      "absent B is not drawn at its last pose");
+    items = await subjectItems(other);
+    check(items.B.state === "absent" && items.B.text === "absent", `B is listed absent (${JSON.stringify(items.B)})`);
+    check(await other.$eval('#subject-list li[data-subject="B"]', (li) => Number(getComputedStyle(li).opacity) < 1), "absent B is greyed");
+  } finally {
+    await other.close();
+  }
 }
 
 async function plotsChange(page) {
@@ -239,10 +436,12 @@ async function reconnects(page, server, frames) {
 async function run(page, firstServer, frames) {
   let server = firstServer;
   const plan = [
+    ["subject logic", () => subjectLogic()],
     ["connects", () => connects(page, server)],
     ["plots change", () => plotsChange(page)],
     ["error values", () => errorValues(page)],
     ["outputs listed", () => outputsListed(page)],
+    ["subjects", () => subjectsShown(page, frames)],
     ["replay controls", () => replayControls(page, frames)],
     ["algorithm switch", () => algorithmSwitch(page, frames)],
     ["reconnects", async () => { server = await reconnects(page, server, frames); }],
