@@ -164,10 +164,11 @@ legik_add_test(test_solver_bounds SOURCES solver/test_solver_bounds.cpp LIBS leg
 legik_add_test(test_solver_switch SOURCES server/test_solver_switch.cpp LIBS legik::server)
 legik_add_test(test_web_assets SOURCES server/test_web_assets.cpp LIBS legik::server)
 # The dashboard in headless chromium (playwright-core from tests/web/node_modules); exit 77 = skipped.
+# With the legik CLI it also replays two shared trials combined as two subjects.
 add_test(NAME dashboard_browser
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run.sh $<TARGET_FILE:legikd>
-                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser)
-set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 90 SKIP_RETURN_CODE 77 LABELS e2e)
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/dashboard_browser $<TARGET_FILE:legik>)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS e2e)
 legik_add_test(test_c3d_stream_writer SOURCES protocol/test_c3d_stream_writer.cpp LIBS legik::protocol)
 legik_add_test(test_output_axes SOURCES server/test_output_axes.cpp LIBS legik::server)
 legik_add_test(test_live_calibration SOURCES server/test_live_calibration.cpp support/alloc_guard.cpp

@@ -1,22 +1,27 @@
 // The legikd dashboard in a real browser: headless Debian chromium driven by playwright-core,
 // against legikd on loopback replaying the synthetic trial, and against a scripted stream of
 // several subjects (the page from legikd, its WebSocket answered by this process).
-// Usage: node dashboard.test.mjs LEGIKD SCRATCH_DIR   (run.sh checks the prerequisites)
+// With LEGIK (the CLI) and the shared recordings (LEGIK_TEST_DATA, default ../shared/data beside
+// the checkout), also against legikd replaying two shared trials combined as subjects A and B.
+// Usage: node dashboard.test.mjs LEGIKD SCRATCH_DIR [LEGIK]   (run.sh checks the prerequisites)
 // Fails on any console error or page error (except the refused WebSocket connections while
 // legikd restarts, which that step causes on purpose).
 
-import { spawn } from "node:child_process";
+import { execFileSync, spawn } from "node:child_process";
 import { createSocket } from "node:dgram";
-import { mkdtempSync, rmSync } from "node:fs";
-import { join } from "node:path";
+import { existsSync, mkdtempSync, rmSync } from "node:fs";
+import { dirname, join } from "node:path";
+import { fileURLToPath } from "node:url";
 import { setTimeout as sleep } from "node:timers/promises";
 
 import { chromium } from "playwright-core";
 
 import { Subjects, kSubjectPalette } from "../../server/web/subjects.js";
 
-const kDeadlineMs = 55000;
-const [legikdPath, scratch] = process.argv.slice(2);
+const kDeadlineMs = 80000;
+const [legikdPath, scratch, legikPath] = process.argv.slice(2);
+const testData = process.env.LEGIK_TEST_DATA ||
+  join(dirname(fileURLToPath(import.meta.url)), "..", "..", "..", "shared", "data");
 const chromiumPath = process.env.LEGIK_CHROMIUM || "/usr/bin/chromium";
 
 let step = "start";
@@ -33,11 +38,11 @@ function check(ok, what) {
 const vmcSink = { socket: createSocket("udp4"), port: 0, packets: 0 };
 vmcSink.socket.on("message", () => { vmcSink.packets += 1; });
 
-// Starts legikd; resolves with {proc, port} once it printed its address.
-function startLegikd(listen) {
+// Starts legikd (by default on the synthetic trial with a VMC output to vmcSink); resolves with
+// {proc, port} once it printed its address.
+function startLegikd(listen, source = ["--synthetic", "--vmc", `127.0.0.1:${vmcSink.port}`]) {
   return new Promise((resolve, reject) => {
-    const proc = spawn(legikdPath, ["--synthetic", "--listen", listen, "--log-level", "warn",
-      "--vmc", `127.0.0.1:${vmcSink.port}`],
+    const proc = spawn(legikdPath, [...source, "--listen", listen, "--log-level", "warn"],
       { stdio: ["ignore", "pipe", "pipe"] });
     children.add(proc);
     proc.on("exit", () => children.delete(proc));
@@ -432,6 +437,49 @@ async function reconnects(page, server, frames) {
   return server;
 }
 
+// legikd replaying two shared trials as subjects A and B (B 3 m and 1 m off, 0.5 s later; the
+// docs/cli.md example): both listed and drawn, each in its colour, and the picker narrows to one.
+async function twoSubjectReplay(page, frames) {
+  const a = join(testData, "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d");
+  const b = join(testData, "c3d/btk/PiG/PiG_Motion3_FF.c3d");
+  if (!legikPath || !existsSync(a) || !existsSync(b)) {
+    const why = !legikPath ? "no legik CLI given" : `no shared recordings in ${testData}`;
+    if (process.env.LEGIK_REQUIRE_TEST_DATA === "1") throw new Error(`${step}: ${why} and LEGIK_REQUIRE_TEST_DATA=1`);
+    console.log(`two-subject replay skipped: ${why}`);
+    return;
+  }
+  const two = join(scratch, "two.c3d");
+  execFileSync(legikPath, ["combine", two, a, b, "--names", "A,B", "--offset", "0,0,0,3,1,0", "--shift", "0,0.5"]);
+  const server = await startLegikd("127.0.0.1:0", ["--replay", two, "--loop"]);
+  const other = await page.context().newPage();
+  watchErrors(other, frames);
+  try {
+    await other.goto(`http://127.0.0.1:${server.port}/`);
+    await waitText(other, "#conn-state", (t) => t === "connected", "the page connects to the replay");
+    const items = await until(async () => {
+      const it = await subjectItems(other);
+      return { ok: it.A && it.B && it.A.state === "tracking" && it.B.state === "tracking", it };
+    }, "A and B are listed tracking", 10000);
+    const colours = [items.it.A.colour, items.it.B.colour];
+    check(colours[0] !== colours[1], `A and B have one colour (${colours[0]})`);
+    await until(async () => { const c = await colourPixels(other, colours); return { ok: c[0] > kDrawn && c[1] > kDrawn, c }; },
+      "A and B are both drawn", 10000);
+    await other.selectOption("#subject-picker", "B");
+    await until(async () => { const c = await colourPixels(other, colours); return { ok: c[0] === 0 && c[1] > kDrawn, c }; },
+      "only B is drawn once picked");
+    const rows = await other.$$eval("#errors tbody tr", (r) => r.filter((x) => !x.hidden).map((x) => x.innerText));
+    check(rows.some((t) => t.startsWith("B:LKNE")) && rows.every((t) => t.startsWith("B:")), `B picked: error rows ${JSON.stringify(rows)}`);
+    if (process.env.LEGIK_DASHBOARD_SCREENSHOT) {
+      await other.selectOption("#subject-picker", "");
+      await sleep(500);
+      await other.screenshot({ path: process.env.LEGIK_DASHBOARD_SCREENSHOT.replace(/(\.png)?$/, "-subjects.png"), fullPage: true });
+    }
+  } finally {
+    await other.close();
+    await stopLegikd(server.proc);
+  }
+}
+
 // Each step names itself in `step` (failures say where) and is listed when it passed.
 async function run(page, firstServer, frames) {
   let server = firstServer;
@@ -442,6 +490,7 @@ async function run(page, firstServer, frames) {
     ["error values", () => errorValues(page)],
     ["outputs listed", () => outputsListed(page)],
     ["subjects", () => subjectsShown(page, frames)],
+    ["two-subject replay", () => twoSubjectReplay(page, frames)],
     ["replay controls", () => replayControls(page, frames)],
     ["algorithm switch", () => algorithmSwitch(page, frames)],
     ["reconnects", async () => { server = await reconnects(page, server, frames); }],

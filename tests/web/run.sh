@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CTest entry of the dashboard browser test: checks node, chromium and playwright-core, then runs
 # dashboard.test.mjs. A missing prerequisite skips (exit 77) with the reason, or fails when
-# LEGIK_REQUIRE_BROWSER=1 (CI). Usage: run.sh LEGIKD SCRATCH_DIR
+# LEGIK_REQUIRE_BROWSER=1 (CI). Usage: run.sh LEGIKD SCRATCH_DIR [LEGIK]
+# (with the legik CLI, the test also replays two shared trials combined as two subjects)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 chromium="${LEGIK_CHROMIUM:-/usr/bin/chromium}"
@@ -21,4 +22,4 @@ command -v node >/dev/null || missing "node not found (tools/setup.sh --test ins
   missing "playwright-core not installed in tests/web (tools/setup.sh --test runs npm ci there)"
 
 mkdir -p "$2"
-exec node "$here/dashboard.test.mjs" "$1" "$2"
+exec node "$here/dashboard.test.mjs" "$@"
