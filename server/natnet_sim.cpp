@@ -1,11 +1,14 @@
 #include "server/natnet_sim.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include <boost/asio/signal_set.hpp>
 
@@ -60,7 +63,61 @@ Trial capture_trial(const CapturedStream& capture) {
   return t;
 }
 
+//! A number of seconds >= 0 in an option value, else std::invalid_argument naming both.
+double seconds_in(const std::string& option, const std::string& value, const std::string& text,
+                  const char* what) {
+  double v = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size()) {
+    throw std::invalid_argument(fmt::format("{} '{}': {} '{}' is not a number of seconds", option, value, what, text));
+  }
+  if (!(v >= 0.0) || !std::isfinite(v)) {
+    throw std::invalid_argument(fmt::format("{} '{}': {} must be 0 or more", option, value, what));
+  }
+  return v;
+}
+
+//! The index of the set named `subject`, else std::invalid_argument naming the subjects there are.
+std::size_t set_of(const std::vector<nn::SubjectMarkerSet>& sets, const std::string& option,
+                   const std::string& subject) {
+  for (std::size_t s = 0; s < sets.size(); ++s) {
+    if (sets[s].name == subject) return s;
+  }
+  if (sets.empty()) {
+    throw std::invalid_argument(fmt::format(
+        "{} {}: the recording has no named subjects (no label carries a Name: prefix)", option, subject));
+  }
+  std::string names;
+  for (const auto& set : sets) names += (names.empty() ? "" : ", ") + set.name;
+  throw std::invalid_argument(fmt::format("{} {}: no such subject in the recording (its subjects: {})",
+                                          option, subject, names));
+}
+
 }  // namespace
+
+SubjectAppears parse_subject_appears(const std::string& text) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw std::invalid_argument("--subject-appears '" + text + "': expected NAME:SECONDS (e.g. B:2.5)");
+  }
+  return {text.substr(0, colon), seconds_in("--subject-appears", text, text.substr(colon + 1), "SECONDS")};
+}
+
+SubjectVanishes parse_subject_vanishes(const std::string& text) {
+  const auto second = text.rfind(':');
+  const auto first = second == std::string::npos || second == 0 ? std::string::npos : text.rfind(':', second - 1);
+  if (first == std::string::npos || first == 0) {
+    throw std::invalid_argument("--subject-vanishes '" + text +
+                                "': expected NAME:START:DURATION (e.g. B:4:2)");
+  }
+  SubjectVanishes v{text.substr(0, first),
+                    seconds_in("--subject-vanishes", text, text.substr(first + 1, second - first - 1), "START"),
+                    seconds_in("--subject-vanishes", text, text.substr(second + 1), "DURATION")};
+  if (!(v.duration > 0.0)) {
+    throw std::invalid_argument("--subject-vanishes '" + text + "': DURATION must be more than 0 seconds");
+  }
+  return v;
+}
 
 NatNetSim::NatNetSim(asio::io_context& io, CapturedStream capture,
                      const NatNetSimOptions& options)
@@ -78,6 +135,7 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
       options_(options),
       axes_(axes_from(options.up_axis)),
       set_name_(std::filesystem::path(trial_.source).stem().string()),
+      sets_(nn::subject_marker_sets(trial_)),
       server_(io, server_options(options), stats_),
       timer_(io) {
   if (set_name_.empty()) set_name_ = "trial";
@@ -89,6 +147,15 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
     throw std::runtime_error(trial_.source + ": no frame rate (give --rate)");
   }
   period_ = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate));
+  appear_at_.assign(sets_.size(), 0);
+  for (const SubjectAppears& a : options_.appears) {
+    appear_at_[set_of(sets_, "--subject-appears", a.subject)] = stream_frame(a.seconds);
+  }
+  for (const SubjectVanishes& v : options_.vanishes) {
+    vanish_.push_back({set_of(sets_, "--subject-vanishes", v.subject), stream_frame(v.start),
+                       stream_frame(v.start + v.duration)});
+  }
+  script_subjects();
   server_.on_request([this](const std::string& command) { return handle_request(command); });
   server_.on_model_def([this](std::vector<std::byte>& out) { write_model_def(out); });
   server_.on_frame_request([this](std::vector<std::byte>& out) {
@@ -121,6 +188,8 @@ void NatNetSim::stop() {
 void NatNetSim::write_model_def(std::vector<std::byte>& out) const {
   if (capture_ && !capture_->model_def.empty()) {
     out = capture_->model_def;  // verbatim
+  } else if (!sets_.empty()) {
+    if (nn::encode_model_def(nn::subject_model_def(sets_, states_), server_.version(), out)) out.clear();
   } else if (nn::encode_model_def(nn::trial_model_def(trial_, set_name_), server_.version(), out)) {
     out.clear();
   }
@@ -169,8 +238,35 @@ void NatNetSim::schedule_frame() {
   });
 }
 
+std::uint64_t NatNetSim::stream_frame(double seconds) const {
+  return static_cast<std::uint64_t>(std::llround(seconds * 1e9 / static_cast<double>(period_.count())));
+}
+
+// The state of every subject's set at the frame about to be sent (frames_sent_ into the stream);
+// true when a set appeared or went, so that the frame tells clients to ask for the new models.
+bool NatNetSim::script_subjects() {
+  bool models_changed = states_.size() != sets_.size();
+  states_.resize(sets_.size(), nn::SetState::Visible);
+  for (std::size_t s = 0; s < sets_.size(); ++s) {
+    nn::SetState state = frames_sent_ < appear_at_[s] ? nn::SetState::Absent : nn::SetState::Visible;
+    for (const Vanish& v : vanish_) {
+      if (v.set == s && state != nn::SetState::Absent && frames_sent_ >= v.from && frames_sent_ < v.to) {
+        state = nn::SetState::Occluded;
+      }
+    }
+    models_changed |= (state == nn::SetState::Absent) != (states_[s] == nn::SetState::Absent);
+    states_[s] = state;
+  }
+  return models_changed;
+}
+
 void NatNetSim::build_frame() {
-  nn::trial_frame(trial_, trial_index_, set_name_, axes_, frame_);
+  const bool models_changed = script_subjects();
+  if (sets_.empty()) {
+    nn::trial_frame(trial_, trial_index_, set_name_, axes_, frame_);
+  } else {
+    nn::subject_frame(trial_, trial_index_, sets_, states_, axes_, frame_);
+  }
   frame_.frame_number = static_cast<std::int32_t>(frame_number_);
   frame_.timestamp = static_cast<double>(period_.count()) * 1e-9 *
                      static_cast<double>(frame_number_ - first_number_);
@@ -178,7 +274,8 @@ void NatNetSim::build_frame() {
   frame_.camera_mid_exposure = now;
   frame_.camera_data_received = now;
   frame_.transmit = now;
-  frame_.params = bitstream_changed_ ? nn::kFrameBitstreamChanged : std::int16_t{0};
+  frame_.params = static_cast<std::int16_t>((bitstream_changed_ ? nn::kFrameBitstreamChanged : 0) |
+                                            (models_changed ? nn::kFrameModelsChanged : 0));
 }
 
 void NatNetSim::send_frame() {
@@ -236,10 +333,16 @@ int run_natnet_sim(const NatNetSimOptions& options) {
     std::ofstream ready(options.ready_file);
     ready << sim.command_port() << ' ' << sim.data_port() << '\n';
   }
-  std::fprintf(stderr, "natnet-sim: %s on %s, command port %u, data port %u, NatNet %s, %s\n",
+  std::string sets = sim.set_name();
+  if (!sim.subject_sets().empty()) {
+    sets.clear();
+    for (const auto& set : sim.subject_sets()) sets += set.name + ", ";
+    sets += nn::kAllMarkerSet;
+  }
+  std::fprintf(stderr, "natnet-sim: %s on %s, command port %u, data port %u, NatNet %s, %s, marker sets %s\n",
                options.recording.c_str(), options.local_address.c_str(), sim.command_port(),
                sim.data_port(), options.version.to_string().c_str(),
-               options.multicast_group.empty() ? "unicast" : options.multicast_group.c_str());
+               options.multicast_group.empty() ? "unicast" : options.multicast_group.c_str(), sets.c_str());
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](const boost::system::error_code& ec, int) {
     if (!ec) sim.stop();

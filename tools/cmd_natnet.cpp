@@ -101,11 +101,29 @@ void add_sim(CLI::App& app, int& exit_code) {
   sim->add_option("--first-frame", o->first_frame, "NatNet number of the first frame (default: the file's)")
       ->check(CLI::NonNegativeNumber);
   sim->add_option("--ready-file", o->ready_file, "write the bound ports here once listening");
+  auto appears = std::make_shared<std::vector<std::string>>();
+  auto vanishes = std::make_shared<std::vector<std::string>>();
+  sim->add_option("--subject-appears", *appears,
+                  "NAME:SECONDS: that subject's marker set joins the model definitions and frames "
+                  "SECONDS into the stream (repeatable; a recording of several named subjects)")
+      ->expected(1)
+      ->take_all();
+  sim->add_option("--subject-vanishes", *vanishes,
+                  "NAME:START:DURATION: that subject's markers are not seen (at the origin, not "
+                  "labeled) for DURATION seconds from START (repeatable)")
+      ->expected(1)
+      ->take_all();
   // The flag's storage must outlive this function: CLI11 writes it while parsing (the callback
   // keeps it alive; a local shared_ptr here was a use-after-free ASan caught).
-  sim->callback([o, version, multicast, unicast_flag, &exit_code] {
+  sim->callback([o, version, multicast, unicast_flag, appears, vanishes, &exit_code] {
     o->version = version_option(*version, "--natnet-version");
     o->multicast_group = *multicast;
+    try {
+      for (const std::string& a : *appears) o->appears.push_back(server::parse_subject_appears(a));
+      for (const std::string& v : *vanishes) o->vanishes.push_back(server::parse_subject_vanishes(v));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
     exit_code = server::run_natnet_sim(*o);
   });
 }

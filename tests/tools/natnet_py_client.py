@@ -4,7 +4,8 @@
 It follows the handshake of NaturalPoint's sample NatNetClient.py (read for behaviour only):
 a command socket bound to an ephemeral port sends NAT_CONNECT, gets NAT_SERVERINFO, asks for
 the model definitions, then receives the frames on that same command socket while sending
-NAT_KEEPALIVE. It prints one JSON object per line: the server info, the model def and frames.
+NAT_KEEPALIVE, and asks for the model definitions again when a frame says the tracked models
+changed. It prints one JSON object per line: the server info, each model def and the frames.
 """
 import json
 import math
@@ -121,9 +122,12 @@ def main():
         elif message_id == NAT_MODELDEF:
             print(json.dumps({"model_def": model_def(c)}), flush=True)
         elif message_id == NAT_FRAMEOFDATA:
-            print(json.dumps({"frame": frame_30(c)}), flush=True)
+            frame = frame_30(c)
+            print(json.dumps({"frame": frame}), flush=True)
             frames += 1
             sock.sendto(packet(NAT_KEEPALIVE), server)
+            if frame["params"] & 0x02:  # tracked models changed: ask for the new definitions
+                sock.sendto(packet(NAT_REQUEST_MODELDEF), server)
     return 0 if frames >= want else 1
 
 

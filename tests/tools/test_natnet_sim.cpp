@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "protocol/c3d_file.hpp"
+#include "protocol/subjects.hpp"
 #include "protocol/trial.hpp"
 #include "solver/synthetic_trial.hpp"
 #include "tests/support/test_data.hpp"
@@ -126,6 +128,188 @@ TEST(NatNetSim, ServesTheSyntheticTrialByName) {
   const int port = start_sim("synthetic --rate 200 --loop --max-frames 600", dir / "ready");
   ASSERT_GT(port, 0) << "natnet-sim did not start";
   expect_stream_equals(run_client(port, 20), trial, "synthetic", 20);
+}
+
+//! Two people: the synthetic walk as A, and again as B 1.5 m along x, written as `legik combine`
+//! would; returns the file read back (its float positions are what the emulator serves).
+Trial write_two_subjects(const std::filesystem::path& path) {
+  SynthOptions synth;
+  synth.seconds = 4.0;
+  synth.rate = 100.0;
+  synth.seed = 1;
+  const Trial one = make_synthetic_trial(synth);
+  const std::vector<SubjectPart> parts{{&one, "A"}, {&one, "B", Marker{1.5, 0, 0}}};
+  write_c3d(c3d_from_trial(combine_subjects(parts)), path);
+  return load_trial(path);
+}
+
+std::vector<nlohmann::json> of_kind(const std::vector<nlohmann::json>& lines, const char* kind) {
+  std::vector<nlohmann::json> out;
+  for (const auto& j : lines) {
+    if (j.contains(kind)) out.push_back(j[kind]);
+  }
+  return out;
+}
+
+std::vector<std::string> set_names(const nlohmann::json& sets) {
+  std::vector<std::string> names;
+  for (const auto& s : sets) names.push_back(s["name"]);
+  return names;
+}
+
+//! Checks one streamed set against the file's markers of that subject (prefix "A:" ...).
+void expect_set_equals(const nlohmann::json& set, const Trial& trial, std::int64_t number,
+                       const Subject& subject) {
+  const auto want = trial.frame(static_cast<std::size_t>(number) % trial.frame_count);
+  ASSERT_EQ(set["markers"].size(), subject.points.size());
+  for (std::size_t i = 0; i < subject.points.size(); ++i) {
+    expect_same_marker(set["markers"][i], want[subject.points[i]],
+                       "frame " + std::to_string(number) + " " + trial.labels[subject.points[i]]);
+  }
+}
+
+TEST(NatNetSim, ServesOneMarkerSetPerSubjectPlusAll) {
+  const auto dir = test::scratch_dir("natnet_sim_subjects");
+  const Trial trial = write_two_subjects(dir / "two.c3d");
+  const auto subjects = find_subjects(trial);
+  ASSERT_EQ(subjects.size(), 2U);
+  const int port = start_sim((dir / "two.c3d").string() + " --rate 200 --loop --max-frames 600 --first-frame 0",
+                             dir / "ready");
+  ASSERT_GT(port, 0) << "natnet-sim did not start";
+  const auto lines = run_client(port, 20);
+  const auto models = of_kind(lines, "model_def");
+  ASSERT_EQ(models.size(), 1U);
+  EXPECT_EQ(set_names(models[0]), (std::vector<std::string>{"A", "B", "all"}));
+  const auto a = subject_trial(trial, subjects[0]);
+  EXPECT_EQ(models[0][0]["markers"].get<std::vector<std::string>>(), a.labels) << "names without the prefix";
+  EXPECT_EQ(models[0][2]["markers"].size(), trial.labels.size());
+  EXPECT_EQ(models[0][2]["markers"][0], "A_" + a.labels[0]);
+  const auto frames = of_kind(lines, "frame");
+  ASSERT_EQ(frames.size(), 20U);
+  for (const auto& f : frames) {
+    ASSERT_EQ(set_names(f["marker_sets"]), (std::vector<std::string>{"A", "B", "all"}));
+    const auto number = f["frame_number"].get<std::int64_t>();
+    expect_set_equals(f["marker_sets"][0], trial, number, subjects[0]);
+    expect_set_equals(f["marker_sets"][1], trial, number, subjects[1]);
+  }
+}
+
+// B's asset appears 1 s into the stream: frames before carry A and all only; the frame it
+// appears in says the models changed, and the client's new request gets B's set.
+TEST(NatNetSim, SubjectAppearsLaterWithNewModelDefinitions) {
+  const auto dir = test::scratch_dir("natnet_sim_appears");
+  const Trial trial = write_two_subjects(dir / "two.c3d");
+  const auto subjects = find_subjects(trial);
+  const int port = start_sim((dir / "two.c3d").string() +
+                                 " --rate 200 --loop --max-frames 1000 --first-frame 0 --subject-appears B:1",
+                             dir / "ready");
+  ASSERT_GT(port, 0) << "natnet-sim did not start";
+  const auto lines = run_client(port, 250);
+  bool flagged = false;
+  bool new_model_after_flag = false;
+  std::size_t with_b = 0;
+  std::size_t without_b = 0;
+  for (const auto& j : lines) {
+    if (j.contains("model_def")) {
+      if (!flagged) {
+        EXPECT_EQ(set_names(j["model_def"]), (std::vector<std::string>{"A", "all"}));
+      } else {
+        EXPECT_EQ(set_names(j["model_def"]), (std::vector<std::string>{"A", "B", "all"}));
+        new_model_after_flag = true;
+      }
+      continue;
+    }
+    if (!j.contains("frame")) continue;
+    const auto& f = j["frame"];
+    const auto number = f["frame_number"].get<std::int64_t>();
+    const bool models_changed = (f["params"].get<int>() & 0x02) != 0;
+    EXPECT_EQ(models_changed, number == 200) << "frame " << number;
+    flagged = flagged || models_changed;
+    if (number < 200) {
+      EXPECT_EQ(set_names(f["marker_sets"]), (std::vector<std::string>{"A", "all"})) << number;
+      ++without_b;
+    } else {
+      ASSERT_EQ(set_names(f["marker_sets"]), (std::vector<std::string>{"A", "B", "all"})) << number;
+      expect_set_equals(f["marker_sets"][1], trial, number, subjects[1]);
+      ++with_b;
+    }
+  }
+  EXPECT_TRUE(flagged) << "the frame B appears in was received";
+  EXPECT_TRUE(new_model_after_flag);
+  EXPECT_GT(without_b, 0U);
+  EXPECT_GT(with_b, 0U);
+}
+
+// B is not seen from 0.5 s for 0.25 s: its set members are at the origin and out of the labeled
+// list (as Motive streams unseen markers); A is untouched; B comes back.
+TEST(NatNetSim, SubjectVanishesForAWhile) {
+  const auto dir = test::scratch_dir("natnet_sim_vanishes");
+  const Trial trial = write_two_subjects(dir / "two.c3d");
+  const auto subjects = find_subjects(trial);
+  const int port = start_sim((dir / "two.c3d").string() +
+                                 " --rate 200 --loop --max-frames 1000 --first-frame 0 "
+                                 "--subject-vanishes B:0.5:0.25",
+                             dir / "ready");
+  ASSERT_GT(port, 0) << "natnet-sim did not start";
+  const auto frames = of_kind(run_client(port, 200), "frame");
+  std::size_t hidden = 0;
+  std::size_t back = 0;
+  for (const auto& f : frames) {
+    const auto number = f["frame_number"].get<std::int64_t>();
+    ASSERT_EQ(set_names(f["marker_sets"]), (std::vector<std::string>{"A", "B", "all"}));
+    expect_set_equals(f["marker_sets"][0], trial, number, subjects[0]);
+    std::size_t b_labeled = 0;
+    for (const auto& m : f["labeled_markers"]) b_labeled += (m["id"].get<std::int64_t>() >> 16) == 2 ? 1 : 0;
+    if (number >= 100 && number < 150) {
+      for (const auto& m : f["marker_sets"][1]["markers"]) {
+        EXPECT_EQ(m, nlohmann::json::parse("[0.0, 0.0, 0.0]")) << "frame " << number;
+      }
+      EXPECT_EQ(b_labeled, 0U) << "frame " << number;
+      ++hidden;
+    } else {
+      expect_set_equals(f["marker_sets"][1], trial, number, subjects[1]);
+      EXPECT_GT(b_labeled, 0U) << "frame " << number;
+      back += number >= 150 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(hidden, 25U);
+  EXPECT_GT(back, 0U);
+}
+
+//! Runs the CLI and returns its exit code and what it wrote to stderr.
+std::pair<int, std::string> run_cli(const std::string& args) {
+  const std::string command = "timeout 20 " + test::cli_path().string() + " natnet-sim " + args +
+                              " --command-port 0 --data-port 0 --max-frames 1 2>&1 >/dev/null";
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return {-1, out};
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), static_cast<int>(buf.size()), pipe) != nullptr) out += buf.data();
+  const int status = pclose(pipe);
+  return {WEXITSTATUS(status), out};
+}
+
+TEST(NatNetSim, RejectsBadSubjectScriptsNamingTheValue) {
+  const auto dir = test::scratch_dir("natnet_sim_bad_scripts");
+  write_two_subjects(dir / "two.c3d");
+  const std::string two = (dir / "two.c3d").string();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {two + " --subject-appears C:1", "--subject-appears C: no such subject in the recording (its subjects: A, B)"},
+      {two + " --subject-appears B:-1", "--subject-appears 'B:-1': SECONDS must be 0 or more"},
+      {two + " --subject-appears B", "--subject-appears 'B': expected NAME:SECONDS"},
+      {two + " --subject-appears B:soon", "--subject-appears 'B:soon': SECONDS 'soon' is not a number"},
+      {two + " --subject-vanishes B:1", "--subject-vanishes 'B:1': expected NAME:START:DURATION"},
+      {two + " --subject-vanishes B:1:0", "--subject-vanishes 'B:1:0': DURATION must be more than 0"},
+      {two + " --subject-vanishes B:-2:1", "--subject-vanishes 'B:-2:1': START must be 0 or more"},
+      {two + " --subject-vanishes X:1:1", "--subject-vanishes X: no such subject"},
+      {"synthetic --subject-appears B:1", "--subject-appears B: the recording has no named subjects"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto [code, err] = run_cli(args);
+    EXPECT_EQ(code, 2) << args;
+    EXPECT_NE(err.find(message), std::string::npos) << args << "\n" << err;
+  }
+  EXPECT_EQ(run_cli(two + " --subject-appears B:0.5 --subject-vanishes A:0:1").first, 0);
 }
 
 //! Multicast stays inside a private network namespace of its own (lo only, group routed to lo):
