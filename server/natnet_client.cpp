@@ -1,5 +1,6 @@
 #include "server/natnet_client.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <utility>
 
@@ -238,9 +239,27 @@ void NatNetClient::on_frame(std::span<const std::byte> packet) {
     }
   }
   last_frame_number_ = n;
-  if ((frame_.params & nn::kFrameModelsChanged) != 0) request_model();
+  if ((frame_.params & nn::kFrameModelsChanged) != 0) {
+    request_model();
+  } else if (!model_pending_ && !describes_every_set(frame_) &&
+             Clock::now() - undescribed_request_at_ >= kModelRetry) {
+    undescribed_request_at_ = Clock::now();
+    ++stats_.undescribed_sets;
+    request_model();
+  }
   ++stats_.frames;
   if (on_frame_) on_frame_(frame_);
+}
+
+bool NatNetClient::describes_every_set(const nn::Frame& frame) const noexcept {
+  for (const auto& set : frame.marker_sets) {
+    const bool described = std::any_of(model_.descriptions.begin(), model_.descriptions.end(), [&](const auto& d) {
+      const auto* desc = std::get_if<nn::MarkerSetDesc>(&d);
+      return desc != nullptr && desc->name == set.name;
+    });
+    if (!described) return false;
+  }
+  return true;
 }
 
 void NatNetClient::request_model() {

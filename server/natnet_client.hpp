@@ -1,8 +1,9 @@
 #pragma once
 
 // NatNet client for legikd: command-socket handshake (CONNECT → SERVERINFO gives the stream
-// version), model definitions at start / when a frame says models changed / after a server
-// restart, unicast keep-alives or a multicast join on a chosen interface, frames accepted on
+// version), model definitions at start / when a frame says models changed / when a frame carries
+// a marker set they do not describe (at most once a second: Motive sends them only on request) /
+// after a server restart, unicast keep-alives or a multicast join on a chosen interface, frames accepted on
 // both sockets, frame-gap counting, reconnection when the server goes away and comes back.
 // One io_context thread; fixed receive buffers; frames parse into one reused Frame.
 
@@ -48,6 +49,9 @@ struct NatNetClientStats {
   std::uint64_t server_infos = 0;
   std::uint64_t model_requests = 0;
   std::uint64_t model_defs = 0;
+  //! Frames that asked for model definitions again because they carried a marker set the
+  //! current ones do not describe (a new asset whose "models changed" frame was missed).
+  std::uint64_t undescribed_sets = 0;
   std::uint64_t server_lost = 0;       //!< server_timeout expired while connected
   std::uint64_t server_restarts = 0;   //!< frame numbers went backwards or server came back
   std::uint64_t socket_errors = 0;
@@ -100,6 +104,7 @@ class NatNetClient {
   void on_tick();
   void send(const natnet::Message& message);
   void request_model();
+  [[nodiscard]] bool describes_every_set(const natnet::Frame& frame) const noexcept;
   void resync();
 
   NatNetClientOptions options_;
@@ -126,6 +131,7 @@ class NatNetClient {
   std::optional<std::int32_t> last_frame_number_;
   std::chrono::steady_clock::time_point last_heard_{};
   std::chrono::steady_clock::time_point model_requested_at_{};
+  std::chrono::steady_clock::time_point undescribed_request_at_{};  //!< see stats_.undescribed_sets
   std::chrono::steady_clock::time_point resync_at_{};
   NatNetClientStats stats_;
 };

@@ -6,7 +6,6 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "solver/marker_sets.hpp"
 
 namespace legik::server {
 namespace {
@@ -29,6 +28,13 @@ Marker to_marker(const nn::Vec3f& v) noexcept {
 }
 
 }  // namespace
+
+std::string natnet_stream_label(const std::string& set, const std::string& marker) {
+  const bool prefixed = marker.size() > set.size() && marker.compare(0, set.size(), set) == 0;
+  if (prefixed && marker[set.size()] == ':') return marker;
+  if (prefixed && marker[set.size()] == '_') return set + ":" + marker.substr(set.size() + 1);
+  return set + ":" + marker;
+}
 
 NatNetClientOptions natnet_client_options(const SourceConfig& source) {
   NatNetClientOptions o;
@@ -107,8 +113,8 @@ std::string NatNetSource::state() const {
   return Clock::now() - last_frame_at_ < kRunningWindow ? "running" : "waiting";
 }
 
-// Once per model definition: every stream label to (set, position); labels fixed by the first.
-void NatNetSource::resolve(const nn::ModelDef& model) {
+// Once per model definition: every stream label to (set, position); new labels are appended.
+bool NatNetSource::resolve(const nn::ModelDef& model) {
   std::vector<std::pair<std::size_t, std::size_t>> where;
   std::vector<std::string> names;
   set_names_.clear();
@@ -118,23 +124,31 @@ void NatNetSource::resolve(const nn::ModelDef& model) {
     set_names_.push_back(set->name);
     if (is_all_set(set->name)) continue;
     for (std::size_t k = 0; k < set->markers.size(); ++k) {
-      names.push_back(set->markers[k]);
+      names.push_back(natnet_stream_label(set->name, set->markers[k]));
       where.emplace_back(set_names_.size() - 1, k);
     }
   }
-  if (labels_.empty()) labels_ = names;
+  const std::size_t before = labels_.size();
+  for (const std::string& name : names) {
+    if (std::find(labels_.begin(), labels_.end(), name) == labels_.end()) labels_.push_back(name);
+  }
   slots_.assign(labels_.size(), Slot{});
   markers_.assign(labels_.size(), Marker::missing());
   unresolved_ = 0;
   for (std::size_t i = 0; i < labels_.size(); ++i) {
-    const std::size_t k = find_label(names, labels_[i]);
-    if (k == kNoMarker || k >= names.size()) {
+    // Exact names only: "A:LKNE" and "B:LKNE" are the same marker of two people.
+    const auto k = static_cast<std::size_t>(std::find(names.begin(), names.end(), labels_[i]) - names.begin());
+    if (k == names.size()) {
       ++unresolved_;
       continue;
     }
     slots_[i] = {where[k].first, where[k].second, true};
   }
   resolved_defs_ = client_.stats().model_defs;
+  if (before > 0 && labels_.size() > before) {
+    spdlog::info("natnet: the new model definitions add {} labels (now {})", labels_.size() - before,
+                 labels_.size());
+  }
   if (unresolved_ > 0) {
     spdlog::warn("natnet: {} of {} stream labels are not in the new model definitions (reported missing)",
                  unresolved_, labels_.size());
@@ -142,6 +156,7 @@ void NatNetSource::resolve(const nn::ModelDef& model) {
     spdlog::info("natnet: model definitions resolved ({} marker sets, {} labels)", set_names_.size(),
                  labels_.size());
   }
+  return before > 0 && labels_.size() > before;
 }
 
 void NatNetSource::fill(const nn::Frame& frame) {
@@ -185,7 +200,10 @@ void NatNetSource::note_rate(const nn::Frame& frame) {
 void NatNetSource::on_frame(const nn::Frame& frame) {
   sync_metrics();
   last_frame_at_ = Clock::now();
-  if (client_.has_model() && client_.stats().model_defs != resolved_defs_) resolve(client_.model());
+  if (client_.has_model() && client_.stats().model_defs != resolved_defs_ && resolve(client_.model()) &&
+      on_labels_changed_) {
+    on_labels_changed_(labels_);
+  }
   if (!running_) {
     if (!labels_.empty()) note_rate(frame);
     return;

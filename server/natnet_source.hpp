@@ -1,10 +1,13 @@
 #pragma once
 
 // The live source: NatNetClient frames -> SourceFrames in the stream's label order. The labels
-// are the marker names of the first model definitions (every marker set but Motive's "all"),
-// fixed for the session; each new model definition re-resolves them to (set, index) once, and
-// frames only copy positions through that map (no allocation, no name lookup per marker).
-// Positions stay in metres and in the server's axes (`up` is what the config says they are).
+// are "Set:Marker" for every marker set of the model definitions but Motive's "all" (one subject
+// per Motive asset), in model-definition order. A later model definition that adds sets appends
+// their labels (the others keep their indices; a label whose set went away stays and reads
+// missing) and says so through set_on_labels_changed. Each new model definition re-resolves the
+// labels to (set, index) once, and frames only copy positions through that map (no allocation,
+// no name lookup per marker). Positions stay in metres and in the server's axes (`up` is what
+// the config says they are).
 
 #include <chrono>
 #include <cstdint>
@@ -32,8 +35,14 @@ namespace legik::server {
 //! Seconds of fully visible frames a live source calibrates from when the config names none.
 inline constexpr double kDefaultLiveCalibrationSeconds = 3.0;
 
+//! The stream label of marker `marker` of set `set`: "Set:Marker", or the name itself when it
+//! already starts with "Set:"; a name Motive prefixed as "Set_Marker" becomes "Set:Marker".
+[[nodiscard]] std::string natnet_stream_label(const std::string& set, const std::string& marker);
+
 class NatNetSource final : public FrameSource {
  public:
+  using LabelsChanged = std::function<void(const std::vector<std::string>& labels)>;
+
   //! Opens the client's sockets (std::runtime_error naming the address on failure).
   NatNetSource(asio::io_context& io, NatNetClientOptions options, Metrics& metrics);
 
@@ -47,6 +56,11 @@ class NatNetSource final : public FrameSource {
   [[nodiscard]] std::string name() const;
   //! Where frames go from start() on.
   void set_sink(FrameSink sink) { sink_ = std::move(sink); }
+  //! Called on the io thread with every label (the earlier ones first, at their indices) when a
+  //! model definition adds labels to a non-empty list, before the first frame with the new
+  //! labels goes to the sink. Labels added before the call are in stream_trial().
+  void set_on_labels_changed(LabelsChanged f) { on_labels_changed_ = std::move(f); }
+  [[nodiscard]] const std::vector<std::string>& labels() const noexcept { return labels_; }
 
   void start() override;
   void stop() noexcept override;
@@ -65,7 +79,8 @@ class NatNetSource final : public FrameSource {
   using Clock = std::chrono::steady_clock;
 
   void on_frame(const natnet::Frame& frame);
-  void resolve(const natnet::ModelDef& model);
+  //! True when the labels grew.
+  bool resolve(const natnet::ModelDef& model);
   void fill(const natnet::Frame& frame);
   void note_rate(const natnet::Frame& frame);
   void sync_metrics();
@@ -77,6 +92,7 @@ class NatNetSource final : public FrameSource {
   NatNetClient client_;
   asio::steady_timer sync_timer_;
   FrameSink sink_;
+  LabelsChanged on_labels_changed_;
   std::vector<std::string> labels_;
   std::vector<std::string> set_names_;  //!< marker-set names of the resolved model, by index
   std::vector<Slot> slots_;             //!< per label

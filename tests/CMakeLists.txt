@@ -94,6 +94,9 @@ legik_add_test(test_natnet_sim SOURCES tools/test_natnet_sim.cpp
 target_compile_definitions(test_natnet_sim PRIVATE LEGIK_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_natnet_sim legik)
 legik_add_test(test_natnet_client SOURCES server/test_natnet_client.cpp LIBS legik::server)
+legik_add_test(test_natnet_source SOURCES server/test_natnet_source.cpp support/alloc_guard.cpp
+               LIBS legik::server)
+add_dependencies(test_natnet_source legik)
 legik_add_test(test_natnet_no_alloc SOURCES protocol/test_natnet_no_alloc.cpp LIBS legik::protocol)
 legik_add_test(test_natnet_trial SOURCES protocol/test_natnet_trial.cpp LIBS legik::protocol)
 legik_add_test(test_leg_no_alloc SOURCES solver/test_leg_no_alloc.cpp support/alloc_guard.cpp

@@ -10,6 +10,7 @@
 #include "protocol/natnet_encoder.hpp"
 #include "server/natnet_capture.hpp"
 #include "server/natnet_sim.hpp"
+#include "tests/server/natnet_loopback.hpp"
 #include "tests/support/test_data.hpp"
 
 namespace legik::server {
@@ -19,42 +20,12 @@ namespace asio = boost::asio;
 namespace nn = natnet;
 using udp = asio::ip::udp;
 
-//! A small recording built in code: 4 moving markers, one of them missing every 7th frame.
-Trial make_trial() {
-  Trial t;
-  t.source = "synthetic.trc";
-  t.format = "trc";
-  t.labels = {"LASI", "RASI", "LKNE", "RKNE"};
-  t.rate = 500.0;
-  t.first_frame = 1;
-  t.frame_count = 60;
-  for (std::size_t k = 0; k < t.frame_count; ++k) {
-    for (std::size_t i = 0; i < t.labels.size(); ++i) {
-      const double a = 0.1 * static_cast<double>(k) + static_cast<double>(i);
-      Marker m{std::cos(a), 0.9 + 0.01 * static_cast<double>(i), std::sin(a)};
-      if (i == 2 && k % 7 == 0) m = Marker::missing();
-      t.markers.push_back(m);
-    }
-  }
-  return t;
-}
+using test::run_until;
 
-template <class Pred>
-bool run_until(asio::io_context& io, Pred pred, std::chrono::milliseconds limit) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (!pred() && std::chrono::steady_clock::now() < deadline) {
-    io.restart();
-    io.run_for(std::chrono::milliseconds(5));
-  }
-  return pred();
-}
+Trial make_trial() { return test::moving_trial(/*gaps=*/true); }
 
 NatNetClientOptions client_options(std::uint16_t port) {
-  NatNetClientOptions o;
-  o.command_port = port;
-  o.keepalive_interval = std::chrono::milliseconds(50);
-  o.server_timeout = std::chrono::milliseconds(300);
-  return o;
+  return test::loopback_client_options(port, std::chrono::milliseconds(300));
 }
 
 NatNetSimOptions sim_options(std::uint16_t command_port) {
@@ -207,6 +178,17 @@ class FakeServer {
     ASSERT_FALSE(nn::encode_message(m, {3, 0}, out_));
     (from_data_socket ? data_ : socket_).send_to(asio::buffer(out_), udp::endpoint(client_.address(), client_port));
   }
+  //! The client's CONNECT, our SERVERINFO (Motive 2.1, NatNet 3.0), its model request.
+  bool handshake() {
+    if (!expect(nn::MessageId::Connect)) return false;
+    send(motive_info());
+    return expect(nn::MessageId::RequestModelDef);
+  }
+  static nn::ServerInfo motive_info() {
+    nn::ServerInfo info;
+    info.sender = {"Motive", {2, 1, 0, 0}, {3, 0, 0, 0}};
+    return info;
+  }
   void send_frame(std::int32_t number, std::int16_t params = 0, bool from_data_socket = false) {
     nn::Frame f;
     f.frame_number = number;
@@ -223,18 +205,21 @@ class FakeServer {
   std::vector<std::byte> out_;
 };
 
-TEST(NatNetClient, CountsGapsDuplicatesBadPacketsAndRerequestsModelsOnFlag) {
+//! A client of a FakeServer that keeps the numbers of the frames it delivers.
+class NatNetClientOfFakeServer : public ::testing::Test {
+ protected:
   asio::io_context io;
-  FakeServer server(io);
+  FakeServer server{io};
   std::vector<std::int32_t> seen;
-  NatNetClient client(io, client_options(server.port()),
-                      [&](const nn::Frame& f) { seen.push_back(f.frame_number); });
+  NatNetClient client{io, client_options(server.port()),
+                      [this](const nn::Frame& f) { seen.push_back(f.frame_number); }};
+};
+
+TEST_F(NatNetClientOfFakeServer, CountsGapsDuplicatesBadPacketsAndRerequestsModelsOnFlag) {
   client.start();
   ASSERT_TRUE(server.expect(nn::MessageId::Connect));
   server.send_frame(1);  // before SERVERINFO: the version is unknown, so it is dropped
-  nn::ServerInfo info;
-  info.sender = {"Motive", {2, 1, 0, 0}, {3, 0, 0, 0}};
-  server.send(info);
+  server.send(FakeServer::motive_info());
   ASSERT_TRUE(server.expect(nn::MessageId::RequestModelDef));
   server.send(nn::ModelDef{{nn::MarkerSetDesc{"s", {"a"}}}, 0});
   server.send_frame(10);
@@ -255,25 +240,53 @@ TEST(NatNetClient, CountsGapsDuplicatesBadPacketsAndRerequestsModelsOnFlag) {
   client.stop();
 }
 
+// Motive sends model definitions only when asked. A frame whose marker set the current ones do
+// not describe (a new asset, its "models changed" frame lost) asks again, at most once a second.
+TEST_F(NatNetClientOfFakeServer, AsksForModelsAgainWhenAFrameCarriesAnUndescribedMarkerSet) {
+  client.start();
+  ASSERT_TRUE(server.handshake());
+  server.send(nn::ModelDef{{nn::MarkerSetDesc{"A", {"a"}}, nn::MarkerSetDesc{"all", {"A_a"}}}, 0});
+  const auto frame = [&](std::int32_t number, std::vector<std::string> sets) {
+    nn::Frame f;
+    f.frame_number = number;
+    for (auto& name : sets) f.marker_sets.push_back({std::move(name), {nn::Vec3f{1, 2, 3}}});
+    server.send(f);
+  };
+  frame(10, {"A", "all"});
+  ASSERT_TRUE(run_until(io, [&] { return seen.size() == 1; }, std::chrono::seconds(2)));
+  EXPECT_EQ(client.stats().model_requests, 1U) << "every set described: no request";
+  const auto asked_at = std::chrono::steady_clock::now();
+  frame(11, {"A", "B", "all"});  // B's asset is new
+  ASSERT_TRUE(server.expect(nn::MessageId::RequestModelDef));
+  EXPECT_EQ(client.stats().undescribed_sets, 1U);
+  frame(12, {"A", "B", "all"});  // the reply is not there yet: no second request
+  ASSERT_TRUE(run_until(io, [&] { return seen.size() == 3; }, std::chrono::seconds(2)));
+  EXPECT_EQ(client.stats().model_requests, 2U);
+  server.send(nn::ModelDef{{nn::MarkerSetDesc{"A", {"a"}}, nn::MarkerSetDesc{"B", {"a"}},
+                            nn::MarkerSetDesc{"all", {"A_a", "B_a"}}}, 0});
+  ASSERT_TRUE(run_until(io, [&] { return client.stats().model_defs == 2; }, std::chrono::seconds(2)));
+  frame(13, {"A", "B", "all"});
+  ASSERT_TRUE(run_until(io, [&] { return seen.size() == 4; }, std::chrono::seconds(2)));
+  EXPECT_EQ(client.stats().model_requests, 2U) << "B described now";
+  EXPECT_EQ(client.stats().undescribed_sets, 1U);
+  frame(14, {"A", "C", "all"});  // within a second of the last such request: not asked yet
+  ASSERT_TRUE(run_until(io, [&] { return seen.size() == 5; }, std::chrono::seconds(2)));
+  if (std::chrono::steady_clock::now() - asked_at < std::chrono::milliseconds(900)) {
+    EXPECT_EQ(client.stats().undescribed_sets, 1U);  // (a stalled machine may have passed the second)
+  }
+  client.stop();
+}
+
 // A forged SERVERINFO (another NatNet version) or MODELDEF from another port of the server's host,
 // or sent to the client's data socket, is no reply to the client's requests: it changes neither
 // the stream's version nor its model, and is counted as a bad packet.
-TEST(NatNetClient, IgnoresServerInfoAndModelsThatAreNotRepliesFromTheServersCommandPort) {
-  asio::io_context io;
-  FakeServer server(io);
-  std::vector<std::int32_t> seen;
-  NatNetClient client(io, client_options(server.port()),
-                      [&](const nn::Frame& f) { seen.push_back(f.frame_number); });
+TEST_F(NatNetClientOfFakeServer, IgnoresServerInfoAndModelsThatAreNotRepliesFromTheServersCommandPort) {
   client.start();
-  ASSERT_TRUE(server.expect(nn::MessageId::Connect));
-  nn::ServerInfo info;
-  info.sender = {"Motive", {2, 1, 0, 0}, {3, 0, 0, 0}};
-  server.send(info);
-  ASSERT_TRUE(server.expect(nn::MessageId::RequestModelDef));
+  ASSERT_TRUE(server.handshake());
   server.send(nn::ModelDef{{nn::MarkerSetDesc{"s", {"a"}}}, 0});
   server.send_frame(10);
   ASSERT_TRUE(run_until(io, [&] { return !seen.empty(); }, std::chrono::seconds(2)));
-  nn::ServerInfo forged = info;
+  nn::ServerInfo forged = FakeServer::motive_info();
   forged.sender.natnet_version = {2, 5, 0, 0};
   const nn::ModelDef forged_model{{nn::MarkerSetDesc{"forged", {"x", "y"}}}, 0};
   server.send(forged, /*from_data_socket=*/true);                          // another port
