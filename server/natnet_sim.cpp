@@ -155,7 +155,8 @@ NatNetSim::NatNetSim(asio::io_context& io, Trial trial, const NatNetSimOptions& 
     vanish_.push_back({set_of(sets_, "--subject-vanishes", v.subject), stream_frame(v.start),
                        stream_frame(v.start + v.duration)});
   }
-  script_subjects();
+  states_.assign(sets_.size(), nn::SetState::Visible);
+  (void)script_subjects();  // the states of the first frame (and of the first MODELDEF)
   server_.on_request([this](const std::string& command) { return handle_request(command); });
   server_.on_model_def([this](std::vector<std::byte>& out) { write_model_def(out); });
   server_.on_frame_request([this](std::vector<std::byte>& out) {
@@ -245,8 +246,7 @@ std::uint64_t NatNetSim::stream_frame(double seconds) const {
 // The state of every subject's set at the frame about to be sent (frames_sent_ into the stream);
 // true when a set appeared or went, so that the frame tells clients to ask for the new models.
 bool NatNetSim::script_subjects() {
-  bool models_changed = states_.size() != sets_.size();
-  states_.resize(sets_.size(), nn::SetState::Visible);
+  bool models_changed = false;
   for (std::size_t s = 0; s < sets_.size(); ++s) {
     nn::SetState state = frames_sent_ < appear_at_[s] ? nn::SetState::Absent : nn::SetState::Visible;
     for (const Vanish& v : vanish_) {

@@ -123,12 +123,12 @@ TEST(NatNetSource, AMotiveAssetsMarkersArePrefixedWithItsName) {
                                       "RaceQuad:Marker4", "RaceQuad:Marker5"}));
 }
 
-// B's asset is created 0.5 s into the stream: the new model definitions append B's labels after
+// B's asset is created 1 s into the stream: the new model definitions append B's labels after
 // A's, the callback fires once with all of them, and only then do frames carry them.
 TEST(NatNetSource, ASetAddedLaterAppendsItsLabelsAndSaysSoOnce) {
   const Trial trial = two_subjects();
   NatNetSimOptions o = sim_options();
-  o.appears.push_back({"B", 0.5});
+  o.appears.push_back({"B", 1.0});
   Loopback loop(trial, o);
   auto& source = loop.source;
   ASSERT_TRUE(ready(source));
@@ -173,7 +173,7 @@ TEST(NatNetSource, ASetAddedLaterAppendsItsLabelsAndSaysSoOnce) {
 TEST(NatNetSource, AVanishedSubjectReadsMissingWhileTheOtherStaysSeen) {
   const Trial trial = two_subjects();
   NatNetSimOptions o = sim_options();
-  o.vanishes.push_back({"B", 0.3, 0.2});
+  o.vanishes.push_back({"B", 1.0, 0.2});
   Loopback loop(trial, o);
   auto& source = loop.source;
   ASSERT_TRUE(ready(source));

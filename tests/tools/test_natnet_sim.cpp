@@ -194,17 +194,18 @@ TEST(NatNetSim, ServesOneMarkerSetPerSubjectPlusAll) {
   }
 }
 
-// B's asset appears 1 s into the stream: frames before carry A and all only; the frame it
-// appears in says the models changed, and the client's new request gets B's set.
+// B's asset appears 2 s into the stream (late enough for a client started on a loaded machine):
+// frames before carry A and all only; the frame it appears in says the models changed, and the
+// client's new request gets B's set.
 TEST(NatNetSim, SubjectAppearsLaterWithNewModelDefinitions) {
   const auto dir = test::scratch_dir("natnet_sim_appears");
   const Trial trial = write_two_subjects(dir / "two.c3d");
   const auto subjects = find_subjects(trial);
   const int port = start_sim((dir / "two.c3d").string() +
-                                 " --rate 200 --loop --max-frames 1000 --first-frame 0 --subject-appears B:1",
+                                 " --rate 200 --loop --max-frames 1600 --first-frame 0 --subject-appears B:2",
                              dir / "ready");
   ASSERT_GT(port, 0) << "natnet-sim did not start";
-  const auto lines = run_client(port, 250);
+  const auto lines = run_client(port, 500);
   bool flagged = false;
   bool new_model_after_flag = false;
   std::size_t with_b = 0;
@@ -223,9 +224,9 @@ TEST(NatNetSim, SubjectAppearsLaterWithNewModelDefinitions) {
     const auto& f = j["frame"];
     const auto number = f["frame_number"].get<std::int64_t>();
     const bool models_changed = (f["params"].get<int>() & 0x02) != 0;
-    EXPECT_EQ(models_changed, number == 200) << "frame " << number;
+    EXPECT_EQ(models_changed, number == 400) << "frame " << number;
     flagged = flagged || models_changed;
-    if (number < 200) {
+    if (number < 400) {
       EXPECT_EQ(set_names(f["marker_sets"]), (std::vector<std::string>{"A", "all"})) << number;
       ++without_b;
     } else {
@@ -240,18 +241,18 @@ TEST(NatNetSim, SubjectAppearsLaterWithNewModelDefinitions) {
   EXPECT_GT(with_b, 0U);
 }
 
-// B is not seen from 0.5 s for 0.25 s: its set members are at the origin and out of the labeled
+// B is not seen from 2 s for 0.5 s: its set members are at the origin and out of the labeled
 // list (as Motive streams unseen markers); A is untouched; B comes back.
 TEST(NatNetSim, SubjectVanishesForAWhile) {
   const auto dir = test::scratch_dir("natnet_sim_vanishes");
   const Trial trial = write_two_subjects(dir / "two.c3d");
   const auto subjects = find_subjects(trial);
   const int port = start_sim((dir / "two.c3d").string() +
-                                 " --rate 200 --loop --max-frames 1000 --first-frame 0 "
-                                 "--subject-vanishes B:0.5:0.25",
+                                 " --rate 200 --loop --max-frames 1600 --first-frame 0 "
+                                 "--subject-vanishes B:2:0.5",
                              dir / "ready");
   ASSERT_GT(port, 0) << "natnet-sim did not start";
-  const auto frames = of_kind(run_client(port, 200), "frame");
+  const auto frames = of_kind(run_client(port, 600), "frame");
   std::size_t hidden = 0;
   std::size_t back = 0;
   for (const auto& f : frames) {
@@ -260,7 +261,7 @@ TEST(NatNetSim, SubjectVanishesForAWhile) {
     expect_set_equals(f["marker_sets"][0], trial, number, subjects[0]);
     std::size_t b_labeled = 0;
     for (const auto& m : f["labeled_markers"]) b_labeled += (m["id"].get<std::int64_t>() >> 16) == 2 ? 1 : 0;
-    if (number >= 100 && number < 150) {
+    if (number >= 400 && number < 500) {
       for (const auto& m : f["marker_sets"][1]["markers"]) {
         EXPECT_EQ(m, nlohmann::json::parse("[0.0, 0.0, 0.0]")) << "frame " << number;
       }
@@ -269,10 +270,10 @@ TEST(NatNetSim, SubjectVanishesForAWhile) {
     } else {
       expect_set_equals(f["marker_sets"][1], trial, number, subjects[1]);
       EXPECT_GT(b_labeled, 0U) << "frame " << number;
-      back += number >= 150 ? 1 : 0;
+      back += number >= 500 ? 1 : 0;
     }
   }
-  EXPECT_GT(hidden, 25U);
+  EXPECT_GT(hidden, 50U);
   EXPECT_GT(back, 0U);
 }
 
