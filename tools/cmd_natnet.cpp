@@ -106,12 +106,12 @@ void add_sim(CLI::App& app, int& exit_code) {
   sim->add_option("--subject-appears", *appears,
                   "NAME:SECONDS: that subject's marker set joins the model definitions and frames "
                   "SECONDS into the stream (repeatable; a recording of several named subjects)")
-      ->expected(1)
+      ->allow_extra_args(false)
       ->take_all();
   sim->add_option("--subject-vanishes", *vanishes,
                   "NAME:START:DURATION: that subject's markers are not seen (at the origin, not "
                   "labeled) for DURATION seconds from START (repeatable)")
-      ->expected(1)
+      ->allow_extra_args(false)
       ->take_all();
   // The flag's storage must outlive this function: CLI11 writes it while parsing (the callback
   // keeps it alive; a local shared_ptr here was a use-after-free ASan caught).

@@ -310,7 +310,8 @@ TEST(NatNetSim, RejectsBadSubjectScriptsNamingTheValue) {
     EXPECT_EQ(code, 2) << args;
     EXPECT_NE(err.find(message), std::string::npos) << args << "\n" << err;
   }
-  EXPECT_EQ(run_cli(two + " --subject-appears B:0.5 --subject-vanishes A:0:1").first, 0);
+  // Each option takes one value, so FILE may follow them.
+  EXPECT_EQ(run_cli("--subject-appears B:0.5 --subject-vanishes A:0:1 --subject-vanishes A:2:1 " + two).first, 0);
 }
 
 //! Multicast stays inside a private network namespace of its own (lo only, group routed to lo):
