@@ -84,9 +84,12 @@ std::unique_ptr<FrameSolver> App::make_solver(const ChainConfig& chains, const T
     c.solver.deadline_us = chains.solver.deadline_us;
     own[s.name] = std::move(c);
   }
+  // NatNet labels are "Set:Marker" by legikd's own naming: even one asset is solved on its
+  // unprefixed marker names (joints "LKNE", subject "Set"), as Motive users name them.
+  const bool split = config_.source.kind == "natnet";
   return std::make_unique<SubjectSolver>(
       stream, leg_solver_factory(chains, live ? &live_ : nullptr, &resolved_models_, std::move(own)),
-      absent_after_frames(stream.rate), std::move(names));
+      absent_after_frames(stream.rate), std::move(names), split);
 }
 
 SubjectSolver& App::subject_solver() noexcept {
@@ -95,11 +98,13 @@ SubjectSolver& App::subject_solver() noexcept {
 }
 
 void App::announce_subjects() {
-  info_.subjects = subject_solver().subjects();
-  metrics_.set_subjects(info_);
-  for (const SubjectInfo& s : info_.subjects) {
-    spdlog::info("subject {}: {}", s.name.empty() ? "(unnamed)" : s.name, to_string(s.state));
+  const std::vector<SubjectInfo>& now = subject_solver().subjects();
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    if (i < info_.subjects.size() && info_.subjects[i].state == now[i].state) continue;
+    spdlog::info("subject {}: {}", now[i].name.empty() ? "(unnamed)" : now[i].name, to_string(now[i].state));
   }
+  info_.subjects = now;
+  metrics_.set_subjects(info_);
   ctx_->hello = std::make_shared<const std::string>(hello_message(info_, ctx_->server_name));
   if (nats_) nats_->set_hello(*ctx_->hello);
   ws_.broadcast(std::make_shared<const std::string>(subjects_message(info_)));
@@ -115,10 +120,12 @@ void App::on_labels_changed(const std::vector<std::string>& labels) {
     spdlog::info("new subject {}: {}", subjects.subjects()[i].name, subjects.notes()[i]);
   }
   info_.chains = solver_->chains();
+  std::vector<SubjectInfo> before = std::move(info_.subjects);
   info_.subjects = subject_solver().subjects();
   metrics_.set_subjects(info_);
   if (natnet_) natnet_->set_marker_labels(labels);
   pipeline_->on_stream_changed(info_);
+  info_.subjects = std::move(before);  // announce_subjects logs the new ones
   (void)subject_solver().take_state_change();
   announce_subjects();
   if (recorder_) start_next_recording();
@@ -140,6 +147,8 @@ Trial App::open_source() {
   Trial trial = natnet->stream_trial();
   info_.source = {"natnet", natnet->name(), natnet->rate_hz()};
   natnet->set_sink([this](const SourceFrame& f) { pipeline_->on_frame(f); });
+  // A new asset (its labels appended) becomes a subject before the first frame that carries it.
+  natnet->set_on_labels_changed([this](const std::vector<std::string>& labels) { on_labels_changed(labels); });
   source_ = std::move(natnet);
   return trial;
 }

@@ -23,10 +23,10 @@ SubjectState state_of(std::span<const ChainFrame> chains, std::size_t unsolved_r
 }  // namespace
 
 SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after,
-                             SubjectNames names)
+                             SubjectNames names, bool always_split)
     : factory_(std::move(factory)), absent_after_(std::max<std::size_t>(absent_after, 1)), names_(std::move(names)) {
   const std::vector<Subject> subjects = find_subjects(stream);
-  several_ = subjects.size() > 1;
+  several_ = subjects.size() > 1 || (always_split && !subjects.empty() && !subjects.front().prefix.empty());
   stream_labels_ = stream.labels.size();
   std::string first_error;
   for (const Subject& s : subjects) {

@@ -37,8 +37,11 @@ class SubjectSolver final : public FrameSolver {
   //! solve is kept as unmatched (no chains, reported in subjects()) unless no subject can be
   //! solved: then the first subject's error is thrown. `absent_after` frames of a subject with
   //! every chain unsolved make it absent (one solved frame makes it tracking again).
+  //! `always_split`: a single prefixed subject is also solved on its labels without the prefix
+  //! (a NatNet stream, whose "Set:" prefixes are legikd's); else, as `legik solve` takes a
+  //! one-subject file, on its labels as they are.
   SubjectSolver(const Trial& stream, SubjectSolverFactory factory, std::size_t absent_after = 30,
-                SubjectNames names = {});
+                SubjectNames names = {}, bool always_split = false);
 
   [[nodiscard]] const std::vector<ChainInfo>& chains() const noexcept override { return chains_; }
   void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept override;

@@ -202,3 +202,8 @@ add_test(NAME e2e_subjects
                  $<TARGET_FILE:legikd> $<TARGET_FILE:legik> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_subjects
                  ${PROJECT_SOURCE_DIR}/../shared/data)
 set_tests_properties(e2e_subjects PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77 LABELS e2e)
+# ... and live: natnet-sim serving three assets (one appearing late, one vanishing, one unmatched).
+add_test(NAME e2e_subjects_live
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_subjects_live.py
+                 $<TARGET_FILE:legik> $<TARGET_FILE:legikd> ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_subjects_live)
+set_tests_properties(e2e_subjects_live PROPERTIES TIMEOUT 120 LABELS e2e)
