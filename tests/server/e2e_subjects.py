@@ -4,7 +4,9 @@
 * replay: `legik combine` puts two real gait trials into one recording (B offset 3 m and 0.5 s
   later, labels `A:LKNE`, `B:LKNE`); legikd replaying it at speed max announces both subjects in
   hello, tags every chain with its subject, and each subject's per-joint err_m of every frame
-  equals that of its own trial replayed alone, to 0.1 mm. A `subscribe` with `subjects` gets only
+  equals that of its own trial replayed alone, to 0.1 mm; and the same through NatNet: natnet-sim
+  serving the recording as two marker sets, each subject calibrated from its own trial (config
+  `subjects`). A `subscribe` with `subjects` gets only
   that subject's chains; a subject unknown to the stream is a bad_request naming it.
 
 Usage: e2e_subjects.py LEGIKD LEGIK SCRATCH [DATA]. Loopback only; every wait is bounded."""
@@ -18,7 +20,7 @@ import time
 import websockets
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from legikd_harness import check, finish, start  # noqa: E402
+from legikd_harness import check, collect_frames, finish, start  # noqa: E402
 
 URI = "ws://127.0.0.1:{}/stream"
 TOL_M = 1e-4
@@ -91,11 +93,16 @@ def errors(frames, subject):
     return out
 
 
-def compare(both, alone, shift, who):
-    """Every err_m of `alone` (frame k) against `both` (frame k + shift)."""
-    compared, worst, missing = 0, 0.0, 0
+def compare(both, alone, shift, who, live=False):
+    """Every err_m of `alone` (frame k) against `both` (frame k + shift). `live`: a live source may
+    drop a frame on a loaded machine (newest wins); frames within 5 of a dropped one (another warm
+    start) are left out, and at least 80 % must remain."""
+    compared, worst, missing, left_out = 0, 0.0, 0, 0
     for k, row in alone.items():
         other = both.get(k + shift)
+        if live and not all(k + shift - d in both for d in range(6)):
+            left_out += 1
+            continue
         if other is None:
             missing += 1
             continue
@@ -108,9 +115,49 @@ def compare(both, alone, shift, who):
                 continue
             worst = max(worst, abs(got - e))
             compared += 1
-    check(compared >= len(alone) > 100 and missing == 0 and worst <= TOL_M,
+    enough = compared >= len(alone) - left_out and left_out <= 0.2 * len(alone) and len(alone) > 100
+    check(enough and missing == 0 and worst <= TOL_M,
           f"{who}: per-joint err_m of every frame equals its trial replayed alone ({compared} compared, "
-          f"{missing} missing, worst difference {worst * 1000:.4f} mm)")
+          f"{missing} missing, {left_out} frames left out after a dropped one, worst difference "
+          f"{worst * 1000:.4f} mm)")
+
+
+def natnet_pass(legikd, legik, scratch, recording, a, b):
+    """natnet-sim serving `recording` (one marker set per subject) -> legikd, each subject
+    calibrated from its own trial (config subjects: marker_set + calibration trial, as a lab
+    calibrates from a static trial). Returns the frames received, by subject."""
+    ready = os.path.join(scratch, "sim.ready")
+    if os.path.exists(ready):
+        os.remove(ready)
+    sim = subprocess.Popen([legik, "natnet-sim", "--unicast", "--local", "127.0.0.1", "--command-port", "0",
+                            "--data-port", "0", "--up-axis", "z", "--first-frame", "0", "--ready-file", ready,
+                            recording], stderr=open(os.path.join(scratch, "sim.log"), "w"))
+    try:
+        end = time.monotonic() + 20
+        while time.monotonic() < end and not (os.path.exists(ready) and len(open(ready).read().split()) == 2):
+            time.sleep(0.02)
+        command_port = int(open(ready).read().split()[0])
+        config = os.path.join(scratch, "natnet.json")
+        with open(config, "w") as f:
+            json.dump({"source": {"kind": "natnet", "natnet": {"server": f"127.0.0.1:{command_port}", "unicast": True,
+                                                              "local": "127.0.0.1", "up": "z"}},
+                       "subjects": [{"name": "A", "marker_set": "A", "calibration": {"trial": a}},
+                                    {"name": "B", "marker_set": "B", "calibration": {"trial": b}}],
+                       "outputs": {"listen": "127.0.0.1:0"}, "logging": {"status_interval_s": 0}}, f)
+        proc, port = start([legikd, "--config", config], stderr=open(os.path.join(scratch, "natnet.log"), "w"))
+        try:
+            async def collect():
+                async with websockets.connect(URI.format(port), subprotocols=["legik.v1"], max_queue=None) as ws:
+                    hello = json.loads(await asyncio.wait_for(ws.recv(), 10))
+                    return hello, await collect_frames(ws, 6.0)
+            hello, frames = asyncio.run(asyncio.wait_for(collect(), 30))
+        finally:
+            proc.terminate()
+            proc.wait(timeout=10)
+    finally:
+        sim.kill()
+        sim.wait()
+    return hello, frames
 
 
 def main():
@@ -158,6 +205,26 @@ def main():
     early = [f["status"] for f in frames[:shift]]
     check(early and all(s in ("ok", "degraded") for s in early),
           f"A's frames before B appears are ok, not partial ({sorted(set(early))})")
+
+    # The same through NatNet: two marker sets from natnet-sim, each subject calibrated from its
+    # own trial as the replay alone calibrates from it. The first frames legikd solves have no warm
+    # start where the replay had one: the comparison starts 10 frames in.
+    hello_n, frames_n = natnet_pass(legikd, legik, scratch, two, a, b)
+    check([s["name"] for s in hello_n.get("subjects", [])] == ["A", "B"],
+          f"NatNet: hello lists the two assets as subjects ({[s['name'] for s in hello_n.get('subjects', [])]})")
+    if frames_n:
+        skip = frames_n[0]["source_frame"] + 10
+        frames_n = [f for f in frames_n if f["source_frame"] >= skip]
+        alone = {k - frames_a[0]["source_frame"]: v
+                 for k, v in errors(frames_a, frames_a[0]["chains"][0].get("subject", "")).items()}
+        got = errors(frames_n, "A")
+        compare(got, {k: v for k, v in alone.items() if k >= skip}, 0, "NatNet subject A", live=True)
+        alone = {k - frames_b[0]["source_frame"]: v
+                 for k, v in errors(frames_b, frames_b[0]["chains"][0].get("subject", "")).items()}
+        got = errors(frames_n, "B")
+        compare(got, {k: v for k, v in alone.items() if k + shift >= skip}, shift, "NatNet subject B", live=True)
+    else:
+        check(False, "NatNet: legikd published frames")
 
     _, only_b, _ = replay(legikd, two, os.path.join(scratch, "only_b.log"), info_two["first_frame"], 50,
                          {"subjects": ["B"]})
