@@ -128,7 +128,10 @@ void App::on_labels_changed(const std::vector<std::string>& labels) {
   info_.subjects = std::move(before);  // announce_subjects logs the new ones
   (void)subject_solver().take_state_change();
   announce_subjects();
-  if (recorder_) start_next_recording();
+  if (recorder_) {
+    const std::string& name = subjects.subjects().back().name;
+    start_next_recording("with-" + name, "with subject " + name);
+  }
 }
 
 // A live source first waits for the server's model definitions and rate (its labels); a replay
@@ -380,15 +383,18 @@ void App::on_algorithm_switched() {
   if (nats_) nats_->set_hello(*ctx_->hello);
   spdlog::info("chains now solved with {} ({})", info_.chains.front().algorithm,
                info_.chains.front().variant);
-  if (recorder_) start_next_recording();
+  if (recorder_) {
+    const std::string& algorithm = info_.chains.front().algorithm;
+    start_next_recording(algorithm, "solved with " + algorithm);
+  }
 }
 
 namespace {
 
 //! "session.c3d" -> "session.ccd.c3d" (or "session.ccd-2.c3d", ... when that exists).
-std::string next_recording_path(const std::string& first, const std::string& algorithm) {
+std::string next_recording_path(const std::string& first, const std::string& tag) {
   const std::filesystem::path p(first);
-  const std::filesystem::path base = p.parent_path() / (p.stem().string() + "." + algorithm);
+  const std::filesystem::path base = p.parent_path() / (p.stem().string() + "." + tag);
   const std::string ext = p.extension().empty() ? std::string(".c3d") : p.extension().string();
   std::string candidate = base.string() + ext;
   for (int k = 2; std::filesystem::exists(candidate) && k < 1000; ++k) {
@@ -400,21 +406,21 @@ std::string next_recording_path(const std::string& first, const std::string& alg
 }  // namespace
 
 // A C3D file's point labels are fixed when it is created: the recording so far is finished
-// (a valid file with the old algorithm's labels) and the frames from the switch on go to a new
-// file whose joint labels name the new algorithm.
-void App::start_next_recording() {
+// (a valid file with the old algorithm's labels, or the subjects so far) and the frames from the
+// switch on go to a new file "<stem>.<tag>.c3d" whose labels name the new algorithm or subjects.
+void App::start_next_recording(const std::string& tag, const std::string& why) {
   recorder_->finish();  // waits for its writer thread: a switch is rare and user-initiated
   recorder_->on_tick(metrics_);
   const RecorderStats done = recorder_->stats();
   record_done_.frames_written += done.frames_written;
   record_done_.frames_dropped += done.frames_dropped;
   record_done_.write_errors += done.write_errors;
-  const std::string path = next_recording_path(config_.outputs.record, info_.chains.front().algorithm);
+  const std::string path = next_recording_path(config_.outputs.record, tag);
   try {
     auto next = std::make_unique<Recorder>(path, record_labels_, info_.chains, info_.source.rate_hz, record_options_);
     pipeline_->replace_publisher(*recorder_, *next);
-    spdlog::info("recording {} finished ({} frames); frames solved with {} from now on go to {}", recorder_->path(),
-                 done.frames_written, info_.chains.front().algorithm, path);
+    spdlog::info("recording {} finished ({} frames); frames {} from now on go to {}", recorder_->path(),
+                 done.frames_written, why, path);
     recorder_ = std::move(next);
     ++record_files_;
     for (OutputInfo& o : metrics_.outputs) {
@@ -422,7 +428,7 @@ void App::start_next_recording() {
     }
   } catch (const std::exception& e) {
     ++record_done_.write_errors;
-    spdlog::error("recording stops at the switch to {}: {}", info_.chains.front().algorithm, e.what());
+    spdlog::error("recording stops at the change to frames {}: {}", why, e.what());
     pipeline_->remove_publisher(*recorder_);
     recorder_.reset();
   }

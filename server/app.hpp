@@ -69,7 +69,7 @@ class App {
   void announce_subjects();
   //! A live source's labels grew (a new asset): its subjects are added without a restart.
   void on_labels_changed(const std::vector<std::string>& labels);
-  void start_next_recording();
+  void start_next_recording(const std::string& tag, const std::string& why);
   [[nodiscard]] Trial open_source();
   void wait_for_sessions(int polls_left);
 

@@ -9,7 +9,9 @@ python3-websockets client. Scripted and bounded (about 16 s of stream):
   message with B added, B calibrates on its own while A's frames stay solved and gap-free;
 * A's markers vanish for 2 s from 10 s on: A is announced absent and its chains are
   `missing_input`, while B's frames stay solved, `ok`, and the stream gap-free; A comes back with
-  its calibration (no second calibrating phase).
+  its calibration (no second calibrating phase);
+* the recording (`outputs.record`) goes on in a second file from B's arrival, whose solved points
+  carry each subject's prefix.
 
 Usage: e2e_subjects_live.py LEGIK LEGIKD SCRATCH. Loopback only; every wait is bounded."""
 import asyncio
@@ -78,7 +80,7 @@ def start_legikd(legikd, scratch, command_port):
         json.dump({"source": {"kind": "natnet", "natnet": {"server": f"127.0.0.1:{command_port}", "unicast": True,
                                                           "local": "127.0.0.1", "up": "z"}},
                    "calibration": {"seconds": 1.0},
-                   "outputs": {"listen": "127.0.0.1:0"},
+                   "outputs": {"listen": "127.0.0.1:0", "record": os.path.join(scratch, "live.c3d")},
                    "logging": {"level": "info", "status_interval_s": 0}}, f)
     log_path = os.path.join(scratch, "legikd.log")
     proc, port = start([legikd, "--config", config], stderr=open(log_path, "w"), seconds=30)
@@ -189,6 +191,17 @@ def main():
             later = [m for t, m in frames if t > back[0]]
             check(later and not any(c["status"] == "calibrating" for m in later for c in chains_of(m, "A")),
                   "A resumes with its calibration (no second calibrating phase)")
+    # The recording: the frames before B in live.c3d (A's solved points unprefixed: one solved
+    # subject), the frames from B's arrival on in a new file whose points name both subjects.
+    first = os.path.join(scratch, "live.c3d")
+    nxt = [f for f in os.listdir(scratch) if f.startswith("live.") and f.endswith(".c3d") and f != "live.c3d"]
+    labels = [json.loads(run([legik, "inspect", "--json", os.path.join(scratch, f)], "inspect").stdout)["labels"]
+              for f in ["live.c3d"] + sorted(nxt)] if os.path.exists(first) else []
+    check(len(labels) == 2 and any(l.endswith("KNE_fabrik") and ":" not in l for l in labels[0]),
+          f"the first recording holds A's solved knee ({[l for l in labels[0] if 'KNE_' in l] if labels else None})")
+    check(len(labels) == 2 and nxt == ["live.with-B.c3d"] and "A:LKNE_fabrik" in labels[1] and "B:LKNE_fabrik" in labels[1],
+          f"a new recording starts when B arrives, its points prefixed per subject ({sorted(nxt)}: "
+          f"{[l for l in labels[1] if 'KNE_' in l] if len(labels) == 2 else None})")
     finish("subjects live")
 
 
