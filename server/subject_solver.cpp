@@ -149,11 +149,4 @@ bool SubjectSolver::take_state_change() noexcept {
   return changed;
 }
 
-const SubjectInfo* subject_of(const StreamInfo& info, std::size_t chain) noexcept {
-  for (const SubjectInfo& s : info.subjects) {
-    if (std::find(s.chains.begin(), s.chains.end(), chain) != s.chains.end()) return &s;
-  }
-  return nullptr;
-}
-
 }  // namespace legik::server

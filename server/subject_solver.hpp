@@ -86,7 +86,4 @@ class SubjectSolver final : public FrameSolver {
   bool state_changed_ = false;
 };
 
-//! The subject a chain of `info` belongs to; chains are contiguous per subject.
-[[nodiscard]] const SubjectInfo* subject_of(const StreamInfo& info, std::size_t chain) noexcept;
-
 }  // namespace legik::server

@@ -21,17 +21,11 @@
 #include "config/chain_config.hpp"
 #include "config/leg_setup.hpp"
 #include "protocol/trial.hpp"
+#include "tests/bench/percentile.hpp"
 #include "solver/trial_runner.hpp"
 
 namespace legik::bench {
 namespace {
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(k, v.size() - 1)];
-}
 
 // Iteration histogram bins: 0, 1, 2, 3, 4-5, 6-10, 11-20, 21 to the cap (exclusive), the cap.
 constexpr std::array<int, 8> kBinUpper{0, 1, 2, 3, 5, 10, 20, 1 << 30};

@@ -20,18 +20,12 @@
 
 #include "protocol/subjects.hpp"
 #include "protocol/trial.hpp"
+#include "tests/bench/percentile.hpp"
 #include "server/leg_solver_setup.hpp"
 #include "server/subject_solver.hpp"
 
 namespace legik::bench {
 namespace {
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(k, v.size() - 1)];
-}
 
 struct Row {
   std::string file;

@@ -34,11 +34,4 @@ Gait make_gait(const Chain& chain, int frame_count) {
   return g;
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::min<double>(v.size() - 1, p * (v.size() - 1) + 0.5));
-  return v[i];
-}
-
 }  // namespace legik::bench

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "solver/chain.hpp"
+#include "tests/bench/percentile.hpp"
 
 namespace legik::bench {
 
@@ -25,6 +26,5 @@ struct FrameStats {
   int converged = 0;
 };
 
-[[nodiscard]] double percentile(std::vector<double> v, double p);
 
 }  // namespace legik::bench
