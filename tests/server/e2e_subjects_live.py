@@ -110,6 +110,9 @@ def chains_of(frame, subject):
 def main():
     legik, legikd, scratch = sys.argv[1:4]
     os.makedirs(scratch, exist_ok=True)
+    for old in os.listdir(scratch):  # legikd refuses to record over an earlier run's files
+        if old.startswith("live.") and old.endswith(".c3d"):
+            os.remove(os.path.join(scratch, old))
     a, b = os.path.join(scratch, "a.c3d"), os.path.join(scratch, "b.c3d")
     run([legik, "synth", a, "--seconds", "20", "--rate", str(RATE), "--noise-mm", "1", "--seed", "1"], "synth A")
     run([legik, "synth", b, "--seconds", "20", "--rate", str(RATE), "--noise-mm", "1", "--seed", "2", "--height", "1.6"],
