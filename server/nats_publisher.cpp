@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <stdexcept>
 
@@ -47,13 +48,52 @@ struct NatsPublisher::Connection {
 
   ~Connection() {
     closing = true;
+    release();
+    if (options != nullptr) natsOptions_Destroy(options);
+  }
+
+  void release() noexcept {
     if (hello_sub != nullptr) natsSubscription_Destroy(hello_sub);
+    hello_sub = nullptr;
     if (nc != nullptr) {
       natsConnection_Close(nc);
       natsConnection_Destroy(nc);
     }
-    if (options != nullptr) natsOptions_Destroy(options);
+    nc = nullptr;
   }
+
+  //! Connects (or starts libnats' retries: NATS_NOT_YET_CONNECTED) and subscribes to the hello
+  //! requests. Any other status is a configuration libnats refuses.
+  natsStatus dial(const std::string& hello_subject) {
+    natsStatus s = natsConnection_Connect(&nc, options);
+    if (s == NATS_OK) on_connected(nc, this);
+    if (s != NATS_OK && s != NATS_NOT_YET_CONNECTED) return s;
+    const natsStatus sub = natsConnection_Subscribe(&hello_sub, nc, hello_subject.c_str(), &on_hello_request, this);
+    return sub == NATS_OK ? s : sub;
+  }
+
+  //! libnats (3.4.1, Debian's) closes a connection for good when the server accepted the TCP
+  //! connection but never completed the NATS handshake (no INFO within its 2 s timeout), and does
+  //! not dial again, whatever the reconnect options say. The sender thread calls this on each
+  //! pass (at least once a second: the stats wake it): a closed connection that is not ours to
+  //! close is replaced by a new one, at most once per kRedialEvery.
+  void redial_if_closed(const std::string& hello_subject) {
+    if (closing || nc == nullptr || natsConnection_Status(nc) != NATS_CONN_STATUS_CLOSED) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_redial < kRedialEvery) return;
+    last_redial = now;
+    if (redials++ == 0) {
+      spdlog::warn("NATS: libnats closed the connection to {} (no NATS handshake from it); dialling again every {} s",
+                   url, std::chrono::duration_cast<std::chrono::seconds>(kRedialEvery).count());
+    }
+    release();
+    const natsStatus s = dial(hello_subject);
+    if (s != NATS_OK && s != NATS_NOT_YET_CONNECTED) spdlog::debug("NATS: dial again: {}", natsStatus_GetText(s));
+  }
+
+  static constexpr auto kRedialEvery = std::chrono::seconds(1);
+  std::chrono::steady_clock::time_point last_redial{};
+  std::uint64_t redials = 0;
 
   // libnats' threads: each transition is logged once.
   static void on_connected(natsConnection*, void* self) {
@@ -131,17 +171,13 @@ NatsPublisher::NatsPublisher(const StreamInfo& info, Metrics& metrics, const Nat
   check(natsOptions_SetReconnectedCB(c.options, &Connection::on_reconnected, &c), "callbacks");
   check(natsOptions_SetErrorHandler(c.options, &Connection::on_error, &c), "callbacks");
   check(natsOptions_SetRetryOnFailedConnect(c.options, true, &Connection::on_connected, &c), "retry");
-  const natsStatus s = natsConnection_Connect(&c.nc, c.options);
-  if (s == NATS_OK) {
-    Connection::on_connected(c.nc, &c);
-  } else if (s == NATS_NOT_YET_CONNECTED) {
+  const natsStatus s = c.dial(hello_subject_);
+  if (s == NATS_NOT_YET_CONNECTED) {
     spdlog::warn("NATS: no broker at {} yet; retrying every 250 ms (WebSocket and the other outputs run meanwhile)",
                  config.url);
   } else {
     check(s, "connect");
   }
-  check(natsConnection_Subscribe(&c.hello_sub, c.nc, hello_subject_.c_str(), &Connection::on_hello_request, &c),
-        "subscribe");
   spdlog::info("NATS output to {}: {}.frame ({}), .hello (request-reply), .stats", config.url, prefix_,
                every_ == 1 ? std::string("every frame") : fmt::format("every {} frames", every_));
   sender_ = std::thread([this] { run_sender(); });
@@ -197,10 +233,11 @@ void NatsPublisher::update_counters(Counters& c) const noexcept {
 }
 
 void NatsPublisher::run_sender() {
-  natsConnection* nc = connection_->nc;
   std::string hello, stats;
-  const auto send = [this, nc](const std::string& subject, std::string_view data) {
-    if (natsConnection_Publish(nc, subject.c_str(), data.data(), static_cast<int>(data.size())) == NATS_OK) {
+  const auto send = [this](const std::string& subject, std::string_view data) {
+    natsConnection* nc = connection_->nc;
+    if (nc != nullptr &&
+        natsConnection_Publish(nc, subject.c_str(), data.data(), static_cast<int>(data.size())) == NATS_OK) {
       ++counts_.published;
     } else {
       ++counts_.errors;
@@ -215,6 +252,7 @@ void NatsPublisher::run_sender() {
       pending_hello_.clear();
       pending_stats_.clear();
     }
+    connection_->redial_if_closed(hello_subject_);
     const bool connected = counts_.connected.load();
     if (connected && !hello.empty()) send(hello_subject_, hello);
     if (connected && !stats.empty()) send(stats_subject_, stats);

@@ -6,7 +6,9 @@
 // changes; the stats message on `<prefix>.stats` once a second. The pipeline only copies the
 // serialised frame into a NatsHandoff; a sender thread publishes through libnats (whose own
 // threads read, flush and reconnect). While the broker is away or slow, frames are dropped and
-// counted; libnats retries the connection forever (also when the broker is not there at start).
+// counted; libnats retries the connection forever (also when the broker is not there at start),
+// and where libnats gives a connection up for good (a server that never completes the handshake)
+// the sender thread dials again.
 
 #include <atomic>
 #include <cstdint>

@@ -343,28 +343,53 @@ class FakeBroker(threading.Thread):
 
 
 def silent_broker(legikd, scratch):
-    """A listener that accepts and never speaks NATS: legikd starts, serves, and tries again."""
+    """A listener that accepts and never speaks NATS: legikd starts, serves, and dials it again;
+    when a real broker takes the port over, frames arrive on it."""
     fake = FakeBroker("silent")
     fake.start()
-    proc, port = start([legikd, "--synthetic", "--listen", "127.0.0.1:0", "--nats", f"nats://127.0.0.1:{fake.port}"],
+    broker_port = fake.port
+    proc, port = start([legikd, "--synthetic", "--listen", "127.0.0.1:0", "--nats", f"nats://127.0.0.1:{broker_port}"],
                        stderr=open(os.path.join(scratch, "silent.log"), "w"))
+    broker = None
+    client = None
     try:
         ws = []
         asyncio.run(ws_frames(port, 1.0, ws))
         check(len(ws) > 50, f"silent broker: legikd serves WebSocket ({len(ws)} frames in 1 s)")
         end = time.monotonic() + 10
-        while time.monotonic() < end and fake.accepted < 2:
+        while time.monotonic() < end and fake.accepted < 3:
             time.sleep(0.1)
-        # libnats 3.4.1 (Debian's) gives up on a server that accepts and never sends INFO after its
-        # first 2 s timeout and does not dial it again (docs/scale.md): reported, not asserted.
-        print(f"figures: silent broker: {fake.accepted} connection(s) from legikd in 10 s", flush=True)
+        # libnats closes a connection whose server never sends INFO (2 s handshake timeout) and
+        # does not dial it again by itself; legikd does (server/nats_publisher.cpp).
+        check(fake.accepted >= 3, f"silent broker: legikd dials again ({fake.accepted} connections in 10 s)")
         _, _, text = http_get(port, "/metrics")
         check(metric(text, "legik_nats_connected") == 0, "silent broker: /metrics legik_nats_connected 0")
         check(proc.poll() is None, "silent broker: legikd still running")
+        fake.close()
+        fake.join(5)  # its accept() holds the listening socket until it returns
+        broker = start_broker(broker_port, scratch)
+        client = NatsClient(broker_port)
+        client.start()
+        client.send(b"SUB legik.> 1\r\n")
+        client.sync()
+        t0 = time.monotonic()
+        frames = []
+        while time.monotonic() - t0 < 6 and not frames:
+            with client.lock:
+                frames = [m for m in client.msgs if m[0].endswith(".frame")]
+            time.sleep(0.02)
+        check(bool(frames), "silent broker replaced by a real one: frames on NATS within 6 s")
+        print(f"figures: silent broker: {fake.accepted} connection(s) from legikd in 10 s; first frame on the "
+              f"real broker {time.monotonic() - t0:.2f} s after it listened", flush=True)
     finally:
         proc.terminate()
         check(proc.wait(10) == 0, "silent broker: legikd exits 0 on SIGTERM")
         fake.close()
+        if client:
+            client.close()
+        if broker:
+            broker.kill()
+            broker.wait(5)
 
 
 def stalled_broker(legikd, scratch):
