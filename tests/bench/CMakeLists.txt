@@ -59,3 +59,11 @@ add_executable(bench_subjects bench_subjects.cpp)
 target_include_directories(bench_subjects PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_subjects PRIVATE legik::server CLI11::CLI11 fmt::fmt)
 legik_target(bench_subjects)
+# Through-NATS added latency (issue 17): nats-server and legikd as children, the same clients
+# as bench_latency speaking WebSocket to legikd and the NATS text protocol to the broker.
+add_executable(bench_nats bench_nats.cpp latency_client.cpp legikd_process.cpp)
+target_include_directories(bench_nats PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_nats PRIVATE CLI11::CLI11 fmt::fmt Threads::Threads)
+target_compile_definitions(bench_nats PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>")
+add_dependencies(bench_nats legikd)
+legik_target(bench_nats)

@@ -119,6 +119,10 @@ class Client {
   //! Sends our close frame (the server's close or EOF ends the connection).
   void close() {
     if (!record_.connected) return;
+    if (!run_.nats_subject.empty()) {
+      ::shutdown(sock_.fd(), SHUT_WR);
+      return;
+    }
     const std::string_view code("\x03\xe8", 2);  // 1000 normal closure
     (void)send_all(sock_.fd(), client_frame(8, code));
     ::shutdown(sock_.fd(), SHUT_WR);
@@ -148,22 +152,43 @@ class Client {
     if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
       return fail(errno_text("connect"));
     }
+    if (!run_.nats_subject.empty()) return subscribe();
     const std::string request = "GET /stream HTTP/1.1\r\nHost: " + run_.host + ":" + std::to_string(run_.port) +
                                 "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                                 "Sec-WebSocket-Key: bGVnaWstYmVuY2gtMDAwMQ==\r\n"
                                 "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: legik.v1\r\n\r\n";
     if (!send_all(fd, request)) return fail(errno_text("send upgrade"));
-    const auto give_up = std::chrono::steady_clock::now() + kConnectTimeout;
-    std::array<char, 4096> chunk{};
-    while (buffer_.find("\r\n\r\n") == std::string::npos) {
-      if (std::chrono::steady_clock::now() > give_up || buffer_.size() > 16384) return fail("upgrade: no response");
-      const ssize_t n = ::recv(fd, chunk.data(), chunk.size(), 0);
-      if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
-      if (n <= 0) return fail(n == 0 ? "upgrade: closed" : errno_text("upgrade"));
-      buffer_.append(chunk.data(), static_cast<std::size_t>(n));
-    }
+    if (!read_until("\r\n\r\n", "upgrade")) return false;
     if (buffer_.rfind("HTTP/1.1 101", 0) != 0) return fail("upgrade refused: " + buffer_.substr(0, buffer_.find('\r')));
     buffer_.erase(0, buffer_.find("\r\n\r\n") + 4);  // what follows (the hello) stays
+    return true;
+  }
+
+  // Reads until `marker` is in buffer_ (blocking reads, bounded by kConnectTimeout).
+  bool read_until(std::string_view marker, const char* what) {
+    const auto give_up = std::chrono::steady_clock::now() + kConnectTimeout;
+    std::array<char, 4096> chunk{};
+    while (buffer_.find(marker) == std::string::npos) {
+      if (std::chrono::steady_clock::now() > give_up || buffer_.size() > 65536) return fail(std::string(what) + ": no response");
+      const ssize_t n = ::recv(sock_.fd(), chunk.data(), chunk.size(), 0);
+      if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+      if (n <= 0) return fail(n == 0 ? std::string(what) + ": closed" : errno_text(what));
+      buffer_.append(chunk.data(), static_cast<std::size_t>(n));
+    }
+    return true;
+  }
+
+  // NATS: the server's INFO, then CONNECT, SUB and a PING whose PONG says the SUB is in place.
+  bool subscribe() {
+    if (!read_until("\r\n", "NATS INFO")) return false;
+    if (buffer_.rfind("INFO ", 0) != 0) return fail("NATS: the server sent " + buffer_.substr(0, buffer_.find('\r')));
+    buffer_.erase(0, buffer_.find("\r\n") + 2);
+    const std::string hello = R"(CONNECT {"verbose":false,"pedantic":false,"name":"bench_nats"})"
+                              "\r\nSUB " + run_.nats_subject + " 1\r\nPING\r\n";
+    if (!send_all(sock_.fd(), hello)) return fail(errno_text("NATS CONNECT"));
+    if (!read_until("PONG\r\n", "NATS PING")) return false;
+    if (buffer_.find("-ERR") < buffer_.find("PONG\r\n")) return fail("NATS: " + buffer_.substr(0, buffer_.find('\r')));
+    buffer_.erase(0, buffer_.find("PONG\r\n") + 6);
     return true;
   }
 
@@ -185,6 +210,7 @@ class Client {
 
   // Takes every complete frame off the front of buffer_; false on a protocol error or close.
   bool consume_frames(std::int64_t arrival_ns, std::int64_t read_ns) {
+    if (!run_.nats_subject.empty()) return consume_nats(arrival_ns, read_ns);
     std::size_t used = 0;
     bool keep_going = true;
     while (keep_going) {
@@ -215,6 +241,33 @@ class Client {
     }
     buffer_.erase(0, used);
     return keep_going;
+  }
+
+  bool consume_nats(std::int64_t arrival_ns, std::int64_t read_ns) {
+    std::size_t used = 0;
+    bool ok = true;
+    while (ok) {
+      NatsMessage m;
+      const int r = parse_nats_message(std::string_view(buffer_).substr(used), kMaxMessage, m);
+      if (r == 0) break;
+      if (r < 0) return fail("malformed message from the NATS server");
+      used += m.size;
+      switch (m.kind) {
+        case NatsMessage::Kind::msg:
+          take(m.payload, arrival_ns, read_ns);
+          break;
+        case NatsMessage::Kind::ping:
+          (void)send_all(sock_.fd(), "PONG\r\n");
+          break;
+        case NatsMessage::Kind::err:
+          ok = fail("NATS server: -ERR " + std::string(m.payload));
+          break;
+        default:
+          break;
+      }
+    }
+    buffer_.erase(0, used);
+    return ok;
   }
 
   void take(std::string_view text, std::int64_t arrival_ns, std::int64_t read_ns) {
@@ -263,6 +316,43 @@ bool parse_frame_fields(std::string_view text, FrameFields& out) noexcept {
   return number_after(text, R"("seq":)", out.seq) &&
          number_after(text, R"("source_frame":)", out.source_frame) &&
          number_after(text, R"("rx_ns":)", out.rx_ns) && number_after(text, R"("pub_ns":)", out.pub_ns);
+}
+
+int parse_nats_message(std::string_view bytes, std::size_t max_payload, NatsMessage& out) noexcept {
+  const auto eol = bytes.find("\r\n");
+  if (eol == std::string_view::npos) return bytes.size() > 4096 ? -1 : 0;
+  const std::string_view line = bytes.substr(0, eol);
+  const auto verb = line.substr(0, line.find(' '));
+  const auto rest = verb.size() < line.size() ? line.substr(verb.size() + 1) : std::string_view{};
+  out.size = eol + 2;
+  out.payload = rest;
+  if (verb == "PING") {
+    out.kind = NatsMessage::Kind::ping;
+  } else if (verb == "PONG") {
+    out.kind = NatsMessage::Kind::pong;
+  } else if (verb == "+OK") {
+    out.kind = NatsMessage::Kind::ok;
+  } else if (verb == "-ERR") {
+    out.kind = NatsMessage::Kind::err;
+  } else if (verb == "INFO") {
+    out.kind = NatsMessage::Kind::info;
+  } else if (verb == "MSG") {
+    // MSG <subject> <sid> [reply-to] <#bytes>: the size is the last token.
+    const auto last = rest.rfind(' ');
+    if (last == std::string_view::npos) return -1;
+    const std::string_view digits = rest.substr(last + 1);
+    std::size_t n = 0;
+    const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), n);
+    if (ec != std::errc{} || ptr != digits.data() + digits.size() || n > max_payload) return -1;
+    if (bytes.size() < eol + 2 + n + 2) return 0;
+    if (bytes.substr(eol + 2 + n, 2) != "\r\n") return -1;
+    out.kind = NatsMessage::Kind::msg;
+    out.payload = bytes.substr(eol + 2, n);
+    out.size = eol + 2 + n + 2;
+  } else {
+    out.kind = NatsMessage::Kind::other;
+  }
+  return 1;
 }
 
 int parse_ws_frame(std::string_view bytes, std::size_t max_payload, WsFrame& out) noexcept {

@@ -2,7 +2,9 @@
 
 // The WebSocket clients of bench_latency: N clients of legikd's /stream (a minimal RFC 6455
 // client of its own), spread over T threads with one epoll loop each (T = 1: one client process
-// holding every connection; T = N: a thread per client). Every frame gets two arrival times:
+// holding every connection; T = N: a thread per client). With `nats_subject` set they are NATS
+// subscribers instead (bench_nats): the NATS text protocol (INFO, CONNECT, SUB, PING/PONG, MSG)
+// to a broker, one subscription each. Every frame gets two arrival times:
 //   arrival  the kernel's receive timestamp of the client socket (SO_TIMESTAMPNS): when the
 //            bytes reached the client's TCP stack, before the client thread was woken;
 //   read     CLOCK_REALTIME right after recvmsg returned in the client thread: arrival plus the
@@ -39,6 +41,7 @@ struct ClientRun {
   std::size_t threads = 1;                  //!< client threads (clamped to 1..clients)
   std::chrono::milliseconds warmup{1000};   //!< after every client is connected, not measured
   std::chrono::milliseconds measure{5000};  //!< the measuring window
+  std::string nats_subject;                 //!< non-empty: NATS subscribers of this subject (may be a wildcard)
 };
 
 //! Connects `run.clients` clients, waits for all of them, then measures; returns one record per
@@ -56,6 +59,17 @@ struct FrameFields {
 };
 //! False when `text` is not a frame message or lacks one of the fields.
 [[nodiscard]] bool parse_frame_fields(std::string_view text, FrameFields& out) noexcept;
+
+//! One message of the NATS text protocol parsed from the front of a byte stream (server side).
+struct NatsMessage {
+  enum class Kind { msg, ping, pong, ok, err, info, other };
+  Kind kind = Kind::other;
+  std::string_view payload;  //!< MSG: the message; err/info/other: the line after the verb
+  std::size_t size = 0;      //!< bytes to consume
+};
+//! Parses one protocol message at the front of `bytes`. Returns 0 when more bytes are needed,
+//! -1 when a MSG line is malformed or its payload is over `max_payload`, 1 with `out` filled.
+[[nodiscard]] int parse_nats_message(std::string_view bytes, std::size_t max_payload, NatsMessage& out) noexcept;
 
 //! One server-to-client WebSocket frame parsed from the front of a byte stream.
 struct WsFrame {
