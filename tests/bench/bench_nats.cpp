@@ -3,16 +3,22 @@
 // count N measures, one after the other against the same legikd and broker:
 //   direct  N WebSocket clients of legikd's /stream (bench_latency's clients)
 //   broker  N NATS subscribers of <prefix>.frame (the NATS text protocol, the same epoll loops)
-// Each frame is timed from its own t.pub_ns (legikd hands the frame to its publishers) to the
-// kernel receive timestamp of the subscriber's socket. "added" is broker minus direct. The last
-// column says whether the broker path's p99 is over one frame period (1 / rate): the sweep's
-// first such N is the subscriber count at which NATS stops keeping up within a frame.
-// Bounded: about 2 × (warmup + seconds + 1) per N; stops both children by itself.
+//   floor   N NATS subscribers of a bare publisher (a thread of this bench writing PUB on a raw
+//           socket at the same rate, messages of legikd's mean frame size, stamped just before
+//           the write): the broker path with no legikd in it
+// Each frame is timed from its own t.pub_ns (legikd hands the frame to its publishers; the bare
+// publisher's write) to the kernel receive timestamp of the subscriber's socket. "added" is
+// broker minus direct; "legikd's share" is broker minus floor (legikd's hand-off to its NATS
+// thread and libnats). The last column says whether the broker path's p99 is over one frame
+// period (1 / rate): the sweep's first such N is the subscriber count at which NATS stops
+// keeping up within a frame.
+// Bounded: about 3 × (warmup + seconds + 1) per N; stops both children by itself.
 //
 // Run: build/release/tests/bench/bench_nats [--subscribers 1,2,4,8,16,32,64] [--rate 120]
 //                                           [--seconds 5] [--warmup 1] [--client-threads 1]
 //                                           [--legikd PATH] [--nats-server PATH] [--json]
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -26,6 +32,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -36,6 +43,7 @@
 #include "tests/bench/latency_client.hpp"
 #include "tests/bench/legikd_process.hpp"
 #include "tests/bench/percentile.hpp"
+#include "tests/bench/timestamped_recv.hpp"
 
 namespace {
 
@@ -65,16 +73,79 @@ unsigned short free_port() {
   return ntohs(addr.sin_port);
 }
 
-bool can_connect(unsigned short port) {
+//! A blocking TCP connection to 127.0.0.1:port, or -1.
+int connect_loopback(unsigned short port) {
   const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(port);
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  const bool ok = fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  if (fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) return fd;
   if (fd >= 0) ::close(fd);
-  return ok;
+  return -1;
 }
+
+bool can_connect(unsigned short port) {
+  const int fd = connect_loopback(port);
+  if (fd >= 0) ::close(fd);
+  return fd >= 0;
+}
+
+//! The floor of the broker path: PUB on a raw socket at `rate`, each message a frame-shaped JSON
+//! (what the clients parse: op, seq, source_frame, rx_ns = pub_ns = the time just before the
+//! write) padded to `bytes`. Runs on its own thread until destroyed.
+class BarePublisher {
+ public:
+  BarePublisher(unsigned short port, std::string subject, double rate, std::size_t bytes)
+      : fd_(connect_loopback(port)), subject_(std::move(subject)), rate_(rate), bytes_(bytes) {
+    if (fd_ < 0) throw std::runtime_error("bare publisher: cannot connect to the broker");
+    const int one = 1;  // as libnats does: no Nagle delay behind the broker's delayed ACKs
+    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    char info[4096];
+    if (::recv(fd_, info, sizeof info, 0) <= 0 || std::string_view(info, 5) != "INFO ") {
+      throw std::runtime_error("bare publisher: no INFO from the broker");
+    }
+    const std::string_view hello = "CONNECT {\"verbose\":false,\"pedantic\":false,\"name\":\"bench_nats floor\"}\r\n";
+    if (::send(fd_, hello.data(), hello.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(hello.size())) {
+      throw std::runtime_error("bare publisher: CONNECT failed");
+    }
+    thread_ = std::thread([this] { run(); });
+  }
+  ~BarePublisher() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    ::close(fd_);
+  }
+  BarePublisher(const BarePublisher&) = delete;
+  BarePublisher& operator=(const BarePublisher&) = delete;
+
+ private:
+  void run() {
+    const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_));
+    auto next = std::chrono::steady_clock::now();
+    std::string message;
+    for (std::uint64_t seq = 1; !stop_.load(); ++seq) {
+      next += period;
+      std::this_thread::sleep_until(next);
+      const std::int64_t now = legik::bench::realtime_ns();
+      std::string payload = fmt::format(R"({{"op":"frame","seq":{},"source_frame":{},"t":{{"rx_ns":{},"pub_ns":{}}},"pad":")",
+                                        seq, seq, now, now);
+      payload.append(bytes_ > payload.size() + 2 ? bytes_ - payload.size() - 2 : 0, 'x');
+      payload += "\"}";
+      message = fmt::format("PUB {} {}\r\n", subject_, payload.size());
+      message += payload;
+      message += "\r\n";
+      if (::send(fd_, message.data(), message.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(message.size())) return;
+    }
+  }
+
+  int fd_;
+  std::string subject_;
+  double rate_;
+  std::size_t bytes_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
 
 //! nats-server as a child process on 127.0.0.1:port; SIGTERM (then SIGKILL after 3 s) when done.
 class Broker {
@@ -143,13 +214,16 @@ struct PathFigures {
   std::uint64_t frames = 0; //!< frames received over all clients
   std::uint64_t lost = 0;   //!< seq gaps over all clients
   std::size_t failed = 0;   //!< clients that failed
+  std::uint64_t mean_bytes = 0;  //!< mean message size
 };
 
 PathFigures figures(const std::vector<ClientRecord>& records, const char* path) {
   PathFigures f;
   std::vector<double> us;
+  std::uint64_t bytes = 0;
   for (const auto& r : records) {
     f.frames += r.frames;
+    bytes += r.bytes;
     f.lost += r.seq_gaps;
     if (!r.error.empty()) {
       ++f.failed;
@@ -157,6 +231,7 @@ PathFigures figures(const std::vector<ClientRecord>& records, const char* path) 
     }
     for (const std::int64_t ns : r.client_ns) us.push_back(static_cast<double>(ns) / 1000.0);
   }
+  f.mean_bytes = f.frames == 0 ? 0 : bytes / f.frames;
   f.latency = {legik::bench::percentile(us, 0.50), legik::bench::percentile(us, 0.99),
                us.empty() ? 0.0 : *std::max_element(us.begin(), us.end())};
   return f;
@@ -164,7 +239,7 @@ PathFigures figures(const std::vector<ClientRecord>& records, const char* path) 
 
 struct Cell {
   std::size_t subscribers = 0;
-  PathFigures direct, broker;
+  PathFigures direct, broker, floor;
 };
 
 //! n clients of the server at `port`: legikd's WebSocket (no subject) or the broker's subscribers.
@@ -190,9 +265,12 @@ void print_json(const Options& o, const std::vector<Cell>& cells, FILE* out) {
   std::string s = fmt::format("{{\"rate_hz\":{},\"frame_period_us\":{:.1f},\"cells\":[", o.rate, 1e6 / o.rate);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const Cell& c = cells[i];
-    s += fmt::format("{}{{\"subscribers\":{},\"websocket\":{},\"nats\":{},\"added_p50_us\":{:.1f},\"added_p99_us\":{:.1f}}}",
-                     i ? "," : "", c.subscribers, q(c.direct), q(c.broker), c.broker.latency.p50 - c.direct.latency.p50,
-                     c.broker.latency.p99 - c.direct.latency.p99);
+    s += fmt::format("{}{{\"subscribers\":{},\"websocket\":{},\"nats\":{},\"nats_floor\":{},\"added_p50_us\":{:.1f},"
+                     "\"added_p99_us\":{:.1f},\"ratio_to_floor_p50\":{:.3f},\"ratio_to_floor_p99\":{:.3f}}}",
+                     i ? "," : "", c.subscribers, q(c.direct), q(c.broker), q(c.floor),
+                     c.broker.latency.p50 - c.direct.latency.p50, c.broker.latency.p99 - c.direct.latency.p99,
+                     c.broker.latency.p50 / std::max(1.0, c.floor.latency.p50),
+                     c.broker.latency.p99 / std::max(1.0, c.floor.latency.p99));
   }
   s += "]}\n";
   std::fputs(s.c_str(), out);
@@ -232,22 +310,32 @@ int main(int argc, char** argv) {
     std::printf("%.0f Hz (frame period %.0f µs), %.1f s per path and count; pub_ns → kernel arrival, µs\n\n",
                 o.rate, period_us, o.seconds);
     std::printf("| subscribers | WebSocket p50 / p99 / max | NATS p50 / p99 / max | added p50 / p99 | "
-                "NATS p99 over a frame period | lost (WebSocket / NATS) |\n|---|---|---|---|---|---|\n");
+                "bare publisher via NATS p50 / p99 / max | NATS / bare p50 / p99 | NATS p99 over a frame period | "
+                "lost (WebSocket / NATS / bare) |\n|---|---|---|---|---|---|---|---|\n");
     std::fflush(stdout);
     std::vector<Cell> cells;
     std::optional<std::size_t> first_over;
     for (const std::size_t n : o.subscribers) {
-      Cell c{n, measure(o, server.port(), n, ""), measure(o, broker.port(), n, subject)};
+      Cell c{n, measure(o, server.port(), n, ""), measure(o, broker.port(), n, subject), {}};
+      {
+        const std::string floor_subject = "bench.floor.frame";
+        BarePublisher bare(broker.port(), floor_subject, o.rate,
+                           c.broker.mean_bytes == 0 ? 1024 : static_cast<std::size_t>(c.broker.mean_bytes));
+        c.floor = measure(o, broker.port(), n, floor_subject);
+      }
       const bool over = c.broker.latency.p99 > period_us;
       if (over && !first_over) first_over = n;
-      std::printf("| %zu | %s | %s | %+.0f / %+.0f | %s | %llu / %llu |\n", n, cell(c.direct.latency).c_str(),
-                  cell(c.broker.latency).c_str(), c.broker.latency.p50 - c.direct.latency.p50,
-                  c.broker.latency.p99 - c.direct.latency.p99, over ? "**yes**" : "no",
-                  static_cast<unsigned long long>(c.direct.lost), static_cast<unsigned long long>(c.broker.lost));
+      std::printf("| %zu | %s | %s | %+.0f / %+.0f | %s | %.2f / %.2f | %s | %llu / %llu / %llu |\n", n,
+                  cell(c.direct.latency).c_str(), cell(c.broker.latency).c_str(),
+                  c.broker.latency.p50 - c.direct.latency.p50, c.broker.latency.p99 - c.direct.latency.p99,
+                  cell(c.floor.latency).c_str(), c.broker.latency.p50 / std::max(1.0, c.floor.latency.p50),
+                  c.broker.latency.p99 / std::max(1.0, c.floor.latency.p99), over ? "**yes**" : "no",
+                  static_cast<unsigned long long>(c.direct.lost), static_cast<unsigned long long>(c.broker.lost),
+                  static_cast<unsigned long long>(c.floor.lost));
       std::fflush(stdout);
-      if (c.direct.frames == 0 || c.broker.frames == 0) {
+      if (c.direct.frames == 0 || c.broker.frames == 0 || c.floor.frames == 0) {
         throw std::runtime_error(fmt::format("{} subscribers: no frame arrived on the {} path", n,
-                                             c.direct.frames == 0 ? "WebSocket" : "NATS"));
+                                             c.direct.frames == 0 ? "WebSocket" : c.broker.frames == 0 ? "NATS" : "bare NATS"));
       }
       cells.push_back(c);
     }

@@ -281,6 +281,7 @@ class Client {
       arrival_ns = read_ns;
     }
     ++record_.frames;
+    record_.bytes += text.size();
     record_.server_ns.push_back(f.pub_ns - f.rx_ns);
     record_.client_ns.push_back(arrival_ns - f.pub_ns);
     record_.total_ns.push_back(arrival_ns - f.rx_ns);

@@ -27,6 +27,7 @@ struct ClientRecord {
   std::vector<std::int64_t> total_ns;       //!< arrival - rx_ns
   std::vector<std::int64_t> read_total_ns;  //!< read - rx_ns (includes the client's wake-up)
   std::uint64_t frames = 0;                 //!< frames received in the window
+  std::uint64_t bytes = 0;                  //!< their message bytes
   std::uint64_t seq_gaps = 0;               //!< frames missing between consecutive seq (this client skipped)
   std::uint64_t source_gaps = 0;            //!< source frames missing between consecutive frames (server skipped)
   std::uint64_t no_timestamp = 0;           //!< frames whose read carried no kernel timestamp (read time used)
