@@ -27,6 +27,7 @@ struct BenchArgs {
   std::vector<std::string> algorithms;
   std::vector<std::string> variants;
   bool json = false;
+  unsigned jobs = 0;  //!< 0: one per core
   ChainOptions chain;
 };
 
@@ -131,12 +132,15 @@ BenchResult run_job(const Job& job, const BenchTrial& bench_trial, const Trial* 
   return r;
 }
 
-//! Runs every job on all cores; results keep the jobs' order whatever the scheduling.
+//! Runs every job on `workers` threads (0: one per core); results keep the jobs' order whatever
+//! the scheduling.
 std::vector<BenchResult> run_all(const std::vector<Job>& jobs, const std::vector<BenchTrial>& trials,
-                                 const Trial* calibration, const std::array<ChainOrigin, 2>& origins) {
+                                 const Trial* calibration, const std::array<ChainOrigin, 2>& origins,
+                                 unsigned threads) {
   std::vector<BenchResult> results(jobs.size());
   std::atomic<std::size_t> next{0};
-  const std::size_t workers = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, jobs.size());
+  const std::size_t workers =
+      std::clamp<std::size_t>(threads == 0 ? std::thread::hardware_concurrency() : threads, 1, jobs.size());
   std::vector<std::thread> pool;
   for (std::size_t w = 0; w < workers; ++w) {
     pool.emplace_back([&] {
@@ -156,7 +160,7 @@ int run_bench(const BenchArgs& a) {
   if (base.calibration.kind == CalibrationKind::Trial) calibration = load_trial(base.calibration.trial);
   const auto jobs = make_jobs(a, base, trials);
   if (jobs.empty()) throw UsageError("bench: no model applies to the given files (give --joints-left/--joints-right)");
-  const auto results = run_all(jobs, trials, calibration ? &*calibration : nullptr, chain_origins(a.chain));
+  const auto results = run_all(jobs, trials, calibration ? &*calibration : nullptr, chain_origins(a.chain), a.jobs);
   if (a.json) {
     std::fputs((bench_json(results).dump(2) + "\n").c_str(), stdout);
   } else {
@@ -187,6 +191,9 @@ void add_bench(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember(names(thesis_variant_names())));
   add_chain_options(*cmd, a->chain);
   cmd->add_flag("--json", a->json, "print the results as JSON instead of a Markdown table");
+  cmd->add_option("--jobs", a->jobs,
+                  "runs at once (default 0: one per core); 1 times every frame with the other cores free")
+      ->check(CLI::Range(0U, 256U));
   cmd->callback([a, &exit_code] { exit_code = run_bench(*a); });
 }
 
