@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <stdexcept>
+#include <string>
 
 namespace legik {
 namespace {
@@ -41,6 +43,19 @@ TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
   run.metrics = compute_trial_metrics(run.layouts, frames, first);
   if (options.keep_frames) run.frames = std::move(frames);
   return run;
+}
+
+void keep_fastest(std::vector<FrameResult>& into, const std::vector<FrameResult>& again) {
+  if (into.size() != again.size()) {
+    throw std::invalid_argument("keep_fastest: " + std::to_string(into.size()) + " frames against " +
+                                std::to_string(again.size()));
+  }
+  for (std::size_t f = 0; f < into.size(); ++f) {
+    into[f].solve_us = std::min(into[f].solve_us, again[f].solve_us);
+    for (std::size_t leg = 0; leg < into[f].legs.size(); ++leg) {
+      into[f].legs[leg].solve_us = std::min(into[f].legs[leg].solve_us, again[f].legs[leg].solve_us);
+    }
+  }
 }
 
 }  // namespace legik

@@ -48,4 +48,10 @@ struct TrialRun {
 [[nodiscard]] TrialRun run_trial(const Trial& trial, const LegModelConfig& config,
                                  const TrialRunOptions& options = {});
 
+//! Keeps, per frame, the shorter solve time of `into` and `again` (the frame's and each leg's).
+//! Two runs of one trial with one setup do the same work per frame (each run starts afresh), so
+//! the minimum over repeats drops the time a frame spent preempted or on cold caches; the
+//! results themselves are equal. Throws std::invalid_argument when the frame counts differ.
+void keep_fastest(std::vector<FrameResult>& into, const std::vector<FrameResult>& again);
+
 }  // namespace legik

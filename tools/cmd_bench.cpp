@@ -12,6 +12,7 @@
 #include "solver/leg_model.hpp"
 #include "solver/marker_sets.hpp"
 #include "solver/solver.hpp"
+#include "solver/trial_runner.hpp"
 #include "tools/bench_table.hpp"
 #include "tools/chain_options.hpp"
 #include "tools/commands.hpp"
@@ -28,12 +29,14 @@ struct BenchArgs {
   std::vector<std::string> variants;
   bool json = false;
   unsigned jobs = 0;  //!< 0: one per core
+  unsigned repeat = 1;  //!< solves per run; each frame's time is its minimum over them
   ChainOptions chain;
 };
 
 struct Job {
   std::size_t file = 0;  //!< index into the bench trials (one per subject of each file)
   ChainConfig config;
+  unsigned repeat = 1;
 };
 
 //! One subject of one input file: what the jobs run on.
@@ -94,7 +97,7 @@ std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const st
       for (const auto& variant : variants) {
         // Default: every algorithm the solver library provides.
         for (const auto& algorithm : a.algorithms.empty() ? names(solver_names()) : a.algorithms) {
-          Job job{f, base};
+          Job job{f, base, a.repeat};
           job.config.model = model;
           job.config.variant = variant;
           job.config.algorithm = algorithm;
@@ -122,6 +125,12 @@ BenchResult run_job(const Job& job, const BenchTrial& bench_trial, const Trial* 
     // The heel-less chain runs in the thesis model: the row says so.
     if (setup->model.explicit_set && setup->model.explicit_set->hip_regression) r.model += " (no heel)";
     SolvedTrial run = solve_trial(trial, *setup, job.config, /*keep_frames=*/true);
+    if (job.repeat > 1) {
+      for (unsigned k = 1; k < job.repeat; ++k) {
+        keep_fastest(run.frames, solve_trial(trial, *setup, job.config, /*keep_frames=*/true).frames);
+      }
+      run.metrics = compute_trial_metrics(run.layouts, run.frames, run.first_evaluated_frame);
+    }
     r.frames_solved = frames_solved(run);
     r.frames_total = run.frame_count;
     run.frames.clear();
@@ -194,6 +203,9 @@ void add_bench(CLI::App& app, int& exit_code) {
   cmd->add_option("--jobs", a->jobs,
                   "runs at once (default 0: one per core); 1 times every frame with the other cores free")
       ->check(CLI::Range(0U, 256U));
+  cmd->add_option("--repeat", a->repeat,
+                  "solve each run this many times and time each frame by its fastest solve (default 1)")
+      ->check(CLI::Range(1U, 100U));
   cmd->callback([a, &exit_code] { exit_code = run_bench(*a); });
 }
 

@@ -64,25 +64,13 @@ Row run_one(const Trial& trial, const ChainConfig& config, int repeat) {
     // Every repeat solves the same frames with the same state (each run starts afresh), so the
     // work per frame is identical: the per-frame minimum over the repeats drops the time the
     // thread spent preempted by other processes on a loaded machine.
-    for (int r = 0; r < repeat; ++r) {
-      const TrialRun run = run_trial(trial, setup->model, options);
-      std::size_t k = 0;
-      for (const FrameResult& f : run.frames) {
-        if (f.legs[0].status == SolveStatus::InvalidInput ||
-            f.legs[1].status == SolveStatus::InvalidInput) {
-          continue;
-        }
-        const double legs = f.legs[0].solve_us + f.legs[1].solve_us;
-        if (r == 0) {
-          row.frame_us.push_back(f.solve_us);
-          row.legs_us.push_back(legs);
-          for (const LegResult& l : f.legs) row.iterations.push_back(l.iterations);
-        } else {
-          row.frame_us[k] = std::min(row.frame_us[k], f.solve_us);
-          row.legs_us[k] = std::min(row.legs_us[k], legs);
-        }
-        ++k;
-      }
+    TrialRun run = run_trial(trial, setup->model, options);
+    for (int r = 1; r < repeat; ++r) keep_fastest(run.frames, run_trial(trial, setup->model, options).frames);
+    for (const FrameResult& f : run.frames) {
+      if (f.legs[0].status == SolveStatus::InvalidInput || f.legs[1].status == SolveStatus::InvalidInput) continue;
+      row.frame_us.push_back(f.solve_us);
+      row.legs_us.push_back(f.legs[0].solve_us + f.legs[1].solve_us);
+      for (const LegResult& l : f.legs) row.iterations.push_back(l.iterations);
     }
   } catch (const std::exception& e) {
     row.error = e.what();

@@ -106,5 +106,30 @@ TEST(Metrics, SegmentDeviationComesFromTheSolvedJoints) {
               m.max_segment_deviation(), 1e-15);
 }
 
+// Repeats of one run keep each frame's fastest solve (frame and legs) and nothing else.
+TEST(Metrics, KeepFastestTakesThePerFrameMinimumOfTheSolveTimes) {
+  SynthOptions o;
+  o.seconds = 1.0;
+  const Trial trial = make_synthetic_trial(o);
+  TrialRun a = run_trial(trial, LegModelConfig{});
+  TrialRun b = a;
+  ASSERT_GE(a.frames.size(), 3u);
+  a.frames[0].solve_us = 9.0;
+  b.frames[0].solve_us = 4.0;
+  a.frames[1].solve_us = 3.0;
+  b.frames[1].solve_us = 7.0;
+  a.frames[2].legs[1].solve_us = 5.0;
+  b.frames[2].legs[1].solve_us = 2.5;
+  const Vec3 knee = a.frames[2].legs[1].joints[1];
+  b.frames[2].legs[1].joints[1] += Vec3(1.0, 0.0, 0.0);  // results are not taken from the repeat
+  keep_fastest(a.frames, b.frames);
+  EXPECT_EQ(a.frames[0].solve_us, 4.0);
+  EXPECT_EQ(a.frames[1].solve_us, 3.0);
+  EXPECT_EQ(a.frames[2].legs[1].solve_us, 2.5);
+  EXPECT_EQ(a.frames[2].legs[1].joints[1], knee);
+  b.frames.pop_back();
+  EXPECT_THROW(keep_fastest(a.frames, b.frames), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace legik

@@ -72,9 +72,10 @@ TEST(CliBench, ParallelRunsGiveTheSameResultsEveryTime) {
   const auto ja = nlohmann::json::parse(a.out);
   EXPECT_EQ(ja["results"].size(), 8u);  // 2 files x 4 variants
   EXPECT_EQ(without_timings(ja), without_timings(nlohmann::json::parse(b.out)));
-  // --jobs 1 (the leaderboard's timing run: one run at a time) gives the same results in the same order.
+  // --jobs 1 --repeat 2 (the leaderboard's timing run: one run at a time, each frame timed by its
+  // faster solve) gives the same results in the same order.
   std::vector<std::string> serial = args;
-  serial.insert(serial.end(), {"--jobs", "1"});
+  serial.insert(serial.end(), {"--jobs", "1", "--repeat", "2"});
   const auto c = test::run_cli(serial);
   ASSERT_EQ(c.exit_code, 0) << c.err;
   EXPECT_EQ(without_timings(ja), without_timings(nlohmann::json::parse(c.out)));
@@ -99,6 +100,9 @@ TEST(CliBench, BadOptionsExitTwo) {
   r = test::run_cli({"bench", kSample, "--jobs", "-1"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--jobs"), std::string::npos) << r.err;
+  r = test::run_cli({"bench", kSample, "--repeat", "0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--repeat"), std::string::npos) << r.err;
   r = test::run_cli({"bench", kSample, "--joints-left={LASI,LKNE}", "--joints-right={RASI;RKNE;RHEE;RTOE}"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err.rfind("legik: --joints-left: expected ';' between joints", 0), 0u) << r.err;
