@@ -78,6 +78,10 @@ struct TrackedOptions {
   //! Metres from the knee marker to the knee joint centre along the knee axis (medial). Used
   //! only for the reported knee centre; the compared knee marker does not depend on it.
   double knee_marker_offset = 0.0;
+  //! A leg that hardly moved in the calibration window (flexion range under a quarter of the
+  //! other leg's) fits its bend and knee-marker offset laws to the other leg's window samples
+  //! too, reflected about the pelvis's sagittal plane (as the pose prior does for every leg).
+  bool mirror_static_leg = true;
 };
 
 struct LegModelConfig {

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
+#include <utility>
 
 #include "solver/leg_model_impl.hpp"
 #include <Eigen/SVD>
@@ -40,6 +42,11 @@ constexpr double kExtendedQuantile = 0.02;
 //! Ridge of the knee-marker offset regression (same features as the bend regression): the middle
 //! of the 1e-5-1e-4 plateau on the shared gait trials (docs/accuracy.md, "session 3").
 constexpr double kOffsetRidge = 3e-5;
+//! A leg whose window flexion range is under this fraction of the other leg's is taken as one
+//! that stood still in the window (TrackedOptions::mirror_static_leg). On the shared and
+//! held-out gait trials the ratio is 0.65-1.53 except c3dorg/sample25/analogfpscale04's left leg
+//! (0.08: window hip-ankle range 2 mm against the right leg's 75 mm; docs/accuracy.md).
+constexpr double kStaticFlexRatio = 0.25;
 
 //! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
 Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
@@ -92,12 +99,17 @@ class TrackedModel final : public LegModelImpl {
                                   std::to_string(stream_.pelvis.size()));
     }
     pelvis_ = cluster_template(trial, r.pelvis, window);
+    std::array<LegSamples, 2> samples;
     for (LegSide side : kLegSides) {
       Leg& leg = legs_[leg_index(side)];
       leg.foot = cluster_template(trial, r.legs[leg_index(side)].foot, window);
-      calibrate_leg(trial, r, window, side);
+      samples[leg_index(side)] = calibrate_leg(trial, r, window, side);
       layouts_[leg_index(side)].segment_lengths = {leg.chain.lengths[0], leg.chain.lengths[1],
                                                    (leg.foot.local[1] - leg.ankle_local).norm()};
+    }
+    for (LegSide side : kLegSides) {
+      const std::size_t i = leg_index(side);
+      fit_bend(legs_[i], samples[i], samples[1 - i]);
     }
   }
 
@@ -195,8 +207,19 @@ class TrackedModel final : public LegModelImpl {
                                  no_up, side, axes);
   }
 
-  void calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
-                     LegSide side);
+  //! One leg's calibration samples of the knee marker: its bend direction about the hip-ankle
+  //! line and its offset from the chain's apex, per window frame.
+  struct LegSamples {
+    std::vector<BendSample> bend;
+    std::vector<Vec2> offsets;
+  };
+  //! Lengths, hip and ankle centres, chain frame and reach of one leg; returns its samples.
+  LegSamples calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
+                           LegSide side);
+  //! Fits the bend laws, the bend regression and the marker offset to `own` samples (and, with
+  //! TrackedOptions::mirror_static_leg when this leg stood still in the window, to the `other`
+  //! leg's, reflected about the pelvis's sagittal plane).
+  void fit_bend(Leg& leg, const LegSamples& own, const LegSamples& other) const;
   Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
   //! The knee marker: the chain's apex moved by the calibrated offset along the hip-ankle line
   //! and away from it (the chain's joints, and so its lengths, stay as solved).
@@ -223,8 +246,8 @@ class TrackedModel final : public LegModelImpl {
   std::array<Leg, 2> legs_;
 };
 
-void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
-                                 const WindowFrames& window, LegSide side) {
+TrackedModel::LegSamples TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
+                                                     const WindowFrames& window, LegSide side) {
   if (r.pelvis.size() < 3 || r.pelvis[0] != find_label(trial.labels, set_.pelvis[0]) ||
       r.pelvis[1] != find_label(trial.labels, set_.pelvis[1])) {
     throw std::invalid_argument("tracked model: the pelvis cluster needs both front markers (" +
@@ -280,7 +303,8 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
   leg.chain_frame_local = svd.matrixU() * svd.matrixV().transpose();
   // Bend direction: the knee marker's direction from the hip-ankle line. The marker sits on the
   // knee axis, off the bend plane, so its direction turns as the knee flexes.
-  std::vector<BendSample> samples;
+  LegSamples out;
+  std::vector<BendSample>& samples = out.bend;
   std::vector<double> radial;
   for (std::size_t i = 0; i < knees.size(); ++i) {
     const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
@@ -291,24 +315,51 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
     samples.push_back({pelvis_poses[i].rotation, foot_poses[i].rotation, u, off.normalized(),
                        flexion_measure(leg.chain, (a - h).norm())});
   }
-  const auto [lo, hi] = std::minmax_element(samples.begin(), samples.end(),
-                                            [](const BendSample& a, const BendSample& b) { return a.flex < b.flex; });
-  leg.flex_min = lo->flex;
-  leg.flex_max = hi->flex;
-  leg.bend_foot = fit_bend_law(samples, true);
-  leg.bend_pelvis = fit_bend_law(samples, false);
-  leg.bend_regression = fit_bend_regression(samples, kBendRidge);
   leg.reach = extended_reach(leg.chain, quantile(radial, kExtendedQuantile));
   // The marker's offset from the apex the chain would have with the window's own hip-ankle
   // distance (capped at the reach, as solve() caps it) and the marker's measured bend direction.
-  std::vector<Vec2> offsets;
   for (std::size_t i = 0; i < knees.size(); ++i) {
     const Vec3 h = pelvis_poses[i].to_world(leg.hip_local);
     const Vec3 axis = ankle_point(leg, foot_poses[i], ankles[i]) - h;
     const double dist = axis.norm();
-    offsets.push_back(apex_offset(leg.chain, h, axis / dist, std::min(dist, leg.reach), knees[i]));
+    out.offsets.push_back(apex_offset(leg.chain, h, axis / dist, std::min(dist, leg.reach), knees[i]));
   }
-  leg.marker_offset = fit_offset_regression(samples, offsets, kOffsetRidge);
+  return out;
+}
+
+//! The range of the flexion measure over `samples` (none: {0, 0}).
+std::pair<double, double> flex_range(std::span<const BendSample> samples) noexcept {
+  if (samples.empty()) return {0.0, 0.0};
+  const auto [lo, hi] = std::minmax_element(samples.begin(), samples.end(),
+                                            [](const BendSample& a, const BendSample& b) { return a.flex < b.flex; });
+  return {lo->flex, hi->flex};
+}
+
+void TrackedModel::fit_bend(Leg& leg, const LegSamples& own, const LegSamples& other) const {
+  const auto [own_lo, own_hi] = flex_range(own.bend);
+  const auto [other_lo, other_hi] = flex_range(other.bend);
+  LegSamples all = own;
+  if (config_.tracked.mirror_static_leg && own_hi - own_lo < kStaticFlexRatio * (other_hi - other_lo)) {
+    // This leg hardly moved in the window (it stood while the other walked): its laws would be
+    // fitted to one pose and extrapolated to every other. The other leg walks the pattern this
+    // one will walk (as in the pose prior): its samples reflected about the pelvis's sagittal
+    // plane are added. Every template frame is the world frame of the window's first frame, so
+    // one reflection S (about the pelvis's lateral axis) serves the pelvis and both feet: a
+    // direction v -> P S P^T v, a foot rotation F -> P S P^T F S.
+    const Vec3 lateral = leg.chain_frame_local.col(0);
+    const Mat3 s = Mat3::Identity() - 2.0 * lateral * lateral.transpose();
+    for (std::size_t i = 0; i < other.bend.size(); ++i) {
+      const BendSample& o = other.bend[i];
+      const Mat3 sw = o.pelvis * s * o.pelvis.transpose();
+      all.bend.push_back({o.pelvis, sw * o.foot * s, sw * o.axis, sw * o.direction, o.flex});
+      all.offsets.push_back(other.offsets[i]);
+    }
+  }
+  std::tie(leg.flex_min, leg.flex_max) = flex_range(all.bend);
+  leg.bend_foot = fit_bend_law(all.bend, true);
+  leg.bend_pelvis = fit_bend_law(all.bend, false);
+  leg.bend_regression = fit_bend_regression(all.bend, kBendRidge);
+  leg.marker_offset = fit_offset_regression(all.bend, all.offsets, kOffsetRidge);
 }
 
 Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis,

@@ -128,9 +128,7 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
 
 // Gait trials the tracked model's defaults were NOT chosen on (docs/accuracy.md, "held-out").
 // HC036A10 guards the flexion clamp: without it the bend laws extrapolated past the window's
-// straightest leg and the knee marker was off by 11.4 cm. c3dorg/sample25/analogfpscale04.c3d is
-// held out too but left out here: its 3.6 cm mean / 14.5 cm max come from a deep-flexion phase
-// the window never saw (docs/accuracy.md).
+// straightest leg and the knee marker was off by 11.4 cm.
 TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
@@ -146,6 +144,30 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     // 5 cm): a guard at the measured level, tightened from 5.6 cm with the knee-marker offset.
     EXPECT_LE(run.metrics.max_error("knee_marker"), 0.052) << file;
   }
+}
+
+// c3dorg/sample25/analogfpscale04.c3d: its left leg stands still through the calibration window
+// (hip-ankle distance 0.811-0.813 m) while the right one walks; fitted to that one pose, the
+// bend laws were 20-57 degrees off in every later swing (3.77 cm mean, 14.8 cm max). With the
+// right leg's window samples mirrored in (TrackedOptions::mirror_static_leg) it measures 2.00 cm
+// mean and 4.72 cm max (docs/accuracy.md, "Accuracy round 2 (session 8)"). The trial was held out
+// until session 8; the static-leg rule was designed from its diagnosis, so it no longer is.
+TEST(TrackedStaticLeg, LearnsTheBendFromTheOtherLegOnAnalogfpscale04) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const char* file = "c3d/c3dorg/sample25/analogfpscale04.c3d";
+  const Trial trial = load_trial(data / file);
+  LegModelConfig config;
+  config.model = LegModelKind::Tracked;
+  const TrialRun run = run_trial(trial, config);
+  print_row(file, run);
+  std::printf("  %s knee_marker mean %.4f max %.4f m\n", file, run.metrics.mean_error("knee_marker"),
+              run.metrics.max_error("knee_marker"));
+  EXPECT_GT(run.metrics.frames_evaluated, 200u);
+  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.021);
+  EXPECT_LE(run.metrics.max_error("knee_marker"), 0.05);
+  config.tracked.mirror_static_leg = false;
+  const TrialRun off = run_trial(trial, config);
+  EXPECT_GT(off.metrics.max_error("knee_marker"), 0.10);  // the rule is what moves it (14.8 cm)
 }
 
 std::string trial_test_name(const ::testing::TestParamInfo<std::string>& param_info) {
