@@ -89,16 +89,23 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
       // Levenberg-Marquardt steps) is not reached at the median on any row; measured medians
       // 2-13 (constrained fabrik/ccd about 10, before: 30).
       EXPECT_LT(run.metrics.iterations.median, 15.0) << what;
+      if (config.variant == ThesisVariant::Prior) {
+        std::printf("  %s knee mean %.4f heel mean %.4f m\n", what.c_str(), run.metrics.mean_error("knee"),
+                    run.metrics.mean_error("heel"));
+      }
       if (config.variant == ThesisVariant::Prior && alg == "lsq") {
         // The regression of docs/accuracy.md fixed: lsq with the prior at least as accurate as
-        // the FABRIK targets (measured knee 1.6-2.4 cm, heel 1.8-3.1 cm; before 3.4-5.0 / 3.4-4.6).
+        // the FABRIK targets (measured knee 1.6-2.4 cm, heel 1.8-3.1 cm; before 3.4-5.0 / 3.4-4.6;
+        // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm).
         EXPECT_LE(run.metrics.mean_error("knee"), 0.026) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.034) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
-        // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm.
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.04) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.05) << what;
+        // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm; guarded
+        // at the measured level since the prior's pose is turned toward the toe (session 8:
+        // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.028) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.035) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
       }
     }
