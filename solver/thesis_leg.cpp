@@ -15,11 +15,6 @@
 namespace legik {
 namespace {
 
-//! Fraction of the toe-alignment rotation applied to the prior's pose (align_toward_tip): the
-//! largest of 0.25 / 0.5 / 0.75 / 1 that lowered every knee and heel mean of the six shared
-//! trials (FABRIK); 1 raised two heel means (docs/accuracy.md, "Accuracy round 2 (session 8)").
-constexpr double kPriorAlignFraction = 0.5;
-
 class ThesisModel final : public LegModelImpl {
  public:
   using LegModelImpl::LegModelImpl;
@@ -294,23 +289,26 @@ class ThesisModel final : public LegModelImpl {
     }
     for (std::size_t j = 0; j < n; ++j) leg.targets.seed[j] = root + pelvis * (*local)[j];
     leg.targets.seed[0] = root;
+    // Half the turn: the largest of the fractions 1/4, 1/2, 3/4, 1 that lowered every knee and
+    // heel mean of the six shared trials (FABRIK; a full turn raised two heel means).
     if (config_.variant == ThesisVariant::Prior) align_toward_tip(leg.targets.seed, n, root, tip);
     // The analytic solver bends toward the pole: the seeded knee (the joint before the heel).
     leg.targets.has_pole = n >= 3;
     leg.targets.pole = leg.targets.seed[n >= 4 ? n - 3 : 1] - root;
   }
 
-  //! Turns the prior's pose about the chain origin by kPriorAlignFraction of the rotation that
-  //! points its toe at this frame's toe: the looked-up pose's toe is near this frame's, not on
-  //! it, and the solver alone closes that gap by bending the chain (docs/accuracy.md, "Accuracy
-  //! round 2 (session 8)").
+  //! Turns the prior's pose about the chain origin by half the rotation that points its toe at
+  //! this frame's toe (the rotation that points it at the bisector of the two directions): the
+  //! looked-up pose's toe is near this frame's, not on it, and the solver alone closes that gap by
+  //! bending the chain (docs/accuracy.md, "Accuracy round 2 (session 8)").
   static void align_toward_tip(JointArray<Vec3>& seed, std::size_t n, const Vec3& root,
                                const Vec3& tip) noexcept {
     const Vec3 from = seed[n - 1] - root;
     const Vec3 to = tip - root;
     if (!(from.norm() > 1e-9) || !(to.norm() > 1e-9)) return;
-    const Eigen::Quaterniond full = Eigen::Quaterniond::FromTwoVectors(from, to);
-    const Mat3 turn = Eigen::Quaterniond::Identity().slerp(kPriorAlignFraction, full).toRotationMatrix();
+    const Vec3 half = from.normalized() + to.normalized();
+    if (!(half.norm() > 1e-9)) return;  // opposite directions: no unique turn
+    const Mat3 turn = Eigen::Quaterniond::FromTwoVectors(from, half).toRotationMatrix();
     for (std::size_t j = 1; j < n; ++j) seed[j] = root + turn * (seed[j] - root);
   }
 
