@@ -103,11 +103,13 @@ struct HeelLessTarget {
 
 TEST(SharedFiles, HeelLessChainAccuracyOnTheFilesWithoutHeels) {
   LEGIK_TEST_DATA_OR_SKIP(data);
+  // Measured since the prior's toe alignment (session 8): 1.35/2.10, 1.05/1.07, 0.93/1.31,
+  // 1.38/1.74, 1.59/1.45, 1.14/1.18, 1.56/1.81 cm (before: 1.92/3.06 ... 1.60/2.42).
   const std::vector<HeelLessTarget> targets{
-      {"c3d/btk/others/561xxa01_anonym.C3D", 2.2, 3.4},   {"c3d/c3dorg/sample03/gait-pig-nz.c3d", 1.4, 1.6},
-      {"c3d/c3dorg/sample03/gait-pig.c3d", 1.4, 2.0},       {"c3d/c3dorg/sample11/2198928.c3d", 2.0, 2.8},
-      {"c3d/c3dorg/sample14/sample14.c3d", 2.3, 2.8},       {"c3d/c3dorg/sample23/Vicon_analysis.c3d", 1.5, 1.7},
-      {"c3d/c3dorg/sample28/dynamic.C3D", 1.9, 2.8},
+      {"c3d/btk/others/561xxa01_anonym.C3D", 1.6, 2.4},   {"c3d/c3dorg/sample03/gait-pig-nz.c3d", 1.3, 1.3},
+      {"c3d/c3dorg/sample03/gait-pig.c3d", 1.2, 1.6},       {"c3d/c3dorg/sample11/2198928.c3d", 1.7, 2.0},
+      {"c3d/c3dorg/sample14/sample14.c3d", 1.9, 1.8},       {"c3d/c3dorg/sample23/Vicon_analysis.c3d", 1.4, 1.4},
+      {"c3d/c3dorg/sample28/dynamic.C3D", 1.8, 2.1},
   };
   for (const HeelLessTarget& t : targets) {
     const Trial trial = load_trial(data / t.file);
