@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
+
 #include "solver/leg_model_impl.hpp"
 #include "solver/rigid_fit.hpp"
 
@@ -287,9 +289,27 @@ class ThesisModel final : public LegModelImpl {
     }
     for (std::size_t j = 0; j < n; ++j) leg.targets.seed[j] = root + pelvis * (*local)[j];
     leg.targets.seed[0] = root;
+    // Half the turn: the largest of the fractions 1/4, 1/2, 3/4, 1 that lowered every knee and
+    // heel mean of the six shared trials (FABRIK; a full turn raised two heel means).
+    if (config_.variant == ThesisVariant::Prior) align_toward_tip(leg.targets.seed, n, root, tip);
     // The analytic solver bends toward the pole: the seeded knee (the joint before the heel).
     leg.targets.has_pole = n >= 3;
     leg.targets.pole = leg.targets.seed[n >= 4 ? n - 3 : 1] - root;
+  }
+
+  //! Turns the prior's pose about the chain origin by half the rotation that points its toe at
+  //! this frame's toe (the rotation that points it at the bisector of the two directions): the
+  //! looked-up pose's toe is near this frame's, not on it, and the solver alone closes that gap by
+  //! bending the chain (docs/accuracy.md, "Accuracy round 2 (session 8)").
+  static void align_toward_tip(JointArray<Vec3>& seed, std::size_t n, const Vec3& root,
+                               const Vec3& tip) noexcept {
+    const Vec3 from = seed[n - 1] - root;
+    const Vec3 to = tip - root;
+    if (!(from.norm() > 1e-9) || !(to.norm() > 1e-9)) return;
+    const Vec3 half = from.normalized() + to.normalized();
+    if (!(half.norm() > 1e-9)) return;  // opposite directions: no unique turn
+    const Mat3 turn = Eigen::Quaterniond::FromTwoVectors(from, half).toRotationMatrix();
+    for (std::size_t j = 1; j < n; ++j) seed[j] = root + turn * (seed[j] - root);
   }
 
   ResolvedMarkerSet stream_;
