@@ -253,6 +253,7 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
   // real trials, two thirds of all steps (issue 13). There the damping starts where those
   // solves first accepted a step.
   double lambda = limited ? kLimitedLambda : 1e-3;
+  double nu = 2.0;  // the growth of lambda over consecutive rejected steps
   while (iterations < options_.max_iterations && cost > 1e-24) {
     ++iterations;
     const int m = residual_count_;
@@ -299,15 +300,28 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
       const bool tiny = step_.lpNorm<Eigen::Infinity>() < kMinStep ||
                         decrease < kMinRelativeDecrease * cost ||
                         (decrease < 1e-3 * cost && (limited || decrease < min_decrease));
+      // The gain ratio: the actual decrease over the one the damped linear model predicted,
+      // h^T (lambda D h - g) for cost |r|^2 with (H + lambda D) h = -g.
+      double predicted = 0.0;
+      for (int a = 0; a < param_count_; ++a) {
+        predicted += step_[a] * (lambda * hessian_(a, a) * step_[a] - gradient_[a]);
+      }
+      const double rho = predicted > 0.0 ? decrease / predicted : 1.0;
       q_ = trial_;
       r_ = r_plus_;
       cost = trial_cost;
       fresh = true;
-      lambda = std::max(lambda / 3.0, 1e-9);
+      // Madsen, Nielsen & Tingleff (2004), "Methods for non-linear least squares problems",
+      // eq. 2.21: a step the model predicted well lowers the damping by up to 3, a poor one
+      // raises it, instead of a fixed /3 that made the next step on a soft-limit kink fail.
+      const double t = 2.0 * rho - 1.0;
+      lambda = std::max(lambda * std::max(1.0 / 3.0, 1.0 - t * t * t), 1e-9);
+      nu = 2.0;
       if (tiny) break;
       has_step = !extrapolate(chain, targets, has_step, cost);
     } else {
-      lambda *= 4.0;  // r_ still holds the residuals at q_ (the row layout never changes)
+      lambda *= nu;  // r_ still holds the residuals at q_ (the row layout never changes)
+      nu *= 2.0;
       if (lambda > 1e9) break;
     }
     if (deadline_passed(options_, clock)) break;  // q_ is the best point so far
