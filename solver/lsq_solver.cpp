@@ -15,6 +15,7 @@ constexpr double kStep = 1e-7;     // forward-difference step, radians
 constexpr double kMinStep = 1e-7;  // radians: a smaller LM step ends the solve
 constexpr double kMinRelativeDecrease = 1e-4;  // of the cost: a step that gains less ends it
 constexpr double kLimitedLambda = 10.0;        // initial damping on a chain with limits
+constexpr int kRefineSteps = 12;  // LM steps after a start solve that converged within limits
 // Extrapolation (LsqSolver::extrapolate): only after two accepted steps that lie nearly on one
 // line (|cosine| above kMinCosine) and shrink by a ratio of magnitude below kMaxRatio; at most
 // kMaxAhead last steps ahead.
@@ -138,8 +139,15 @@ SolveStatus LsqSolver::solve(const Chain& chain, const ChainTargets& targets,
     // limits clamped afterwards cannot do better.
     const bool outside_limits = has_tip && options_.lsq_fabrik_start && has_constraints(chain) &&
                                 fabrik_result_.status == SolveStatus::Degraded;
+    // A start solve that reached the target within the limits leaves Levenberg-Marquardt a
+    // refinement (toward the seed or the previous pose, against the soft-limit kinks): it gets
+    // kRefineSteps. On sample14's heel-less constrained chain such refinements ran 20-30 steps
+    // for a cost gain of 1-3 % (issue 13).
+    const bool refine_only = has_tip && options_.lsq_fabrik_start && has_constraints(chain) &&
+                             fabrik_result_.status == SolveStatus::Converged;
     if (!outside_limits && !deadline_passed(options_, clock)) {
-      iterations += minimise(chain, targets, clock);
+      iterations += minimise(chain, targets, clock,
+                             refine_only ? std::min(kRefineSteps, options_.max_iterations) : options_.max_iterations);
     }
     directions_from_params(chain, targets.frame, q_);
     constrain_all(chain, targets.frame, directions_);
@@ -240,8 +248,8 @@ double LsqSolver::residuals(const Chain& chain, const ChainTargets& targets, con
   return r.head(row).squaredNorm();
 }
 
-int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
-                        const Stopwatch& clock) noexcept {
+int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock,
+                        int max_steps) noexcept {
   double cost = residuals(chain, targets, q_, r_);
   int iterations = 0;
   const double min_decrease = 1e-2 * options_.lsq_tip_weight * options_.tolerance * options_.tolerance;
@@ -254,7 +262,7 @@ int LsqSolver::minimise(const Chain& chain, const ChainTargets& targets,
   // solves first accepted a step.
   double lambda = limited ? kLimitedLambda : 1e-3;
   double nu = 2.0;  // the growth of lambda over consecutive rejected steps
-  while (iterations < options_.max_iterations && cost > 1e-24) {
+  while (iterations < max_steps && cost > 1e-24) {
     ++iterations;
     const int m = residual_count_;
     if (fresh) {

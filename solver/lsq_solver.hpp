@@ -55,7 +55,7 @@ class LsqSolver final : public Solver {
   //! The Jacobian of residuals() at q_ (directions_ must be at q_), analytic; false (nothing
   //! written) near swing_basis's fallback axis, where forward differences take over.
   bool analytic_jacobian(const Chain& chain, const ChainTargets& targets) noexcept;
-  int minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock) noexcept;
+  int minimise(const Chain& chain, const ChainTargets& targets, const Stopwatch& clock, int max_steps) noexcept;
   //! Sequence acceleration of the steps. Gauss-Newton converges only linearly where the tip's
   //! near-hard constraint curves against the seed term: on the real trials, 30 steps each
   //! overshooting by ~0.9 of the last one along a valley (issue 13). When this accepted step
