@@ -237,7 +237,7 @@ bool is_protocol_file(std::string_view markerset) {
   return markerset.size() > 5 && markerset.substr(markerset.size() - 5) == ".json";
 }
 const std::vector<std::string_view>& model_names() {
-  static const std::vector<std::string_view> k{"auto", "thesis", "tracked"};
+  static const std::vector<std::string_view> k{"auto", "thesis", "tracked", "cluster"};
   return k;
 }
 const std::vector<std::string_view>& variant_names() {

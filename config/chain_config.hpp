@@ -65,8 +65,10 @@ struct SolverSettings {
 
 struct ChainConfig {
   std::string markerset = "auto";        //!< auto | plugin-gait | optitrack-baseline | rizzoli | ...
-  //! auto | thesis | tracked. auto: the most accurate model the labels allow (resolve_model in
-  //! config/leg_setup.hpp): tracked where its markers exist, else the thesis model with the prior.
+  //! auto | thesis | tracked | cluster. auto: the most accurate model the labels allow
+  //! (resolve_model in config/leg_setup.hpp): tracked where its markers exist, else the
+  //! segment-cluster model where thigh, shank and foot clusters exist, else the thesis model with
+  //! the prior.
   std::string model = "auto";
   //! auto | unconstrained | sacrum | constrained | prior (thesis model only). auto: the
   //! thesis's own default (unconstrained) under --model thesis, the prior under --model auto.

@@ -9,7 +9,7 @@ namespace legik {
 namespace {
 
 MarkerNeeds needs_of(const ChainConfig& c) {
-  return c.model == "tracked" ? MarkerNeeds::Tracked : MarkerNeeds::Chain;
+  return c.model == "tracked" ? MarkerNeeds::Tracked : c.model == "cluster" ? MarkerNeeds::Cluster : MarkerNeeds::Chain;
 }
 
 //! A chain entry the leg models' explicit-set parser reads back as the same point: the label,
@@ -105,28 +105,32 @@ ChainConfig resolve_model(const ChainConfig& config, std::span<const std::string
   std::string note;
   if (c.model == "auto") {
     const bool thesis_only = c.variant != "auto" || has_joints(c.left) || has_joints(c.right) || has_constraints(c);
-    bool tracked = false;
-    if (!thesis_only) {
+    auto fits = [&](MarkerNeeds needs) {
+      if (thesis_only) return false;
       try {
         if (c.markerset == "auto") {
-          (void)detect_marker_set(labels, MarkerNeeds::Tracked);
+          (void)detect_marker_set(labels, needs);
         } else {
-          (void)resolve_marker_set(marker_set_preset(preset_name(c.markerset)), labels, MarkerNeeds::Tracked);
+          (void)resolve_marker_set(marker_set_preset(preset_name(c.markerset)), labels, needs);
         }
-        tracked = true;
+        return true;
       } catch (const std::invalid_argument&) {
-        tracked = false;  // the thesis model with the prior: it needs the chain only
+        return false;  // the next model down: the thesis model with the prior needs the chain only
       }
-    }
-    if (tracked) {
+    };
+    if (fits(MarkerNeeds::Tracked)) {
       c.model = "tracked";
       note = "model auto: tracked (its pelvis, foot and knee markers are in the labels)";
+    } else if (fits(MarkerNeeds::Cluster)) {
+      c.model = "cluster";
+      note = "model auto: cluster (no knee and foot markers for the tracked model; pelvis, thigh, shank and foot "
+             "clusters are in the labels)";
     } else {
       c.model = "thesis";
       const char* because = c.variant != "auto"        ? "a thesis variant was given"
                             : has_constraints(c)       ? "joint constraints were given"
                             : has_joints(c.left)       ? "explicit chains were given"
-                                                       : "no pelvis and foot clusters for the tracked model";
+                                                       : "no pelvis and foot clusters for the tracked model, no segment clusters";
       // The prior is the most accurate thesis variant (docs/accuracy.md); constraints imply the
       // constrained one (below).
       if (c.variant == "auto" && !has_constraints(c)) c.variant = "prior";
@@ -161,7 +165,7 @@ std::optional<LegSetup> make_leg_setup(const ChainConfig& given, const Trial& tr
   }
   LegMarkerSet set;
   if (explicit_chains) {
-    if (config.model == "tracked") throw std::invalid_argument("--joints-left/--joints-right apply to --model thesis only");
+    if (config.model != "thesis") throw std::invalid_argument("--joints-left/--joints-right apply to --model thesis only");
     const ResolvedChain left = resolve_chain("left", *config.left, trial.labels, origins[0], trial.source);
     const ResolvedChain right = resolve_chain("right", *config.right, trial.labels, origins[1], trial.source);
     set = explicit_marker_set(spec_of(trial, left), spec_of(trial, right));
@@ -183,7 +187,7 @@ std::optional<LegSetup> make_leg_setup(const ChainConfig& given, const Trial& tr
   }
   s.chain_labels = chain_labels_of(set, trial);
   if (!explicit_chains && has_constraints(config)) {
-    if (config.model == "tracked") throw std::invalid_argument("joint constraints apply to --model thesis only");
+    if (config.model != "thesis") throw std::invalid_argument("joint constraints apply to --model thesis only");
     const std::array<const std::optional<ChainSpec>*, 2> specs{&config.left, &config.right};
     for (std::size_t leg = 0; leg < 2; ++leg) {
       if (*specs[leg] && !(*specs[leg])->constraints.empty()) {

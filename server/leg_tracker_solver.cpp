@@ -42,7 +42,8 @@ struct LegTrackerSolver::Impl {
 LegTrackerSolver::LegTrackerSolver(const LegModelConfig& config, std::span<const std::string> labels,
                                    const Trial& calibration, const CalibrationWindow& window)
     : impl_(std::make_unique<Impl>(config, labels)) {
-  (void)impl_->tracker.calibrate(calibration, window);
+  const CalibrationSummary s = impl_->tracker.calibrate(calibration, window);
+  if (!s.note.empty()) spdlog::info("calibration: {}", s.note);
   describe_chains(config, labels);
 }
 
@@ -131,6 +132,7 @@ void LegTrackerSolver::collect(std::span<const Marker> markers) noexcept {
     const CalibrationSummary s = m.tracker.calibrate(m.buffer, whole);
     spdlog::info("live calibration done: {} frames ({:.1f} s), {} pose-prior samples", s.frames_used,
                  static_cast<double>(s.frames_used) / m.buffer.rate, s.prior_samples);
+    if (!s.note.empty()) spdlog::info("calibration: {}", s.note);
   } catch (const std::exception& e) {
     ++m.failures;
     spdlog::warn("live calibration failed ({}); collecting again", e.what());

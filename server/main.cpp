@@ -86,8 +86,9 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--markerset", f.markerset,
                  "auto|NAME|FILE.json: a protocol of config/marker_sets (plugin-gait, bts-davis, ...), a heel-less "
                  "chain NAME-no-heel, or a protocol file");
-  app.add_option("--model", f.model, "auto (default: tracked where its markers exist, else thesis with the prior, on the heel-less "
-                 "chain where there are no heel markers)|thesis|tracked");
+  app.add_option("--model", f.model, "auto (default: tracked where its markers exist, else cluster where thigh, shank and foot "
+                 "clusters exist, else thesis with the prior, on the heel-less chain where there are no heel "
+                 "markers)|thesis|tracked|cluster");
   app.add_option("--variant", f.variant, "unconstrained|sacrum|constrained|prior (thesis model; implies it under --model auto)");
   app.add_option("--algorithm", f.algorithm, "fabrik|ccd|analytic|lsq");
   app.add_option("--joints-left", f.joints_left, "left chain, thesis syntax {j;j;j;j}");

@@ -25,7 +25,7 @@ inline constexpr std::size_t kMaxChains = 32;
 //! One published chain, fixed for the session: names in `hello`, joint order of every frame.
 struct ChainInfo {
   std::string name;                 //!< "left", "right"
-  std::string model;                //!< "thesis", "tracked"
+  std::string model;                //!< "thesis", "tracked", "cluster"
   std::string algorithm;            //!< "fabrik", ...
   std::string variant;              //!< "unconstrained", ...
   std::vector<std::string> joints;  //!< published joint names, root -> tip (<= kMaxChainJoints)

@@ -28,8 +28,9 @@ bool frame_visible(const Trial& trial, std::size_t f, std::span<const std::size_
 LegModelKind parse_leg_model(std::string_view name) {
   if (name == "thesis") return LegModelKind::Thesis;
   if (name == "tracked") return LegModelKind::Tracked;
+  if (name == "cluster") return LegModelKind::Cluster;
   throw std::invalid_argument("unknown leg model '" + std::string(name) +
-                              "' (known: thesis, tracked)");
+                              "' (known: thesis, tracked, cluster)");
 }
 
 ThesisVariant parse_thesis_variant(std::string_view name) {
@@ -52,7 +53,12 @@ PoleSource parse_pole_source(std::string_view name) {
 }
 
 std::string_view to_string(LegModelKind k) noexcept {
-  return k == LegModelKind::Thesis ? "thesis" : "tracked";
+  switch (k) {
+    case LegModelKind::Thesis: return "thesis";
+    case LegModelKind::Tracked: return "tracked";
+    case LegModelKind::Cluster: return "cluster";
+  }
+  return "unknown";
 }
 std::string_view to_string(ThesisVariant v) noexcept {
   return variant_names()[static_cast<std::size_t>(v)];
@@ -160,8 +166,9 @@ WindowFrames select_calibration_frames(const Trial& trial, std::span<const std::
 }
 
 LegTracker::LegTracker(const LegModelConfig& config, std::span<const std::string> labels) {
-  const MarkerNeeds needs =
-      config.model == LegModelKind::Thesis ? MarkerNeeds::Chain : MarkerNeeds::Tracked;
+  const MarkerNeeds needs = config.model == LegModelKind::Thesis   ? MarkerNeeds::Chain
+                            : config.model == LegModelKind::Tracked ? MarkerNeeds::Tracked
+                                                                    : MarkerNeeds::Cluster;
   LegMarkerSet set;
   std::string description;
   if (config.explicit_set) {
@@ -175,9 +182,11 @@ LegTracker::LegTracker(const LegModelConfig& config, std::span<const std::string
     set = marker_set_preset(config.marker_set);
     description = "marker set '" + set.name + "' (given)";
   }
-  impl_ = config.model == LegModelKind::Thesis
-              ? make_thesis_model(config, std::move(set), std::move(description))
-              : make_tracked_model(config, std::move(set), std::move(description));
+  switch (config.model) {
+    case LegModelKind::Thesis: impl_ = make_thesis_model(config, std::move(set), std::move(description)); break;
+    case LegModelKind::Tracked: impl_ = make_tracked_model(config, std::move(set), std::move(description)); break;
+    case LegModelKind::Cluster: impl_ = make_cluster_model(config, std::move(set), std::move(description)); break;
+  }
   impl_->setup(labels);
 }
 
@@ -200,7 +209,7 @@ CalibrationSummary LegTracker::calibrate(const Trial& trial, const CalibrationWi
   impl_->calibrate(trial, r, frames);
   impl_->calibrated_ = true;
   impl_->reset();
-  return {trial.source, frames.end, frames.frames.size(), impl_->prior_samples_};
+  return {trial.source, frames.end, frames.frames.size(), impl_->prior_samples_, impl_->calibration_note_};
 }
 
 void LegTracker::solve(std::span<const Marker> frame, FrameResult& out) noexcept {
@@ -243,6 +252,52 @@ Vec3 regression_hip_centre(const Vec3& left_asis, const Vec3& right_asis, const 
   axes.col(2) = lateral.cross(forward);
   const double sign = side == LegSide::Left ? -1.0 : 1.0;
   return mid + width * (sign * 0.36 * lateral - 0.19 * forward - 0.30 * axes.col(2));
+}
+
+void setup_hip_ankle_chain(LegSolve& leg, LegSide side, const LegModelConfig& config) {
+  leg.solver = make_solver(config.algorithm, tracked_solver_options(config.solver));
+  leg.chain.name = std::string(to_string(side));
+  leg.chain.joint_count = 3;
+  leg.chain.kinds[1] = JointKind::Ball;
+}
+
+void gather_markers(std::span<const Marker> frame, const std::vector<std::size_t>& idx, JointArray<Vec3>& out) noexcept {
+  for (std::size_t i = 0; i < idx.size() && i < out.size(); ++i) out[i] = marker_at(frame, idx[i]);
+}
+
+RigidTemplate cluster_template(const Trial& trial, const std::vector<std::size_t>& idx, const WindowFrames& window) {
+  std::vector<JointArray<Vec3>> samples;
+  for (std::size_t f : window.frames) {
+    JointArray<Vec3> p;
+    gather_markers(trial.frame(f), idx, p);
+    samples.push_back(p);
+  }
+  return build_template(samples, idx.size());
+}
+
+void seed_from_pole(LegSolve& leg) noexcept {
+  ChainTargets& t = leg.targets;
+  const Vec3 axis = t.tip - t.root;
+  const double d = axis.norm();
+  const double l1 = leg.chain.lengths[0];
+  const double l2 = leg.chain.lengths[1];
+  if (!(d > 1e-9)) {
+    t.has_seed = false;
+    return;
+  }
+  const Vec3 u = axis / d;
+  Vec3 bend = t.pole - t.pole.dot(u) * u;
+  if (!(bend.norm() > 1e-9)) {
+    t.has_seed = false;
+    return;
+  }
+  bend.normalize();
+  const double a = std::clamp((l1 * l1 - l2 * l2 + d * d) / (2.0 * d), -l1, l1);
+  const double r = std::sqrt(std::max(l1 * l1 - a * a, 0.0));
+  t.seed[0] = t.root;
+  t.seed[1] = t.root + a * u + std::max(r, 0.01) * bend;
+  t.seed[2] = t.tip;
+  t.has_seed = true;
 }
 
 void mark_invalid(LegResult& leg, std::size_t joints, std::size_t points) noexcept {

@@ -22,6 +22,7 @@ namespace legik {
 enum class LegModelKind {
   Thesis,   ///< chain origin + toe tip in; knee and heel solved and compared with their markers
   Tracked,  ///< pelvis and foot rigid bodies in; hip/ankle centres from offsets; knee solved
+  Cluster,  ///< pelvis, thigh, shank and foot clusters in; functional joint centres; no knee marker
 };
 //! Variants of the thesis model.
 enum class ThesisVariant {
@@ -42,7 +43,7 @@ enum class AnkleSource {
   Fit,     ///< the centre of the knee marker's sphere in the foot frame (functional ankle centre)
 };
 
-[[nodiscard]] LegModelKind parse_leg_model(std::string_view name);     //!< "thesis" | "tracked"
+[[nodiscard]] LegModelKind parse_leg_model(std::string_view name);     //!< "thesis" | "tracked" | "cluster"
 [[nodiscard]] ThesisVariant parse_thesis_variant(std::string_view name);
 [[nodiscard]] PoleSource parse_pole_source(std::string_view name);     //!< "foot"|"pelvis"|"both"|"regression"|"all"
 [[nodiscard]] std::string_view to_string(LegModelKind k) noexcept;
@@ -80,6 +81,19 @@ struct TrackedOptions {
   double knee_marker_offset = 0.0;
 };
 
+//! When the cluster model trusts SCoRE over its fallback, by FunctionalJoint::excitation_ball
+//! (about the rms spread in radians of the relative rotation about the least-moved direction).
+struct ClusterOptions {
+  //! Hip: below this the regression hip (Bell et al. 1990). 0.15 rad (~9 degrees): a walking
+  //! window's 0.05-0.09 gave SCoRE centres farther from the truth (synthetic) and from pyCGM2's
+  //! than the regression (docs/accuracy.md, "Segment-cluster model"); functional hip calibrations
+  //! move the hip through much larger star-arc motions (Camomilla et al. 2006, J Biomech 39:1096).
+  double hip_min_excitation = 0.15;
+  //! Ankle: below this the ankle is a hinge (SARA axis, placed on the knee's plane). 0.05: the
+  //! synthetic ankle (a pure hinge) has 0.027, the shared walking trials 0.06-0.10.
+  double ankle_min_excitation = 0.05;
+};
+
 struct LegModelConfig {
   LegModelKind model = LegModelKind::Thesis;
   ThesisVariant variant = ThesisVariant::Unconstrained;
@@ -91,6 +105,7 @@ struct LegModelConfig {
   std::array<std::vector<JointLimit>, 2> limits;
   PosePriorOptions prior{};
   TrackedOptions tracked{};
+  ClusterOptions cluster{};
 };
 
 //! What calibration used.
@@ -99,6 +114,9 @@ struct CalibrationSummary {
   std::size_t window_end = 0;     //!< first frame after the window (of the calibration trial)
   std::size_t frames_used = 0;    //!< fully visible frames the window contained
   std::size_t prior_samples = 0;  //!< pose-prior samples kept (0 without a prior)
+  //! How the joint centres no marker marks were placed, e.g. "left hip: SCoRE (...)"; empty for
+  //! the thesis and tracked models.
+  std::string note;
 };
 
 class LegModelImpl;

@@ -2,6 +2,7 @@
 
 // Internal to legik_solver: the interface behind LegTracker and helpers shared by the models.
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <limits>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "solver/leg_model.hpp"
+#include "solver/rigid_fit.hpp"
 
 namespace legik {
 
@@ -39,12 +41,16 @@ class LegModelImpl {
   std::array<LegLayout, 2> layouts_;
   bool calibrated_ = false;
   std::size_t prior_samples_ = 0;
+  std::string calibration_note_;  //!< how calibration placed what no marker marks (cluster model)
 };
 
 [[nodiscard]] std::unique_ptr<LegModelImpl> make_thesis_model(const LegModelConfig& config,
                                                               LegMarkerSet set,
                                                               std::string description);
 [[nodiscard]] std::unique_ptr<LegModelImpl> make_tracked_model(const LegModelConfig& config,
+                                                               LegMarkerSet set,
+                                                               std::string description);
+[[nodiscard]] std::unique_ptr<LegModelImpl> make_cluster_model(const LegModelConfig& config,
                                                                LegMarkerSet set,
                                                                std::string description);
 
@@ -68,6 +74,17 @@ class LegModelImpl {
 [[nodiscard]] Vec3 regression_hip_centre(const Vec3& left_asis, const Vec3& right_asis, const Vec3& back,
                                          const Vec3& up, LegSide side, Mat3& axes) noexcept;
 
+//! The solver options of a chain whose only observations are its root (hip centre) and tip
+//! (ankle centre), both rigid-body estimates, with the bend from the seed (the tracked and the
+//! cluster model): lsq must meet the tip as the other solvers do, so its tip weight is raised to
+//! 1e4. (The library default of 1e2 is tuned for thesis chains with several observed markers;
+//! with it LM trades tip error for the temporal prior here: knee-marker mean 3.6 cm instead of
+//! 1.5 cm on PiG_Motion3_FF.)
+[[nodiscard]] inline SolverOptions tracked_solver_options(SolverOptions options) noexcept {
+  options.lsq_tip_weight = std::max(options.lsq_tip_weight, 1e4);
+  return options;
+}
+
 //! The IK part of one leg: its chain, solver instance and per-frame scratch (all sized at setup).
 struct LegSolve {
   Chain chain;
@@ -84,6 +101,23 @@ struct LegSolve {
     out.solve_us = result.solve_us;
   }
 };
+
+//! The hip -> knee -> ankle chain of the tracked and cluster models: named after the side, a ball
+//! knee, its solver made from the config's algorithm (tracked_solver_options). Lengths are set at
+//! calibration.
+void setup_hip_ankle_chain(LegSolve& leg, LegSide side, const LegModelConfig& config);
+
+//! The markers at `idx` of `frame` (NaN where absent), in the first idx.size() slots of `out`.
+void gather_markers(std::span<const Marker> frame, const std::vector<std::size_t>& idx, JointArray<Vec3>& out) noexcept;
+
+//! The rigid template of the cluster `idx` over the window's frames (build_template).
+[[nodiscard]] RigidTemplate cluster_template(const Trial& trial, const std::vector<std::size_t>& idx,
+                                             const WindowFrames& window);
+
+//! Seeds the iterative solvers of a hip -> knee -> ankle chain with the knee on the hip-ankle
+//! circle toward targets.pole (the iterative solvers do not read the pole themselves); no seed
+//! when the pole is along the hip-ankle line.
+void seed_from_pole(LegSolve& leg) noexcept;
 
 //! Marks every leg of `out` invalid (no pose: NaN joints and estimates).
 void mark_invalid(LegResult& leg, std::size_t joints, std::size_t points) noexcept;

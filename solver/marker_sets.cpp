@@ -57,7 +57,8 @@ MarkerProtocol parse_marker_protocol(std::string_view json_text, std::string_vie
   }
   if (!j.is_object()) throw std::invalid_argument(who + "must be a JSON object");
   static const std::vector<std::string> keys{"name", "priority", "description", "side", "pelvis",
-                                             "landmarks", "chain", "foot", "knee"};
+                                             "landmarks", "chain", "foot", "knee",
+                                             "thigh_cluster", "shank_cluster", "foot_cluster"};
   for (const auto& [k, v] : j.items()) {
     if (std::find(keys.begin(), keys.end(), k) == keys.end()) throw std::invalid_argument(who + "unknown key '" + k + "'");
   }
@@ -73,14 +74,22 @@ MarkerProtocol parse_marker_protocol(std::string_view json_text, std::string_vie
     for (const auto& [name, alts] : j.at("landmarks").items()) {
       p.landmarks.emplace_back(name, string_list(alts, who + "landmarks/" + name));
     }
-    p.chain = string_list(j.at("chain"), who + "chain");
+    if (j.contains("chain")) p.chain = string_list(j["chain"], who + "chain");
     if (j.contains("foot")) p.foot = string_list(j["foot"], who + "foot");
     p.knee = j.value("knee", std::string());
+    if (j.contains("thigh_cluster")) p.thigh_cluster = string_list(j["thigh_cluster"], who + "thigh_cluster");
+    if (j.contains("shank_cluster")) p.shank_cluster = string_list(j["shank_cluster"], who + "shank_cluster");
+    if (j.contains("foot_cluster")) p.foot_cluster = string_list(j["foot_cluster"], who + "foot_cluster");
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(who + e.what());
   }
   if (p.name.empty()) throw std::invalid_argument(who + "empty name");
-  if (p.chain.size() != 4 && p.chain.size() != 5) {
+  const bool clusters = !p.thigh_cluster.empty() || !p.shank_cluster.empty() || !p.foot_cluster.empty();
+  if (clusters && (p.thigh_cluster.size() < 3 || p.shank_cluster.size() < 3 || p.foot_cluster.size() < 3)) {
+    throw std::invalid_argument(who + "thigh_cluster, shank_cluster and foot_cluster need 3 or more labels each");
+  }
+  if (p.chain.empty() && !clusters) throw std::invalid_argument(who + "needs a chain or segment clusters");
+  if (!p.chain.empty() && p.chain.size() != 4 && p.chain.size() != 5) {
     throw std::invalid_argument(who + "chain needs 4 landmarks (origin, knee, heel, toe) or 5 (with a root)");
   }
   auto known = [&](const std::string& l) {
@@ -132,10 +141,16 @@ LegMarkerSet to_marker_set(const MarkerProtocol& p) {
   for (LegSide side : kLegSides) {
     LegMarkerNames& leg = set.legs[leg_index(side)];
     for (const std::string& l : p.chain) leg.chain.push_back(landmark_labels(p, l, side));
-    leg.roles = p.chain.size() == 5 ? std::vector<std::string>{"root", "origin", "knee", "heel", "toe"}
-                                    : std::vector<std::string>{"origin", "knee", "heel", "toe"};
+    if (!p.chain.empty()) {
+      leg.roles = p.chain.size() == 5 ? std::vector<std::string>{"root", "origin", "knee", "heel", "toe"}
+                                      : std::vector<std::string>{"origin", "knee", "heel", "toe"};
+    }
     for (const std::string& l : p.foot) leg.foot.push_back(landmark_labels(p, l, side));
     if (!p.knee.empty()) leg.knee = landmark_labels(p, p.knee, side);
+    const std::string& token = p.side[leg_index(side)];
+    for (const std::string& l : p.thigh_cluster) leg.thigh.push_back(for_side(l, token));
+    for (const std::string& l : p.shank_cluster) leg.shank.push_back(for_side(l, token));
+    for (const std::string& l : p.foot_cluster) leg.foot_cluster.push_back(for_side(l, token));
   }
   return set;
 }
@@ -192,6 +207,9 @@ LegMarkerSet bind_marker_set(LegMarkerSet set, std::span<const std::string> labe
     for (std::string& l : leg.chain) l = bound_label(l, labels);
     for (std::string& l : leg.foot) l = bound_label(l, labels);
     if (!leg.knee.empty()) leg.knee = bound_label(leg.knee, labels);
+    for (auto* cluster : {&leg.thigh, &leg.shank, &leg.foot_cluster}) {
+      for (std::string& l : *cluster) l = bound_label(l, labels);
+    }
   }
   return set;
 }
@@ -232,8 +250,28 @@ bool is_index(std::string_view s) {
   return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
+std::size_t count_found(const std::vector<std::string>& cluster, std::span<const std::string> labels) {
+  return static_cast<std::size_t>(std::count_if(cluster.begin(), cluster.end(), [&](const auto& l) {
+    return find_label(labels, l) != kNoMarker;
+  }));
+}
+
 std::string missing_needed(const LegMarkerSet& set, std::span<const std::string> labels,
                            MarkerNeeds needs) {
+  if (needs == MarkerNeeds::Chain && set.legs[0].chain.empty()) return "(no thesis chain: a segment-cluster set)";
+  if (needs == MarkerNeeds::Cluster) {
+    if (count_found(set.pelvis, labels) < 3) return "(fewer than 3 pelvis markers)";
+    for (LegSide side : kLegSides) {
+      const LegMarkerNames& leg = set.legs[leg_index(side)];
+      const std::string who = std::string(to_string(side)) + " ";
+      if (leg.foot_cluster.empty()) return "(no segment clusters)";
+      if (count_found(leg.thigh, labels) < 3) return "(" + who + "thigh cluster: fewer than 3 markers)";
+      if (count_found(leg.shank, labels) < 3) return "(" + who + "shank cluster: fewer than 3 markers)";
+      if (find_label(labels, leg.foot_cluster[0]) == kNoMarker) return leg.foot_cluster[0];
+      if (count_found(leg.foot_cluster, labels) < 3) return "(" + who + "foot cluster: fewer than 3 markers)";
+    }
+    return {};
+  }
   for (const LegMarkerNames& leg : set.legs) {
     for (const std::string& l : leg.chain) {
       if (needs == MarkerNeeds::Chain && find_label(labels, l) == kNoMarker) return l;
@@ -349,7 +387,25 @@ ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::strin
   } else {
     m.missing_no_heel.push_back("no heel-less chain (the protocol's chain does not start at the ASIS or it names no ankle)");
   }
+  if (p.chain.empty()) m.missing_chain.push_back("no thesis chain (a segment-cluster protocol)");
+  if (p.foot_cluster.empty()) m.missing_cluster.push_back("no segment clusters in the protocol");
   for (LegSide side : kLegSides) {
+    const std::string token = p.side[leg_index(side)];
+    const std::array<std::pair<const char*, const std::vector<std::string>*>, 3> clusters{
+        {{"thigh", &p.thigh_cluster}, {"shank", &p.shank_cluster}, {"foot", &p.foot_cluster}}};
+    for (const auto& [segment, patterns] : clusters) {
+      if (patterns->empty()) continue;
+      std::vector<std::string> names;
+      for (const std::string& l : *patterns) names.push_back(for_side(l, token));
+      const std::size_t n = count_found(names, labels);
+      if (n < 3) {
+        m.missing_cluster.push_back(std::string(to_string(side)) + " " + segment + " cluster (" +
+                                    std::to_string(n) + " of " + names.front() + "...; 3 needed)");
+      }
+      if (std::string_view(segment) == "foot" && find_label(labels, names.front()) == kNoMarker) {
+        m.missing_cluster.push_back(std::string(to_string(side)) + " toe (" + names.front() + ")");
+      }
+    }
     auto& out = m.landmarks[leg_index(side)];
     for (const auto& entry : p.landmarks) {
       const std::size_t i = find_label(labels, landmark_labels(p, entry.first, side));
@@ -383,7 +439,10 @@ ProtocolMatch match_protocol(const MarkerProtocol& p, std::span<const std::strin
   }
   const auto pelvis = std::count_if(p.pelvis.begin(), p.pelvis.end(),
                                     [&](const auto& l) { return find_label(labels, l) != kNoMarker; });
-  if (pelvis < 3) m.missing_tracked.push_back("pelvis cluster (" + std::to_string(pelvis) + " of the 3 needed)");
+  if (pelvis < 3) {
+    m.missing_tracked.push_back("pelvis cluster (" + std::to_string(pelvis) + " of the 3 needed)");
+    if (!p.foot_cluster.empty()) m.missing_cluster.push_back("pelvis cluster (" + std::to_string(pelvis) + " of the 3 needed)");
+  }
   return m;
 }
 
@@ -398,6 +457,9 @@ std::vector<ProtocolMatch> match_protocols(std::span<const std::string> labels) 
     const bool na = a.missing_no_heel.empty(), nb = b.missing_no_heel.empty();
     if (na != nb) return na;
     if (na) return false;
+    const bool sa = a.missing_cluster.empty(), sb = b.missing_cluster.empty();
+    if (sa != sb) return sa;
+    if (sa) return false;
     if (a.chain_found != b.chain_found) return a.chain_found > b.chain_found;
     return a.landmarks_found > b.landmarks_found;
   });
@@ -422,7 +484,10 @@ std::string guess(const std::vector<ProtocolMatch>& matches, const std::string& 
 //! from any protocol that found the same landmark (an ankle stands in for a missing heel), "?"
 //! where nothing did.
 std::string joints_line(const std::vector<ProtocolMatch>& matches) {
-  const MarkerProtocol& best = *matches.front().protocol;
+  // The closest protocol that has a thesis chain (segment-cluster protocols have none).
+  const auto with_chain = std::find_if(matches.begin(), matches.end(),
+                                       [](const ProtocolMatch& m) { return !m.protocol->chain.empty(); });
+  const MarkerProtocol& best = *(with_chain != matches.end() ? with_chain : matches.begin())->protocol;
   std::string line;
   for (LegSide side : kLegSides) {
     std::string chain;
@@ -452,10 +517,16 @@ std::string unsupported_labels_note(std::span<const std::string> labels) {
   const auto shank = count({"shank", "shin"});
   const auto knee = count({"knee", "kne", "epicondyl", "fle", "lfc"});
   if (thigh >= 4 && shank >= 4) {
-    return std::to_string(thigh) + " thigh and " + std::to_string(shank) +
-           " shank cluster markers but " + (knee == 0 ? "no knee marker" : "no complete chain") +
-           ": they need the segment-cluster leg model (rigid thigh and shank with functional joint "
-           "centres), which legik does not have yet";
+    std::string fits;
+    for (const LegMarkerSet& preset : marker_set_presets()) {
+      if (fits.empty() && missing_needed(preset, labels, MarkerNeeds::Cluster).empty()) fits = preset.name;
+    }
+    return std::to_string(thigh) + " thigh and " + std::to_string(shank) + " shank cluster markers but " +
+           (knee == 0 ? "no knee marker" : "no complete chain") + ": " +
+           (fits.empty() ? "the segment-cluster leg model (--model cluster) needs a protocol naming its clusters "
+                           "(thigh_cluster, shank_cluster, foot_cluster: config/marker_sets/README.md); no built-in "
+                           "one has all of them here"
+                         : "the segment-cluster leg model solves them (--model cluster or auto, protocol '" + fits + "')");
   }
   const auto below = count({"thigh", "thi", "knee", "kne", "shank", "shin", "tib", "ank", "mall", "heel", "hee",
                             "toe", "met", "foot", "cal", "leg"});
@@ -471,6 +542,11 @@ DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerN
     const std::string missing = missing_needed(preset, labels, needs);
     if (missing.empty()) {
       LegMarkerSet set = bind_marker_set(preset, labels);
+      if (needs == MarkerNeeds::Cluster) {
+        return {set, "marker set '" + set.name + "' detected: pelvis, thigh (" + set.legs[0].thigh.front() +
+                         "...), shank (" + set.legs[0].shank.front() + "...) and foot (" +
+                         set.legs[0].foot_cluster.front() + "...) clusters (and right side) found in the labels"};
+      }
       std::string reason = "marker set '" + set.name + "' detected: chain " +
                            (set.hip_regression ? "hip(" + set.legs[0].chain.front() + ")" : set.legs[0].chain.front());
       for (std::size_t i = 1; i < set.legs[0].chain.size(); ++i) reason += "->" + set.legs[0].chain[i];
@@ -496,7 +572,9 @@ DetectedMarkerSet detect_marker_set(std::span<const std::string> labels, MarkerN
     }
     found += std::string(found.empty() ? "" : "; ") + std::string(to_string(side)) + ":" + (list.empty() ? " none" : list);
   }
-  const std::vector<std::string>& lacks = needs == MarkerNeeds::Chain ? best.missing_chain : best.missing_tracked;
+  const std::vector<std::string>& lacks = needs == MarkerNeeds::Chain     ? best.missing_chain
+                                          : needs == MarkerNeeds::Cluster ? best.missing_cluster
+                                                                          : best.missing_tracked;
   std::string lack;
   for (const std::string& l : lacks) lack += (lack.empty() ? "" : ", ") + l;
   const std::string note = unsupported_labels_note(labels);
@@ -527,6 +605,14 @@ ResolvedMarkerSet resolve_marker_set(const LegMarkerSet& set, std::span<const st
     for (const std::string& l : names.chain) leg.chain.push_back(find_label(labels, l));
     for (const std::string& l : names.foot) leg.foot.push_back(find_label(labels, l));
     if (!names.knee.empty()) leg.knee = find_label(labels, names.knee);
+    const std::array<std::pair<const std::vector<std::string>*, std::vector<std::size_t>*>, 3> clusters{
+        {{&names.thigh, &leg.thigh}, {&names.shank, &leg.shank}, {&names.foot_cluster, &leg.foot_cluster}}};
+    for (const auto& [from, to] : clusters) {
+      for (const std::string& l : *from) {
+        const std::size_t i = find_label(labels, l);
+        if (i != kNoMarker) to->push_back(i);
+      }
+    }
   }
   return out;
 }

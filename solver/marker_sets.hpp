@@ -30,6 +30,12 @@ struct LegMarkerNames {
   std::vector<std::string> roles;
   std::vector<std::string> foot;
   std::string knee;
+  //! The segment-cluster model's rigid clusters ("A|B" synonyms; absent entries are dropped at
+  //! resolution, at least 3 of each must remain). foot_cluster[0] is the chain's toe point and
+  //! must be present.
+  std::vector<std::string> thigh;
+  std::vector<std::string> shank;
+  std::vector<std::string> foot_cluster;
 };
 
 //! A marker-set preset or an explicit set. `pelvis` lists the pelvis cluster (e.g. LASI RASI LPSI
@@ -59,6 +65,11 @@ struct MarkerProtocol {
   std::vector<std::string> chain;  //!< landmark names root -> tip (4, or 5 with a root)
   std::vector<std::string> foot;   //!< landmark names of the rigid foot cluster (tracked model)
   std::string knee;                //!< landmark name of the tracked model's knee marker
+  //! Segment clusters (cluster model): label patterns with "{s}", "A|B" synonyms; the foot
+  //! cluster's first entry is the toe point. Empty when the protocol has none.
+  std::vector<std::string> thigh_cluster;
+  std::vector<std::string> shank_cluster;
+  std::vector<std::string> foot_cluster;
 };
 
 //! Parses one protocol file's text; throws std::invalid_argument naming `source` and the problem.
@@ -95,6 +106,8 @@ struct ProtocolMatch {
   //! The same for the heel-less chain (to_no_heel_set); one entry saying why when the protocol
   //! has none.
   std::vector<std::string> missing_no_heel;
+  //! The same for the segment-cluster model (pelvis, thigh, shank and foot clusters of 3+).
+  std::vector<std::string> missing_cluster;
   std::size_t chain_found = 0;               //!< chain landmarks found, both sides
   std::size_t landmarks_found = 0;           //!< all landmarks found, both sides
 };
@@ -121,12 +134,14 @@ struct ProtocolMatch {
 enum class MarkerNeeds {
   Chain,    ///< the thesis chain of both legs
   Tracked,  ///< pelvis cluster (>= 3), foot cluster and knee marker of both legs
+  Cluster,  ///< pelvis, thigh, shank and foot clusters (>= 3 each, the toe present) of both legs
 };
 
-//! What the labels show when no leg model can run on them, for the no-match error: "thigh and
-//! shank marker clusters ... but no knee marker" (CAST R_THIGH_1..4 / R_SHANK_1..4, OpenSim
-//! R.Thigh.Upper, Motive Skeleton_LThigh1 / Skeleton_LShin2) or "no markers below the pelvis";
-//! empty when neither applies.
+//! What the labels show when the asked-for model cannot run on them, for the no-match error:
+//! "thigh and shank marker clusters ... but no knee marker" (CAST R_THIGH_1..4 / R_SHANK_1..4,
+//! OpenSim R.Thigh.Upper, Motive Skeleton_LThigh1 / Skeleton_LShin2) and which cluster protocol
+//! solves them with the segment-cluster model (or that none names them), or "no markers below
+//! the pelvis"; empty when neither applies.
 [[nodiscard]] std::string unsupported_labels_note(std::span<const std::string> labels);
 
 struct DetectedMarkerSet {
@@ -149,6 +164,9 @@ struct ResolvedLeg {
   std::vector<std::size_t> chain;
   std::vector<std::size_t> foot;  //!< empty when the set has no foot cluster
   std::size_t knee = kNoMarker;
+  std::vector<std::size_t> thigh;         //!< only the labels found (cluster model)
+  std::vector<std::size_t> shank;
+  std::vector<std::size_t> foot_cluster;  //!< [0] is the toe point
 };
 struct ResolvedMarkerSet {
   std::vector<std::size_t> pelvis;  //!< only the labels that were found

@@ -123,6 +123,30 @@ std::vector<MarkerDef> rizzoli() {
   return assemble(kPelvis, kLeg, prefixed);
 }
 
+//! CAST-style segment clusters (cast.json): four markers on the lateral thigh and shank, no knee
+//! or ankle marker; the foot by heel and the 1st and 5th metatarsal heads.
+std::vector<MarkerDef> cast_clusters() {
+  static constexpr std::array<SideMarker, 1> kPelvis{{
+      {"_ASIS", Segment::Pelvis, 0.050, 0.120, 0.075},
+  }};
+  static constexpr std::array<SideMarker, 11> kLeg{{
+      {"_THIGH_1", Segment::Thigh, 0.030, 0.085, -0.150, 0.030},
+      {"_THIGH_2", Segment::Thigh, -0.030, 0.085, -0.160, 0.030},
+      {"_THIGH_3", Segment::Thigh, 0.030, 0.075, -0.260, 0.030},
+      {"_THIGH_4", Segment::Thigh, -0.030, 0.075, -0.270, 0.030},
+      {"_SHANK_1", Segment::Shank, 0.030, 0.060, -0.120, 0.030},
+      {"_SHANK_2", Segment::Shank, -0.030, 0.060, -0.130, 0.030},
+      {"_SHANK_3", Segment::Shank, 0.030, 0.050, -0.230, 0.030},
+      {"_SHANK_4", Segment::Shank, -0.030, 0.050, -0.240, 0.030},
+      {"_HEEL", Segment::Foot, -0.075, 0.000, -0.035},
+      {"_MT_1", Segment::Foot, 0.140, -0.035, -0.040},
+      {"_MT_5", Segment::Foot, 0.120, 0.040, -0.040},
+  }};
+  auto out = assemble(kPelvis, kLeg, prefixed);
+  out.insert(out.begin() + 2, MarkerDef{"SACRUM", Segment::Pelvis, Side::Centre, Vec3(-0.120, 0.0, 0.085)});
+  return out;
+}
+
 }  // namespace
 
 std::vector<MarkerDef> marker_definitions(MarkerSet set) {
@@ -133,6 +157,8 @@ std::vector<MarkerDef> marker_definitions(MarkerSet set) {
       return optitrack_baseline();
     case MarkerSet::Rizzoli:
       return rizzoli();
+    case MarkerSet::CastClusters:
+      return cast_clusters();
   }
   return {};
 }
@@ -151,12 +177,15 @@ std::string_view to_string(MarkerSet set) noexcept {
       return "optitrack-baseline";
     case MarkerSet::Rizzoli:
       return "rizzoli";
+    case MarkerSet::CastClusters:
+      return "cast";
   }
   return "?";
 }
 
 std::optional<MarkerSet> parse_marker_set(std::string_view name) noexcept {
-  for (const auto set : {MarkerSet::PluginGait, MarkerSet::OptitrackBaseline, MarkerSet::Rizzoli}) {
+  for (const auto set : {MarkerSet::PluginGait, MarkerSet::OptitrackBaseline, MarkerSet::Rizzoli,
+                         MarkerSet::CastClusters}) {
     if (name == to_string(set)) return set;
   }
   return std::nullopt;

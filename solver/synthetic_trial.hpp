@@ -25,6 +25,7 @@ enum class MarkerSet {
   PluginGait,         ///< Vicon Plug-in Gait lower body: LASI RASI LPSI RPSI SACR LTHI LKNE ...
   OptitrackBaseline,  ///< Motive Baseline lower body, 20 markers: WaistLFront ... LToeTip
   Rizzoli,            ///< Rizzoli lower-body protocol (thesis Appendix B): LASIS ... LDP1 LME LMM LSM
+  CastClusters,       ///< CAST-style segment clusters: L_ASIS SACRUM L_THIGH_1..4 L_SHANK_1..4 L_HEEL L_MT_1 L_MT_5
 };
 
 enum class Motion {

@@ -20,16 +20,6 @@ namespace {
 constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
 constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
 
-//! The tracked chain's only observations are its root (hip centre) and tip (ankle centre), both
-//! rigid-body estimates, and the bend comes from the seed: lsq must meet the tip as the other
-//! solvers do, so its tip weight is raised to 1e4. (The library default of 1e2 is tuned for
-//! thesis chains with several observed markers; with it LM trades tip error for the temporal
-//! prior here: knee-marker mean 3.6 cm instead of 1.5 cm on PiG_Motion3_FF.)
-SolverOptions tracked_solver_options(SolverOptions options) {
-  options.lsq_tip_weight = std::max(options.lsq_tip_weight, 1e4);
-  return options;
-}
-
 //! Per-sample ridge penalty of the bend regression's weights (its features are unit-vector
 //! components and the flexion measure): small, it only keeps the 11-weight fit well-posed on a
 //! short window. Chosen on the shared gait trials (docs/accuracy.md).
@@ -58,11 +48,7 @@ class TrackedModel final : public LegModelImpl {
   void setup(std::span<const std::string> labels) override {
     stream_ = resolve_marker_set(set_, labels, MarkerNeeds::Tracked);
     for (LegSide side : kLegSides) {
-      Leg& leg = legs_[leg_index(side)];
-      leg.solver = make_solver(config_.algorithm, tracked_solver_options(config_.solver));
-      leg.chain.name = std::string(to_string(side));
-      leg.chain.joint_count = 3;
-      leg.chain.kinds[1] = JointKind::Ball;
+      setup_hip_ankle_chain(legs_[leg_index(side)], side, config_);
       LegLayout& layout = layouts_[leg_index(side)];
       layout = {};
       // hip -> knee -> ankle is the IK chain; the toe (the foot cluster's toe marker, carried by
@@ -103,7 +89,7 @@ class TrackedModel final : public LegModelImpl {
 
   void solve(std::span<const Marker> frame, FrameResult& out) noexcept override {
     JointArray<Vec3> pts;
-    gather(frame, stream_.pelvis, pts);
+    gather_markers(frame, stream_.pelvis, pts);
     RigidPose pelvis;
     const bool have_pelvis = fit_rigid(pelvis_, pts, pelvis);
     for (LegSide side : kLegSides) {
@@ -111,7 +97,7 @@ class TrackedModel final : public LegModelImpl {
       LegResult& res = out.legs[leg_index(side)];
       res.measured[0] = marker_at(frame, stream_.legs[leg_index(side)].knee);
       res.measured[1] = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
-      gather(frame, stream_.legs[leg_index(side)].foot, pts);
+      gather_markers(frame, stream_.legs[leg_index(side)].foot, pts);
       RigidPose foot;
       if (!have_pelvis || !fit_rigid(leg.foot, pts, foot)) {
         mark_invalid(res, kJoints, 2);
@@ -167,22 +153,6 @@ class TrackedModel final : public LegModelImpl {
     double flex_max = 0.0;
   };
 
-  static void gather(std::span<const Marker> frame, const std::vector<std::size_t>& idx,
-                     JointArray<Vec3>& out) noexcept {
-    for (std::size_t i = 0; i < idx.size() && i < out.size(); ++i) out[i] = marker_at(frame, idx[i]);
-  }
-
-  static RigidTemplate cluster_template(const Trial& trial, const std::vector<std::size_t>& idx,
-                                        const WindowFrames& window) {
-    std::vector<JointArray<Vec3>> samples;
-    for (std::size_t f : window.frames) {
-      JointArray<Vec3> p;
-      gather(trial.frame(f), idx, p);
-      samples.push_back(p);
-    }
-    return build_template(samples, idx.size());
-  }
-
   //! The regression hip centre of one frame (world, regression_hip_centre) and the pelvis axes.
   static Vec3 regression_hip(std::span<const Marker> frame, const ResolvedMarkerSet& r, LegSide side,
                              Mat3& axes) noexcept {
@@ -202,7 +172,6 @@ class TrackedModel final : public LegModelImpl {
   //! and away from it (the chain's joints, and so its lengths, stay as solved).
   static Vec3 knee_marker(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) noexcept;
   Vec3 knee_centre(const Leg& leg, LegSide side, const Vec3& marker) const noexcept;
-  static void seed_from_pole(Leg& leg) noexcept;
   //! Pulls the ankle target toward the hip onto leg.reach when it is farther (stance frames whose
   //! hip-ankle distance exceeds the extended leg are hip/ankle-centre error, not a straight knee).
   static void limit_reach(Leg& leg) noexcept {
@@ -239,9 +208,9 @@ void TrackedModel::calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r,
     const std::span<const Marker> frame = trial.frame(f);
     JointArray<Vec3> pts;
     RigidPose pelvis, foot;
-    gather(frame, r.pelvis, pts);
+    gather_markers(frame, r.pelvis, pts);
     if (!fit_rigid(pelvis_, pts, pelvis)) continue;
-    gather(frame, idx.foot, pts);
+    gather_markers(frame, idx.foot, pts);
     if (!fit_rigid(leg.foot, pts, foot)) continue;
     const Vec3 knee = marker_at(frame, idx.knee);
     Mat3 axes;
@@ -350,33 +319,6 @@ Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
     }
   }
   return f;
-}
-
-//! Seeds the iterative solvers with the knee on the hip-ankle circle toward the pole (the
-//! iterative solvers do not read the pole themselves).
-void TrackedModel::seed_from_pole(Leg& leg) noexcept {
-  ChainTargets& t = leg.targets;
-  const Vec3 axis = t.tip - t.root;
-  const double d = axis.norm();
-  const double l1 = leg.chain.lengths[0];
-  const double l2 = leg.chain.lengths[1];
-  if (!(d > 1e-9)) {
-    t.has_seed = false;
-    return;
-  }
-  const Vec3 u = axis / d;
-  Vec3 bend = t.pole - t.pole.dot(u) * u;
-  if (!(bend.norm() > 1e-9)) {
-    t.has_seed = false;
-    return;
-  }
-  bend.normalize();
-  const double a = std::clamp((l1 * l1 - l2 * l2 + d * d) / (2.0 * d), -l1, l1);
-  const double r = std::sqrt(std::max(l1 * l1 - a * a, 0.0));
-  t.seed[0] = t.root;
-  t.seed[1] = t.root + a * u + std::max(r, 0.01) * bend;
-  t.seed[2] = t.tip;
-  t.has_seed = true;
 }
 
 Vec3 TrackedModel::knee_centre(const Leg& leg, LegSide side, const Vec3& marker) const noexcept {

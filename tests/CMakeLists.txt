@@ -69,7 +69,8 @@ legik_add_test(test_leg_model SOURCES solver/test_leg_model.cpp LIBS legik::solv
 legik_add_test(test_knee_bend SOURCES solver/test_knee_bend.cpp LIBS legik::solver)
 legik_add_test(test_bone_model SOURCES solver/test_bone_model.cpp support/alloc_guard.cpp LIBS legik::solver)
 legik_add_test(test_leg_accuracy SOURCES solver/test_leg_accuracy.cpp LIBS legik::solver legik::protocol)
-legik_add_test(test_leg_models_auto SOURCES solver/test_leg_models_auto.cpp LIBS legik::solver legik::protocol)
+legik_add_test(test_leg_models_auto SOURCES solver/test_leg_models_auto.cpp LIBS legik::solver legik::protocol legik::config)
+legik_add_test(test_cluster_model SOURCES solver/test_cluster_model.cpp LIBS legik::solver legik::protocol legik::config)
 
 add_library(legik_test_chains STATIC support/test_chains.cpp solver/conformance_support.cpp)
 target_include_directories(legik_test_chains PUBLIC ${PROJECT_SOURCE_DIR})

@@ -62,7 +62,8 @@ std::vector<BenchTrial> load_bench_trials(const std::vector<std::string>& files)
 std::vector<std::string> names(const std::vector<std::string_view>& v) { return {v.begin(), v.end()}; }
 
 //! The models that apply to a trial: thesis when its chains resolve, tracked when the tracked
-//! marker clusters are found (never with explicit chains).
+//! marker clusters are found, cluster when thigh, shank and foot clusters are (never with
+//! explicit chains).
 std::vector<std::string> applicable_models(const ChainConfig& base, const Trial& trial) {
   std::vector<std::string> out;
   const bool explicit_chains = has_explicit_chains(base);
@@ -70,6 +71,9 @@ std::vector<std::string> applicable_models(const ChainConfig& base, const Trial&
   ChainConfig tracked = base;
   tracked.model = "tracked";
   if (!explicit_chains && detection_failure(tracked, trial).empty()) out.push_back("tracked");
+  ChainConfig cluster = base;
+  cluster.model = "cluster";
+  if (!explicit_chains && detection_failure(cluster, trial).empty()) out.push_back("cluster");
   return out;
 }
 
@@ -86,8 +90,8 @@ std::vector<Job> make_jobs(const BenchArgs& a, const ChainConfig& base, const st
                    detection_failure(base, trial).c_str());
     }
     for (const auto& model : models) {
-      // The tracked model has no thesis variants: it runs once.
-      const auto variants = model == "tracked" ? std::vector<std::string>{base.variant}
+      // The tracked and cluster models have no thesis variants: they run once.
+      const auto variants = model != "thesis" ? std::vector<std::string>{base.variant}
                             : a.variants.empty() ? names(thesis_variant_names())
                                                  : a.variants;
       for (const auto& variant : variants) {
@@ -113,7 +117,7 @@ BenchResult run_job(const Job& job, const BenchTrial& bench_trial, const Trial* 
   r.subject = bench_trial.subject;
   r.file_subjects = bench_trial.file_subjects;
   r.model = job.config.model;
-  r.variant = job.config.model == "tracked" ? "-" : job.config.variant;
+  r.variant = job.config.model != "thesis" ? "-" : job.config.variant;
   r.algorithm = job.config.algorithm;
   try {
     const auto setup = make_run_setup(job.config, trial, calibration, origins);
@@ -176,9 +180,9 @@ void add_bench(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("bench", "run models x variants x algorithms on trials; print a leaderboard");
   auto a = std::make_shared<BenchArgs>();
   cmd->add_option("FILES", a->files, "trials (C3D or TRC)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--models", a->models, "thesis, tracked (default: all that apply)")
+  cmd->add_option("--models", a->models, "thesis, tracked, cluster (default: all that apply)")
       ->delimiter(',')
-      ->check(CLI::IsMember(std::vector<std::string>{"thesis", "tracked"}));
+      ->check(CLI::IsMember(std::vector<std::string>{"thesis", "tracked", "cluster"}));
   cmd->add_option("--algorithms", a->algorithms, "fabrik, ccd, analytic, lsq (default: all that are built)")
       ->delimiter(',')
       ->check(CLI::IsMember(names(algorithm_names())));

@@ -23,6 +23,8 @@
 #include "protocol/trc_reader.hpp"
 #include "config/chain_config.hpp"
 #include "config/leg_setup.hpp"
+#include "protocol/trial.hpp"
+#include "solver/leg_model.hpp"
 #include "solver/marker_sets.hpp"
 #include "tools/commands.hpp"
 
@@ -217,7 +219,7 @@ std::string protocol_text(const Summary& s, const std::string& markerset) {
   }
   const MarkerProtocol& p = given ? *given : *m.protocol;
   m.protocol = &p;
-  const bool complete = m.missing_chain.empty() || m.missing_no_heel.empty();
+  const bool complete = m.missing_chain.empty() || m.missing_no_heel.empty() || m.missing_cluster.empty();
   std::string out = "marker protocol: " + p.name + (complete ? "" : " (closest; no chain of it is complete)") +
                     " [" + p.source + "]\n";
   if (!p.description.empty()) out += "  " + p.description + "\n";
@@ -239,6 +241,8 @@ std::string protocol_text(const Summary& s, const std::string& markerset) {
   out += "  thesis chain: " + missing(m.missing_chain) + "\n";
   out += "  no-heel chain (hip -> knee -> ankle -> toe, hip regressed from the ASIS): " + missing(m.missing_no_heel) + "\n";
   out += "  tracked:      " + missing(m.missing_tracked) + "\n";
+  out += "  cluster (pelvis, thigh, shank and foot clusters of 3+, functional joint centres): " +
+         missing(m.missing_cluster) + "\n";
   return out + auto_choice_text(s.labels, markerset);
 }
 
@@ -252,7 +256,10 @@ std::string auto_choice_text(std::span<const std::string> labels, const std::str
   std::string out = "auto choice: model " + r.model + (r.model == "thesis" ? " / " + r.variant : "") + " (" + why + ")\n";
   if (c.markerset != "auto") return out + "  marker set: " + c.markerset + " (given)\n";
   try {
-    const DetectedMarkerSet d = detect_marker_set(labels, r.model == "tracked" ? MarkerNeeds::Tracked : MarkerNeeds::Chain);
+    const MarkerNeeds needs = r.model == "tracked"   ? MarkerNeeds::Tracked
+                              : r.model == "cluster" ? MarkerNeeds::Cluster
+                                                     : MarkerNeeds::Chain;
+    const DetectedMarkerSet d = detect_marker_set(labels, needs);
     out += "  " + d.reason + "\n";
   } catch (const std::invalid_argument&) {
     const std::string note = unsupported_labels_note(labels);
@@ -260,6 +267,24 @@ std::string auto_choice_text(std::span<const std::string> labels, const std::str
            ": legik solve needs --joints-left/--joints-right\n";
   }
   return out;
+}
+
+//! For a file --model auto solves with the segment-cluster model: how calibration places the joint
+//! centres (SCoRE / SARA, or the regression hip when the window moves the hip too little).
+std::string cluster_calibration_text(const std::string& file, const std::string& markerset) {
+  Trial trial = load_trial(file);
+  ChainConfig c;
+  if (!markerset.empty()) c.markerset = markerset;
+  if (resolve_model(c, trial.labels).model != "cluster") return {};
+  try {
+    const auto setup = make_leg_setup(c, trial, nullptr, {ChainOrigin{"", ""}, ChainOrigin{"", ""}});
+    if (!setup) return {};
+    LegTracker tracker(setup->model, trial.labels);
+    const CalibrationSummary summary = tracker.calibrate(trial, setup->options.window);
+    return "  calibration: " + summary.note + "\n";
+  } catch (const std::invalid_argument& e) {
+    return std::string("  calibration fails: ") + e.what() + "\n";
+  }
 }
 
 }  // namespace
@@ -293,7 +318,7 @@ void add_inspect(CLI::App& app, int& exit_code) {
       const std::vector<Subject> subjects = subjects_of(s);
       out += subjects_text(subjects);
       if (subjects.size() <= 1) {
-        out += protocol_text(s, opts->markerset);
+        out += protocol_text(s, opts->markerset) + cluster_calibration_text(opts->file, opts->markerset);
       } else {
         // Several people: each matched on its own labels, as solve and bench do.
         for (const Subject& sub : subjects) {

@@ -218,6 +218,9 @@ std::vector<SubjectSolve> solve_subjects(const SolveArgs& a, ChainConfig& config
         solved.run = solve_trial(one, *setup, config, /*keep_frames=*/true,
                                  [&progress](std::size_t done, std::size_t total) { progress.advance(done, total); });
         solved.run->subject = subject.name;
+        if (!a.quiet && !solved.run->calibration_note.empty()) {
+          std::fprintf(stderr, "calibration: %s\n", solved.run->calibration_note.c_str());
+        }
         if (several) solved.run->subject_prefix = subject.prefix;  // one subject: its labels keep it
       } catch (const std::exception& e) {
         if (!several) throw;
@@ -347,7 +350,7 @@ void add_solve(CLI::App& app, int& exit_code) {
   c->excludes(s)->excludes(v);
   s->excludes(v);
   cmd->add_flag("-t", a->test, "test run: the bundled synthetic_walk.c3d with the thesis chain preselected");
-  cmd->add_option("--model", a->model, "auto | thesis | tracked (default auto: tracked where its markers exist, else thesis with the prior)")->check(CLI::IsMember(names(model_names())));
+  cmd->add_option("--model", a->model, "auto | thesis | tracked | cluster (default auto: tracked where its markers exist, else cluster where thigh, shank and foot clusters exist, else thesis with the prior)")->check(CLI::IsMember(names(model_names())));
   cmd->add_option("--algorithm", a->algorithm, "fabrik | ccd | analytic | lsq (default fabrik)")
       ->check(CLI::IsMember(names(algorithm_names())));
   add_chain_options(*cmd, a->chain);

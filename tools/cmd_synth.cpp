@@ -48,7 +48,7 @@ SynthOptions checked_options(const SynthArgs& a) {
   const auto set = parse_marker_set(a.marker_set);
   if (!set) {
     throw UsageError("--markerset: unknown marker set '" + a.marker_set +
-                     "' (plugin-gait, optitrack-baseline, rizzoli)");
+                     "' (plugin-gait, optitrack-baseline, rizzoli, cast)");
   }
   o.marker_set = *set;
   const auto motion = parse_motion(a.motion);
@@ -90,7 +90,7 @@ void add_synth(CLI::App& app, int& exit_code) {
       "synth", "Write a synthetic walking or jogging trial (markers + true joint centres) as C3D");
   cmd->add_option("OUT", args->output, "output .c3d file")->required();
   cmd->add_option("--markerset", args->marker_set,
-                  "plugin-gait | optitrack-baseline | rizzoli")
+                  "plugin-gait | optitrack-baseline | rizzoli | cast (segment clusters, no knee marker)")
       ->capture_default_str();
   cmd->add_option("--seconds", args->options.seconds, "duration in seconds, (0, 3600]")
       ->capture_default_str();

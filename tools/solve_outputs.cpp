@@ -179,6 +179,7 @@ nlohmann::json summary_json(const SolvedTrial& run) {
           {"markerset_note", run.markerset_note},
           {"model", run.model},
           {"model_note", run.model_note},
+          {"calibration_note", run.calibration_note},
           {"variant", run.variant},
           {"algorithm", run.algorithm},
           {"frames_total", run.frame_count},

@@ -26,6 +26,7 @@ SolvedTrial solve_trial(const Trial& trial, const RunSetup& setup, const ChainCo
   out.markerset = setup.markerset;
   out.markerset_note = setup.markerset_note;
   out.model_note = setup.model_note;
+  out.calibration_note = run.calibration.note;
   out.model = setup.model_name.empty() ? config.model : setup.model_name;
   out.variant = setup.variant_name.empty() ? config.variant : setup.variant_name;
   out.algorithm = config.algorithm;

@@ -23,6 +23,9 @@ struct SolvedTrial {
   std::string markerset;  //!< the marker set used (auto-detection resolved)
   std::string markerset_note;  //!< why auto-detection picked it (empty when it was given)
   std::string model_note;      //!< why --model auto picked the model (empty when it was given)
+  //! How calibration placed the joint centres no marker marks (cluster model: SCoRE / SARA or the
+  //! regression fallback); empty for the other models.
+  std::string calibration_note;
   std::string model;
   std::string variant;
   std::string algorithm;

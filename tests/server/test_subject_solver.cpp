@@ -286,6 +286,26 @@ TEST(SubjectSolver, SubjectsTheConfigListsTakeItsNameAndTheirOwnModel) {
   EXPECT_EQ(s.chains()[2].model, "tracked") << "a subject the config does not list: --model auto";
 }
 
+TEST(SubjectSolver, SegmentClusterLabelsGetTheClusterModelUnderAuto) {
+  SynthOptions o;
+  o.marker_set = MarkerSet::CastClusters;
+  o.seconds = 4.0;
+  const Trial t = make_synthetic_trial(o);
+  SubjectSolver s(t, leg_solver_factory(exact_config(), nullptr));
+  ASSERT_EQ(s.chains().size(), 2U);
+  EXPECT_EQ(s.chains()[0].model, "cluster");
+  EXPECT_EQ(s.chains()[0].markerset, "cast");
+  EXPECT_EQ(s.chains()[0].roles, (std::vector<std::string>{"hip", "knee", "ankle", "toe"}));
+  StreamInfo info;
+  info.chains = s.chains();
+  const nlohmann::json hello = nlohmann::json::parse(hello_message(info, "legikd test"));
+  EXPECT_EQ(hello["chains"][0]["model"], "cluster") << hello.dump();
+  auto out = frames_for(s);
+  for (std::size_t f = 0; f < 300; ++f) s.solve(t.frame(f), out);
+  EXPECT_NE(out[0].status, SolveStatus::InvalidInput);
+  EXPECT_NE(out[1].status, SolveStatus::InvalidInput);
+}
+
 TEST(SubjectSolver, SolvingSeveralSubjectsDoesNotAllocate) {
   const Trial a = walk(2.0);
   std::vector<SubjectPart> parts;

@@ -1,6 +1,6 @@
 // The leg models chosen from what the markers allow (issue 15 part 2): the heel-less hip -> knee
-// -> ankle -> toe chain with the regressed hip centre, when detection picks it, why cluster-only
-// labels get none, and the heel-less chain's accuracy on the shared trials (frames after the
+// -> ankle -> toe chain with the regressed hip centre, when detection picks it, --model auto
+// picking the segment-cluster model for cluster-only labels (its accuracy: test_cluster_model), and the heel-less chain's accuracy on the shared trials (frames after the
 // calibration window; test_marker_protocols checks the pick for every shared gait file). Kept apart from test_leg_accuracy.cpp, which holds the thesis and tracked
 // models' targets.
 #include <cmath>
@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "config/chain_config.hpp"
+#include "config/leg_setup.hpp"
 #include "solver/leg_model_impl.hpp"
 #include "solver/marker_sets.hpp"
 #include "solver/trial_runner.hpp"
@@ -84,8 +86,15 @@ TEST(UnsupportedLabels, ClustersAndUpperBodyAreNamedInTheError) {
     (void)detect_marker_set(cast, MarkerNeeds::Chain);
     FAIL() << "expected no match";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("segment-cluster leg model"), std::string::npos) << e.what();
+    // No MT_5: two foot markers, no cluster protocol is complete, and the error says what they need.
+    EXPECT_NE(std::string(e.what()).find("segment-cluster leg model (--model cluster) needs a protocol"),
+              std::string::npos)
+        << e.what();
   }
+  cast.push_back("R_MT_5");
+  cast.push_back("L_MT_5");
+  EXPECT_NE(unsupported_labels_note(cast).find("solves them (--model cluster or auto, protocol 'cast')"), std::string::npos)
+      << unsupported_labels_note(cast);
   const std::vector<std::string> motive{"Skeleton_LThigh1", "Skeleton_LThigh2", "Skeleton_RThigh1", "Skeleton_RThigh2",
                                         "Skeleton_LShin1",  "Skeleton_LShin2",  "Skeleton_RShin1",  "Skeleton_RShin2"};
   EXPECT_NE(unsupported_labels_note(motive).find("no knee marker"), std::string::npos);
@@ -142,6 +151,26 @@ TEST(SharedFiles, RegressedHipRootBeatsTheAsisRootOnPluginGaitTrials) {
                 100 * with_asis);
     EXPECT_LT(with_hip, with_asis) << file;
   }
+}
+
+TEST(ModelAuto, PicksTheClusterModelForTheSharedClusterFiles) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const std::vector<std::pair<const char*, const char*>> files{
+      {"c3d/c3dorg/sample26/Walking_Hybrid_1_1.c3d", "cast"}, {"trc/osim/subject01_walk1.trc", "opensim-clusters"}};
+  for (const auto& [file, name] : files) {
+    const Trial trial = load_trial(data / file);
+    std::string why;
+    const ChainConfig c = resolve_model(ChainConfig{}, trial.labels, &why);
+    EXPECT_EQ(c.model, "cluster") << file << ": " << why;
+    const auto setup = make_leg_setup(ChainConfig{}, trial, nullptr, {ChainOrigin{"", ""}, ChainOrigin{"", ""}});
+    ASSERT_TRUE(setup.has_value()) << file;
+    EXPECT_EQ(setup->model_name, "cluster");
+    EXPECT_EQ(setup->markerset, name);
+    EXPECT_EQ(setup->model.model, LegModelKind::Cluster);
+  }
+  // Where the tracked model's markers exist it stays first (the CGM 2.4 file has both).
+  const Trial cgm = load_trial(data / "c3d/c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d");
+  EXPECT_EQ(resolve_model(ChainConfig{}, cgm.labels).model, "tracked");
 }
 
 }  // namespace

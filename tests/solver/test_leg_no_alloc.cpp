@@ -50,5 +50,39 @@ TEST(LegNoAlloc, EveryModelVariantAndAlgorithmSolvesWithoutAllocating) {
   }
 }
 
+TEST(LegNoAlloc, TheClusterModelSolvesWithoutAllocating) {
+  SynthOptions o;
+  o.marker_set = MarkerSet::CastClusters;
+  o.seconds = 4.0;
+  o.noise_mm = 1.0;
+  const Trial trial = make_synthetic_trial(o);
+  Trial gappy = trial;  // one thigh marker lost (3 remain: solved), then the whole shank (not solved)
+  for (std::size_t f = 230; f < 250; ++f) gappy.frame(f)[*gappy.find("L_THIGH_2")] = Marker::missing();
+  for (std::size_t f = 250; f < 260; ++f) {
+    for (const char* l : {"R_SHANK_1", "R_SHANK_2", "R_SHANK_3", "R_SHANK_4"}) gappy.frame(f)[*gappy.find(l)] = Marker::missing();
+  }
+  for (std::string_view alg : solver_names()) {
+    LegModelConfig c;
+    c.model = LegModelKind::Cluster;
+    c.algorithm = std::string(alg);
+    LegTracker tracker(c, trial.labels);
+    (void)tracker.calibrate(trial);
+    FrameResult out;
+    tracker.solve(trial.frame(0), out);  // first call outside the guard
+    std::size_t count = 0;
+    std::size_t invalid = 0;
+    {
+      const test::AllocGuard guard;
+      for (std::size_t f = 200; f < 300; ++f) {
+        tracker.solve(gappy.frame(f), out);
+        invalid += out.legs[1].status == SolveStatus::InvalidInput ? 1 : 0;
+      }
+      count = guard.count();
+    }
+    EXPECT_EQ(count, 0u) << "cluster " << c.algorithm;
+    EXPECT_EQ(invalid, 10u) << "cluster " << c.algorithm;  // the frames without the right shank
+  }
+}
+
 }  // namespace
 }  // namespace legik

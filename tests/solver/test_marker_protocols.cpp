@@ -221,8 +221,13 @@ TEST(MarkerProtocols, PicksTheRightProtocolForEverySharedFileThatHasOne) {
         (void)detect_marker_set(trial.labels, MarkerNeeds::Chain);
         ADD_FAILURE() << file << ": expected no marker set";
       } catch (const std::invalid_argument& e) {
-        // Both are CAST-style cluster files: the error says so rather than only "no match".
-        EXPECT_NE(std::string(e.what()).find("segment-cluster leg model"), std::string::npos) << file << ": " << e.what();
+        // Both are segment-cluster files: the error says so and names the protocol that solves them
+        // with the cluster model, which the matcher ranks first.
+        EXPECT_NE(std::string(e.what()).find("segment-cluster leg model solves them"), std::string::npos)
+            << file << ": " << e.what();
+        const std::string cluster = file.find("subject01") != std::string::npos ? "opensim-clusters" : "cast";
+        EXPECT_EQ(detect_marker_set(trial.labels, MarkerNeeds::Cluster).set.name, cluster) << file;
+        EXPECT_EQ(match_protocols(trial.labels).front().protocol->name, cluster) << file;
       }
       continue;
     }

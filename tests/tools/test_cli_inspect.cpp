@@ -147,11 +147,13 @@ TEST(CliInspect, TextSummaryPrintsTheMarkerProtocolMatch) {
                         "auto choice: model thesis / prior", "marker set 'plug-in-gait-no-heel' detected"}) {
     EXPECT_NE(pig.out.find(s), std::string::npos) << s << "\n" << pig.out;
   }
-  // CAST clusters: no chain, and why.
+  // CAST clusters: no chain, the segment-cluster model instead.
   const CliRun cast = run_inspect(quoted((data / "c3d" / "c3dorg" / "sample26" / "Walking_Hybrid_1_1.c3d").string()));
   ASSERT_EQ(cast.exit_code, 0) << cast.err;
-  for (const char* s : {"(closest; no chain of it is complete)", "8 thigh and 8 shank cluster markers but no knee marker",
-                        "legik solve needs --joints-left/--joints-right"}) {
+  for (const char* s : {"marker protocol: cast [cast.json]", "thesis chain: missing no thesis chain",
+                        "cluster (pelvis, thigh, shank and foot clusters of 3+, functional joint centres): complete",
+                        "auto choice: model cluster", "marker set 'cast' detected: pelvis, thigh (L_THIGH_1...)",
+                        "calibration: left hip: regression (Bell et al. 1990)"}) {
     EXPECT_NE(cast.out.find(s), std::string::npos) << s << "\n" << cast.out;
   }
 }
