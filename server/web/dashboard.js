@@ -294,11 +294,11 @@ class Dashboard {
   showChainAlgorithms(chains) {
     for (const c of chains) if (c.model) this.models.set(c.subject || "", c.model);
     const modelOf = (c) => this.models.get(c.subject || "") || this.models.values().next().value;
-    // The tracked model has no thesis variant: only the thesis model names one.
+    // The tracked and cluster models have no thesis variant: only the thesis model names one.
     const text = chains.filter((c) => c.algorithm)
       .map((c) => {
         const name = c.subject ? `${c.subject} ${c.name}` : c.name;
-        return modelOf(c) === "tracked" ? `${name} ${c.algorithm}` : `${name} ${c.algorithm}/${c.variant}`;
+        return modelOf(c) !== "thesis" ? `${name} ${c.algorithm}` : `${name} ${c.algorithm}/${c.variant}`;
       })
       .join(" · ");
     if (text) setText("chain-algorithms", text);
