@@ -205,6 +205,29 @@ TEST(CliSolve, NoModelFlagRunsTheTrackedModelWhereItsMarkersExist) {
       << "a thesis variant flag selects the thesis model";
 }
 
+// Segment clusters and no knee marker (CAST): no flags give the cluster model, and summary.json and
+// stderr say how its joint centres were calibrated.
+TEST(CliSolve, NoModelFlagRunsTheClusterModelOnSegmentClusters) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  const auto file = data / "c3d/c3dorg/sample26/Walking_Hybrid_1_1.c3d";
+  const auto dir = test::scratch_dir("cli_solve_cluster");
+  const auto r = run_cli({"solve", file.string(), (dir / "out.c3d").string(), "--results", (dir / "res").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* s : {"markerset auto: picked cast", "model auto: cluster", "calibration: left hip: regression"}) {
+    EXPECT_NE(r.err.find(s), std::string::npos) << s << "\n" << r.err;
+  }
+  const auto j = nlohmann::json::parse(test::read_file(dir / "res" / "summary.json"));
+  EXPECT_EQ(j["model"], "cluster");
+  EXPECT_EQ(j["markerset"], "cast");
+  EXPECT_NE(j["calibration_note"].get<std::string>().find("knee: SARA axis"), std::string::npos) << j["calibration_note"];
+  for (const char* p : {"left.hip", "left.knee", "left.knee_shank", "right.ankle", "right.ankle_foot"}) {
+    EXPECT_GT(j["joints"][p]["magnitude_m"]["count"].get<std::size_t>(), 100u) << p;
+  }
+  EXPECT_LE(j["segment_dev_max_m"].get<double>(), 1e-9);
+  const C3dFile in = read_c3d(file);
+  EXPECT_EQ(read_c3d(dir / "out.c3d").point_count, in.point_count + 8);  // hip, knee, ankle, toe per leg
+}
+
 TEST(CliSolve, CalibrationTrialCalibratesAndEveryFrameIsEvaluated) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const auto cal = data / "c3d/btk/PiG/PiG_Calibration-FlatFoot-Full.c3d";
