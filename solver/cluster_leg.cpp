@@ -91,9 +91,17 @@ class ClusterModel final : public LegModelImpl {
       const Vec3 ankle_foot = foot.to_world(leg.ankle_in_foot);
       ChainTargets& t = leg.targets;
       t.root = pelvis.to_world(leg.hip_in_pelvis);
-      t.tip = 0.5 * (ankle_shank + ankle_foot);
+      // The tip: the ankle reached from the hip through the clusters' knee with the calibrated
+      // lengths (toward the mean of the thigh's and shank's knee, then toward the mean of the
+      // shank's and foot's ankle). Near full extension the hip-ankle distance alone fixes the knee
+      // badly (a 1 cm longer hip-ankle line moves a 0.97-extended knee by ~3 cm toward it), so the
+      // clusters' knee, not that distance, decides the bend.
+      const Vec3 knee = 0.5 * (knee_thigh + knee_shank);
+      const Vec3 ankle = 0.5 * (ankle_shank + ankle_foot);
+      const Vec3 knee_at = t.root + leg.chain.lengths[0] * (knee - t.root).normalized();
+      t.tip = knee_at + leg.chain.lengths[1] * (ankle - knee_at).normalized();
       t.has_pole = true;
-      t.pole = 0.5 * (knee_thigh + knee_shank) - t.root;
+      t.pole = knee - t.root;
       seed_from_pole(leg);
       t.observed[0] = t.root;
       t.observed[2] = t.tip;

@@ -241,7 +241,7 @@ TEST(ClusterModel, FunctionalCentresOnTheSyntheticTrialAgainstTruth) {
   EXPECT_LE(run.metrics.max_segment_deviation(), 1e-9);
   const std::vector<std::pair<std::string, std::string>> truth{{"LHJC", "RHJC"}, {"LKJC", "RKJC"}, {"LAJC", "RAJC"}};
   check_centres("synthetic cast walk, 1 mm noise", run, trial, truth,
-                {{"hip", 0, 0.7, 0.85, 0.95}, {"knee", 1, 1.2, 2.0, 3.3},
+                {{"hip", 0, 0.7, 0.85, 0.95}, {"knee", 1, 0.9, 1.2, 1.3},
                  {"ankle", 2, 1.9, 2.1, 2.3}});
   // SCoRE forced on the same window (no excitation floor): the functional hip, against truth.
   config.cluster.hip_min_excitation = 0.0;
@@ -249,7 +249,7 @@ TEST(ClusterModel, FunctionalCentresOnTheSyntheticTrialAgainstTruth) {
   std::printf("calibration: %s\n", score.calibration.note.c_str());
   EXPECT_NE(score.calibration.note.find("left hip: SCoRE"), std::string::npos) << score.calibration.note;
   check_centres("synthetic cast walk, 1 mm noise, SCoRE hip", score, trial, truth,
-                {{"hip", 0, 1.3, 1.45, 1.6}, {"knee", 1, 2.1, 2.8, 4.3},
+                {{"hip", 0, 1.3, 1.45, 1.6}, {"knee", 1, 1.85, 2.1, 2.25},
                  {"ankle", 2, 2.45, 2.65, 2.85}});
 }
 
@@ -261,8 +261,8 @@ struct ConsistencyTarget {
 TEST(ClusterModel, ConsistencyOnTheSharedClusterFiles) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const std::vector<ConsistencyTarget> targets{
-      {"c3d/c3dorg/sample26/Walking_Hybrid_1_1.c3d", 1.6, 4.3, 1.0},
-      {"trc/osim/subject01_walk1.trc", 1.4, 2.3, 0.6},
+      {"c3d/c3dorg/sample26/Walking_Hybrid_1_1.c3d", 1.6, 1.7, 1.5},
+      {"trc/osim/subject01_walk1.trc", 1.4, 1.1, 0.6},
   };
   for (const ConsistencyTarget& t : targets) {
     const Trial trial = load_trial(data / t.file);
@@ -300,7 +300,7 @@ TEST(ClusterModel, CentresAgainstPyCgm2OnTheCgm24WalkingTrial) {
   std::printf("calibration: %s\n", run.calibration.note.c_str());
   check_centres("pyCGM2 CGM2.4 Walking01 (reference: pyCGM2's own centres)", run, trial,
                 {{"LHJC_CGM_2.4", "RHJC_CGM_2.4"}, {"LKJC_CGM_2.4", "RKJC_CGM_2.4"}, {"LAJC_CGM_2.4", "RAJC_CGM_2.4"}},
-                {{"hip", 0, 2.0, 2.2, 2.3}, {"knee", 1, 2.9, 6.3, 7.6}, {"ankle", 2, 1.95, 2.25, 2.4}});
+                {{"hip", 0, 2.0, 2.2, 2.3}, {"knee", 1, 2.0, 2.65, 2.9}, {"ankle", 2, 1.95, 2.3, 2.4}});
 }
 
 }  // namespace
