@@ -1,11 +1,12 @@
 // The segment-cluster model (CAST-style clusters of three or more markers on the pelvis, thigh,
 // shank and foot; no anatomical knee marker). Every segment is a rigid body fitted to its cluster
 // (Kabsch, rigid_fit.hpp). The joint centres are calibrated in the window from the segments'
-// relative motion (functional_joints.hpp): the hip by SCoRE (pelvis <-> thigh), the knee on the
-// SARA axis (thigh <-> shank), the ankle by SCoRE (shank <-> foot, SARA when the window moves it
-// like a hinge). Per frame the hip carried by the pelvis, the ankle carried by shank and foot and
-// the knee direction carried by thigh and shank feed the same hip -> knee -> ankle chain solve as
-// the tracked model, with the calibrated lengths; the toe rides on the foot body.
+// relative motion (functional_joints.hpp): the hip by SCoRE (pelvis <-> thigh; the Bell regression
+// when the window moves the hip too little), the knee on the SARA axis (thigh <-> shank), the ankle
+// by SCoRE (shank <-> foot, SARA when the window moves it like a hinge). Per frame the hip carried
+// by the pelvis, the knee carried by thigh and shank and the ankle carried by shank and foot feed
+// the same hip -> knee -> ankle chain solve as the tracked model, with the calibrated lengths; the
+// toe rides on the foot body.
 //
 // What is compared (there is no knee marker): the solved joints against the centres each
 // adjacent segment predicts: hip vs the thigh's hip, knee vs the thigh's and the shank's knee,
@@ -13,6 +14,7 @@
 // (skin motion of the clusters, calibration error), not an error against a landmark.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
