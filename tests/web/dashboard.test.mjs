@@ -329,8 +329,10 @@ async function errorValues(page) {
   const rows = await page.locator("#errors tbody tr").allInnerTexts();
   const knee = rows.find((r) => r.startsWith("LKNE"));
   check(knee !== undefined, `no LKNE error row (rows: ${JSON.stringify(rows)})`);
-  const mm = knee.match(/(\d+\.\d) mm/);
-  check(mm && Number(mm[1]) > 0 && Number(mm[1]) < 500, `LKNE error '${knee}' is not a plausible value`);
+  // The current error of one frame can round to 0.0 mm (a good solve); the running mean cannot.
+  const mm = [...knee.matchAll(/(\d+\.\d) mm/g)].map((m) => Number(m[1]));
+  check(mm.length === 2 && mm[0] >= 0 && mm[0] < 500 && mm[1] > 0 && mm[1] < 500,
+    `LKNE error '${knee}' is not a plausible current / mean pair`);
   check(/\d+\.\d/.test(await text(page, "#total-p99")), "latency p99 shown (from stats)");
   check(/^\d+$/.test(await text(page, "#dropped-server")), "dropped-frame counter shown");
   if (process.env.LEGIK_DASHBOARD_SCREENSHOT) {
