@@ -280,6 +280,8 @@ App::App(const ServerConfig& config) : config_(config) {
   ctx_->options.queue_limit = config_.outputs.ws_queue;
   ctx_->options.max_clients = config_.outputs.max_clients;
   ctx_->options.send_buffer = config_.outputs.ws_sndbuf;
+  ctx_->options.direct_write = config_.outputs.ws_direct;
+  ctx_->options.keepalive = std::chrono::milliseconds(static_cast<long>(config_.outputs.ws_keepalive_s * 1000.0));
   ctx_->options.allowed_origins = config_.outputs.allowed_origins;
   ctx_->options.allowed_hosts = config_.outputs.allowed_hosts;
   ctx_->options.max_http_connections = config_.outputs.max_http_connections;

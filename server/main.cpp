@@ -39,6 +39,7 @@ struct Flags {
   bool nats_allow_remote = false;
   std::size_t ws_queue = 0, max_clients = 0, ws_sndbuf = 0;
   int ws_threads = -1;
+  std::string ws_direct;
   std::string udp_multicast_if;
 };
 
@@ -76,6 +77,10 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--ws-threads", f.ws_threads,
                  "WebSocket sender threads (default 0 = cores - 1, 1 on 2 cores; 1 = on the server's thread)")
       ->check(CLI::Range(0, static_cast<int>(legik::server::kMaxWsThreads)));
+  app.add_option("--ws-direct", f.ws_direct,
+                 "true (default): a frame for a client with nothing queued goes to its socket at once; false: "
+                 "every write through Beast's async_write")
+      ->check(CLI::IsMember({"true", "false"}));
   app.add_option("--allow-origin", f.origins, "allowed WebSocket Origin (repeatable; * = any)");
   app.add_option("--allow-host", f.hosts, "a Host name served besides IP addresses and localhost (repeatable; * = any)");
   app.add_option("--udp-multicast-if", f.udp_multicast_if,
@@ -164,6 +169,7 @@ ServerConfig make_config(const Flags& f) {
   if (f.ws_sndbuf != 0) c.outputs.ws_sndbuf = f.ws_sndbuf;
   if (!f.udp_multicast_if.empty()) c.outputs.udp_multicast.interface = f.udp_multicast_if;
   if (f.ws_threads >= 0) c.outputs.ws_threads = static_cast<std::size_t>(f.ws_threads);
+  if (!f.ws_direct.empty()) c.outputs.ws_direct = f.ws_direct == "true";
   if (f.budget_us != 0.0) c.budget_us = f.budget_us;
   if (!f.log_level.empty()) c.logging.level = f.log_level;
   if (f.status_interval >= 0.0) c.logging.status_interval_s = f.status_interval;

@@ -239,7 +239,7 @@ void read_udp_multicast(const json& j, UdpMulticastConfig& m) {
 void read_outputs(const json& j, OutputsConfig& o) {
   object_at(j, "/outputs", {"listen", "udp", "ws_queue", "max_clients", "ws_sndbuf", "allowed_origins", "up",
                            "record", "vmc", "natnet", "nats", "allowed_hosts", "max_http_connections",
-                           "max_http_per_address", "ws_threads", "udp_multicast"});
+                           "max_http_per_address", "ws_threads", "ws_direct", "ws_keepalive_s", "udp_multicast"});
   if (j.contains("up")) o.up = get_string(j["up"], "/outputs/up", {"source", "+y", "+z"});
   if (j.contains("ws_sndbuf")) o.ws_sndbuf = get_count(j["ws_sndbuf"], "/outputs/ws_sndbuf", 0, 64u << 20);
   if (j.contains("listen")) o.listen = get_string(j["listen"], "/outputs/listen");
@@ -247,6 +247,8 @@ void read_outputs(const json& j, OutputsConfig& o) {
   if (j.contains("ws_queue")) o.ws_queue = get_count(j["ws_queue"], "/outputs/ws_queue", 1, 1024);
   if (j.contains("max_clients")) o.max_clients = get_count(j["max_clients"], "/outputs/max_clients", 1, 4096);
   if (j.contains("ws_threads")) o.ws_threads = get_count(j["ws_threads"], "/outputs/ws_threads", 0, kMaxWsThreads);
+  if (j.contains("ws_direct")) o.ws_direct = get_bool(j["ws_direct"], "/outputs/ws_direct");
+  if (j.contains("ws_keepalive_s")) o.ws_keepalive_s = get_number(j["ws_keepalive_s"], "/outputs/ws_keepalive_s", 0.2, 3600.0);
   if (j.contains("allowed_origins")) o.allowed_origins = get_strings(j["allowed_origins"], "/outputs/allowed_origins");
   if (j.contains("record")) o.record = get_string(j["record"], "/outputs/record");
   if (j.contains("allowed_hosts")) o.allowed_hosts = get_strings(j["allowed_hosts"], "/outputs/allowed_hosts");
@@ -520,6 +522,8 @@ json to_json(const ServerConfig& c) {
                   {"max_clients", c.outputs.max_clients},
                   {"ws_sndbuf", c.outputs.ws_sndbuf},
                   {"ws_threads", c.outputs.ws_threads},
+                  {"ws_direct", c.outputs.ws_direct},
+                  {"ws_keepalive_s", c.outputs.ws_keepalive_s},
                   {"allowed_origins", c.outputs.allowed_origins},
                   {"allowed_hosts", c.outputs.allowed_hosts},
                   {"max_http_connections", c.outputs.max_http_connections},

@@ -102,6 +102,11 @@ struct OutputsConfig {
   std::size_t ws_sndbuf = 0;                //!< SO_SNDBUF per client in bytes; 0 = system default
   //! WebSocket sender threads: 0 = cores - 1 (1 on 2 cores); 1 = the clients on the io_context thread.
   std::size_t ws_threads = 0;
+  //! Write a client's message straight to its socket when nothing of its is queued or in flight
+  //! (ws_session.cpp); false: every write through Beast's asynchronous write.
+  bool ws_direct = true;
+  //! Seconds a WebSocket client may send nothing before it is pinged; twice that, it is dropped.
+  double ws_keepalive_s = 150.0;
   std::vector<std::string> allowed_origins; //!< empty: same host only; "*": any
   //! Host header names served besides IP literals and localhost (DNS rebinding); "*": any.
   std::vector<std::string> allowed_hosts;

@@ -30,6 +30,11 @@ struct WsOptions {
   //! SO_SNDBUF of each client socket in bytes; 0 = the system's (auto-tuned). Small values make
   //! a slow client hit the drop-oldest queue sooner instead of buffering stale frames in the kernel.
   std::size_t send_buffer = 0;
+  //! A message for a client with nothing queued or in flight goes to its socket at once, one
+  //! non-blocking sendmsg (ws_session.cpp); false: always through Beast's async_write.
+  bool direct_write = true;
+  //! A client that sent nothing for this long is pinged; one silent for twice this, dropped.
+  std::chrono::milliseconds keepalive{150'000};
   //! Origins allowed to open /stream. Empty: only the same host as the Host header (and clients
   //! that send no Origin, i.e. non-browser clients); "*" allows any.
   std::vector<std::string> allowed_origins;

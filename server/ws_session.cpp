@@ -1,6 +1,13 @@
 #include "server/ws_session.hpp"
 
+#include <linux/sock_diag.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+
+#include <array>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <limits>
@@ -10,6 +17,8 @@
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/write.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <spdlog/spdlog.h>
@@ -36,10 +45,50 @@ bool is_normal_end(const beast::error_code& ec) {
          ec == beast::error::timeout;
 }
 
+// The keep-alive (options.keepalive, outputs.ws_keepalive_s): a client that sent nothing (no
+// message, no control frame) for one interval is pinged; one that then sends nothing for another
+// interval is dropped (what Beast's suggested server timeout does, 150 s + 150 s, but with
+// legikd's own ping: see "Direct writes" below).
+// Bytes kept free beyond a message before it is written directly: the kernel's own per-buffer
+// overhead (an sk_buff's truesize) over the payload.
+constexpr std::size_t kDirectSlack = 4096;
+// Longest a direct write the kernel took only part of (memory pressure) may take to finish.
+constexpr int kDirectRestMs = 50;
+
 struct Item {
   SharedText text;
   bool frame = false;
+  bool ping = false;  //!< the keep-alive's ping (no text)
 };
+
+//! The header of one unmasked, final text frame of `size` payload bytes (RFC 6455 5.2): what a
+//! server sends; returns its length.
+std::size_t text_frame_header(std::size_t size, std::array<unsigned char, 10>& h) noexcept {
+  h[0] = 0x81;  // FIN, opcode 1 (text)
+  if (size < 126) {
+    h[1] = static_cast<unsigned char>(size);
+    return 2;
+  }
+  if (size <= 0xffff) {
+    h[1] = 126;
+    h[2] = static_cast<unsigned char>(size >> 8);
+    h[3] = static_cast<unsigned char>(size);
+    return 4;
+  }
+  h[1] = 127;
+  for (int i = 0; i < 8; ++i) h[2 + i] = static_cast<unsigned char>(static_cast<std::uint64_t>(size) >> (56 - 8 * i));
+  return 10;
+}
+
+//! Bytes the socket's send memory can still take (SO_MEMINFO: sndbuf minus what is queued),
+//! 0 when unknown.
+std::size_t free_send_memory(int fd) noexcept {
+  std::array<std::uint32_t, SK_MEMINFO_VARS> info{};
+  socklen_t len = sizeof info;
+  if (::getsockopt(fd, SOL_SOCKET, SO_MEMINFO, info.data(), &len) != 0 || len < sizeof info) return 0;
+  const std::uint32_t sndbuf = info[SK_MEMINFO_SNDBUF], queued = info[SK_MEMINFO_WMEM_QUEUED];
+  return sndbuf > queued ? sndbuf - queued : 0;
+}
 
 // A fixed-capacity FIFO (allocated once per session), so queueing a frame never allocates.
 class SendQueue {
@@ -88,6 +137,22 @@ class SendQueue {
   std::size_t frames_ = 0;
 };
 
+// Direct writes (outputs.ws_direct, default on): a message for a client with nothing queued and
+// no write in flight is written at once by one non-blocking sendmsg of its frame header and the
+// shared text, the way a bare sender writes (bench_loopback), instead of through Beast's composed
+// async_write (its initiation, the posted completion and the handler, per client and frame). The
+// bytes are those Beast writes for a server's text frame (unmasked, no extension is negotiated).
+// Safe only while Beast writes nothing itself, so:
+//  * Beast's idle pings are off; the session pings through its own queue (the keep-alive);
+//  * a ping or close from the client (Beast answers it) stops direct writes until a write of the
+//    session's through Beast, begun after it, completes: Beast's writes are serialised, so its
+//    answer is out by then;
+//  * a message is written directly only when the socket's free send memory (SO_MEMINFO) holds it
+//    with kDirectSlack to spare, so the kernel takes all of it; if it still takes part (memory
+//    pressure), the rest is written before anything else can run, at most kDirectRestMs, else the
+//    client is dropped, and the session writes through Beast from then on.
+// Otherwise (a backlog, a slow client) messages queue and go through Beast as before.
+//
 // Threads: with outputs.ws_threads 1 everything runs on the io_context thread. Otherwise the
 // socket, the queue and the writes belong to the session's sender thread (`sender_`), while the
 // subscription, the control rate limit and every call into the context (publisher, source and
@@ -99,6 +164,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   //! Created on the io_context thread; `sender` null runs the session on that thread.
   WsSession(tcp::socket socket, ServerContext& ctx, SenderThread* sender)
       : ws_(std::move(socket)), ctx_(ctx), sender_(sender), sub_(default_subscription(ctx.info)),
+        keepalive_(ws_.get_executor()), direct_(ctx.options.direct_write),
         // In flight + frames up to the limit + replies/stats up to limit + backlog.
         queue_(2 * ctx.options.queue_limit + kMaxControlBacklog + 1) {
     id_ = ctx_.next_client_id++;
@@ -117,7 +183,17 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   WsSession& operator=(const WsSession&) = delete;
 
   void run(HttpRequest request, bool subprotocol) {
-    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    // Beast's suggested server timeouts but its idle pings: the keep-alive pings instead.
+    websocket::stream_base::timeout timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+    timeouts.idle_timeout = websocket::stream_base::none();
+    timeouts.keep_alive_pings = false;
+    ws_.set_option(timeouts);
+    ws_.control_callback([this](websocket::frame_type kind, beast::string_view) {
+      heard_ = true;
+      if (kind == websocket::frame_type::pong) return;
+      beast_may_write_ = true;  // Beast answers pings and closes itself
+      ++control_frames_;
+    });
     ws_.set_option(websocket::stream_base::decorator(
         [subprotocol, name = ctx_.server_name](websocket::response_type& res) {
           res.set(beast::http::field::server, name);
@@ -214,8 +290,73 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
       count_drop();  // a client that reads nothing at all: bound its backlog too
       return;
     }
+    if (write_direct(text, is_frame)) return;
     queue_.push_back({std::move(text), is_frame});
     if (!writing_) do_write();
+  }
+
+  //! The direct write (see the class comment); false when nothing was written and `text` is to
+  //! be queued.
+  bool write_direct(const SharedText& text, bool is_frame) {
+    if (!direct_ || beast_may_write_ || writing_ || !queue_.empty() || !open_ || closing_) return false;
+    const std::string& t = *text;
+    const std::size_t need = t.size() + kDirectSlack;
+    const int fd = ws_.next_layer().native_handle();
+    if (direct_room_ < need) {
+      direct_room_ = free_send_memory(fd);  // the estimate only shrinks between two reads
+      if (direct_room_ < need) return false;
+    }
+    std::array<unsigned char, 10> header{};
+    const std::size_t header_size = text_frame_header(t.size(), header);
+    std::array<iovec, 2> iov{{{header.data(), header_size}, {const_cast<char*>(t.data()), t.size()}}};
+    msghdr m{};
+    m.msg_iov = iov.data();
+    m.msg_iovlen = iov.size();
+    const ssize_t n = ::sendmsg(fd, &m, MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n <= 0) {
+      direct_room_ = 0;
+      return false;  // nothing written: Beast's write retries it, or reports the error
+    }
+    direct_room_ -= need;
+    if (static_cast<std::size_t>(n) < header_size + t.size()) {
+      direct_ = false;
+      if (!finish_direct(fd, iov, static_cast<std::size_t>(n))) {
+        spdlog::warn("client {}: the kernel took {} of {} bytes of a message and no more within {} ms: dropped",
+                     id_, n, header_size + t.size(), kDirectRestMs);
+        boost::system::error_code ignored;
+        ws_.next_layer().close(ignored);  // the pending read fails: finish()
+        open_ = false;
+        queue_.clear();
+        return true;
+      }
+    }
+    if (is_frame) sent_.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
+
+  //! Writes what is left of a message after `done` of its bytes, waiting for room up to
+  //! kDirectRestMs; false when it could not.
+  static bool finish_direct(int fd, std::array<iovec, 2>& iov, std::size_t done) noexcept {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kDirectRestMs);
+    for (;;) {
+      for (iovec& v : iov) {
+        const std::size_t k = std::min(done, v.iov_len);
+        v.iov_base = static_cast<char*>(v.iov_base) + k;
+        v.iov_len -= k;
+        done -= k;
+      }
+      if (iov[0].iov_len == 0 && iov[1].iov_len == 0) return true;
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return false;
+      pollfd p{fd, POLLOUT, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) < 0 && errno != EINTR) return false;
+      msghdr m{};
+      m.msg_iov = iov.data();
+      m.msg_iovlen = iov.size();
+      const ssize_t n = ::sendmsg(fd, &m, MSG_DONTWAIT | MSG_NOSIGNAL);
+      if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return false;
+      done = n > 0 ? static_cast<std::size_t>(n) : 0;
+    }
   }
 
   void count_drop() noexcept {
@@ -242,6 +383,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   void on_accept(beast::error_code ec) {
     if (ec) return finish(ec, "accept");
     open_ = true;
+    arm_keepalive();
     if (ctx_.stopping) {
       close_going_away();
       return;
@@ -260,6 +402,36 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     do_read();
   }
 
+  void arm_keepalive() {
+    keepalive_.expires_after(ctx_.options.keepalive);
+    keepalive_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (!ec) self->on_keepalive();
+    });
+  }
+
+  //! Every keep-alive interval: a client heard from is fine; one silent for an interval is
+  //! pinged; one silent for two is dropped.
+  void on_keepalive() {
+    if (!open_ || closing_) return;
+    if (heard_) {
+      heard_ = false;
+      pinged_ = false;
+    } else if (!pinged_) {
+      pinged_ = true;
+      if (!queue_.full()) {
+        queue_.push_back({nullptr, false, true});
+        if (!writing_) do_write();
+      }
+    } else {
+      spdlog::info("client {}: nothing received for {:.1f} s: dropped", id_,
+                   2.0 * std::chrono::duration<double>(ctx_.options.keepalive).count());
+      boost::system::error_code ignored;
+      ws_.next_layer().close(ignored);  // the pending read fails with operation_aborted: finish()
+      return;
+    }
+    arm_keepalive();
+  }
+
   void do_read() {
     ws_.async_read(rx_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
       self->on_read(ec);
@@ -269,6 +441,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   // The next request is read once this one's reply is queued (one request in flight at a time).
   void on_read(beast::error_code ec) {
     if (ec) return finish(ec, "read");
+    heard_ = true;
     const auto data = rx_.cdata();
     std::string request(static_cast<const char*>(data.data()), data.size());
     rx_.consume(rx_.size());
@@ -301,6 +474,11 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   void do_write() {
     writing_ = true;
     write_started_ = std::chrono::steady_clock::now();
+    control_frames_at_write_ = control_frames_;
+    if (queue_.front().ping) {
+      ws_.async_ping({}, [self = shared_from_this()](beast::error_code ec) { self->on_write(ec); });
+      return;
+    }
     ws_.text(true);
     ws_.async_write(asio::buffer(*queue_.front().text),
                     [self = shared_from_this()](beast::error_code ec, std::size_t) {
@@ -311,6 +489,8 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   void on_write(beast::error_code ec) {
     writing_ = false;
     if (ec) return finish(ec, "write");
+    // Begun after the client's last ping or close: Beast's answer went out before it.
+    if (control_frames_at_write_ == control_frames_) beast_may_write_ = false;
     if (queue_.empty()) return publish_state();  // finished while the write was in flight
     if (queue_.front().frame) sent_.fetch_add(1, std::memory_order_relaxed);
     queue_.pop_front();
@@ -354,6 +534,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     }
     open_ = false;
     queue_.clear();
+    keepalive_.cancel();
     publish_state();
     unregister();
   }
@@ -374,6 +555,14 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   std::atomic<std::size_t> handed_frames_{0};  //!< frames in the sender thread's inbox
   std::atomic<std::size_t> backlog_{0};        //!< queued_frames(), for holds_back
   std::atomic<std::int64_t> full_write_started_{kNotHolding};  //!< write_started_ while open and writing
+  asio::steady_timer keepalive_;
+  bool heard_ = false;   //!< a message or control frame arrived in this keep-alive interval
+  bool pinged_ = false;  //!< the keep-alive pinged and has heard nothing since
+  bool direct_;          //!< direct writes allowed (options.direct_write; off after a partial one)
+  bool beast_may_write_ = false;          //!< a ping or close arrived whose answer may be in flight
+  std::uint64_t control_frames_ = 0;      //!< pings and closes received
+  std::uint64_t control_frames_at_write_ = 0;  //!< control_frames_ when the write in flight began
+  std::size_t direct_room_ = 0;           //!< send memory surely free (a lower bound)
   SendQueue queue_;
   bool writing_ = false;
   std::chrono::steady_clock::time_point write_started_{};  //!< of the write in flight

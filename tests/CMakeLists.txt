@@ -145,7 +145,11 @@ add_test(NAME e2e_ws_faults
 add_test(NAME e2e_legikd_startup
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_legikd_startup.py $<TARGET_FILE:legikd>
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_legikd_startup)
-set_tests_properties(e2e_ws_faults e2e_legikd_startup PROPERTIES TIMEOUT 300 LABELS e2e)
+# The byte stream with direct writes and Beast's control-frame answers interleaved, and the keep-alive.
+add_test(NAME e2e_ws_direct
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/e2e_ws_direct.py $<TARGET_FILE:legikd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/e2e_ws_direct)
+set_tests_properties(e2e_ws_faults e2e_legikd_startup e2e_ws_direct PROPERTIES TIMEOUT 300 LABELS e2e)
 add_test(NAME security_no_shell_outs
          COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/security/no_shell_outs.sh ${PROJECT_SOURCE_DIR})
 legik_add_test(test_udp_publisher SOURCES server/test_udp_publisher.cpp LIBS legik::server)

@@ -27,7 +27,7 @@ import urllib.request
 
 import websockets
 
-from legikd_harness import check, finish, rss_kib, start
+from legikd_harness import check, finish, raw_ws_upgrade, rss_kib, start
 
 SANITIZED = "--sanitized" in sys.argv
 MAX_CLIENTS = 8
@@ -89,27 +89,6 @@ async def next_of(ws, op, seconds=5.0):
         msg = await recv_json(ws, max(0.01, end - time.monotonic()))
         if msg["op"] == op:
             return msg
-
-
-def raw_upgrade(port, rcvbuf=None):
-    """A WebSocket handshake by hand; returns the socket, which the caller may never read."""
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    if rcvbuf:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
-    sock.settimeout(5)
-    sock.connect(("127.0.0.1", port))
-    sock.sendall((f"GET /stream HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
-                  "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-                  "Sec-WebSocket-Version: 13\r\n\r\n").encode())
-    head = b""
-    while b"\r\n\r\n" not in head:
-        chunk = sock.recv(1)
-        if not chunk:
-            break
-        head += chunk
-    if not head.startswith(b"HTTP/1.1 101"):
-        check(False, f"raw upgrade answered 101 ({head[:40]!r})")
-    return sock
 
 
 async def oversize(port):
@@ -189,7 +168,7 @@ async def one_cycle(port, kind):
         ws = await websockets.connect(URI.format(port))
         await ws.close()
     elif kind == 2:  # TCP reset right after the handshake, no close frame
-        sock = raw_upgrade(port)
+        sock, _ = raw_ws_upgrade(port)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\x00\x00\x00\x00\x00\x00\x00")
         sock.close()
     else:  # a request in flight, then gone
@@ -222,7 +201,7 @@ async def churn(port, proc, cycles=200):
 
 
 async def never_reader(port, proc):
-    stalled = raw_upgrade(port, rcvbuf=4096)  # reads the 101, then nothing ever again
+    stalled, _ = raw_ws_upgrade(port, rcvbuf=4096)  # reads the 101, then nothing ever again
     async with websockets.connect(URI.format(port)) as ws:
         await next_of(ws, "hello")
         await ws.send('{"op":"subscribe","stats":true}')
@@ -258,7 +237,7 @@ async def never_reader(port, proc):
 async def never_reader_at_max(port):
     """Speed max waits for clients that read; one that stops reading holds it back only until its
     write in flight is 2 s old (kReplayStallTimeout), then drops frames for itself alone."""
-    stalled = raw_upgrade(port, rcvbuf=4096)
+    stalled, _ = raw_ws_upgrade(port, rcvbuf=4096)
     try:
         async with websockets.connect(URI.format(port), max_queue=None) as ws:
             await next_of(ws, "hello")

@@ -4,6 +4,7 @@ import asyncio
 import json
 import os
 import select
+import socket
 import subprocess
 import sys
 import time
@@ -31,6 +32,27 @@ def start(cmd, stderr=subprocess.PIPE, env=None, seconds=60):
         proc.kill()
         raise SystemExit(f"unexpected first line {line!r} from {cmd}")
     return proc, int(line.split()[-1].rsplit(":", 1)[1])
+
+
+def raw_ws_upgrade(port, rcvbuf=None):
+    """A WebSocket handshake on /stream by hand (the caller may never read the socket again);
+    returns (socket, the bytes read past the 101 response)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    if rcvbuf:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    sock.settimeout(5)
+    sock.connect(("127.0.0.1", port))
+    sock.sendall((f"GET /stream HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                  "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                  "Sec-WebSocket-Version: 13\r\n\r\n").encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        chunk = sock.recv(1)
+        if not chunk:
+            break
+        head += chunk
+    check(head.startswith(b"HTTP/1.1 101"), f"a raw upgrade is answered 101 ({head[:30]!r})")
+    return sock, head.split(b"\r\n\r\n", 1)[-1] if b"\r\n\r\n" in head else b""
 
 
 def rss_kib(proc):

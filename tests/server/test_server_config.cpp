@@ -26,6 +26,12 @@ TEST(ServerConfig, DefaultsServeTheSyntheticTrialOnLoopback) {
   EXPECT_DOUBLE_EQ(c.budget_us, 1000.0);
   EXPECT_EQ(c.outputs.ws_queue, 8u);
   EXPECT_EQ(c.outputs.ws_threads, 0u);  // auto: cores - 1
+  EXPECT_TRUE(c.outputs.ws_direct);
+  EXPECT_DOUBLE_EQ(c.outputs.ws_keepalive_s, 150.0);
+  const ServerConfig set = parse_server_config(R"({"outputs": {"ws_direct": false, "ws_keepalive_s": 2.5}})");
+  EXPECT_FALSE(set.outputs.ws_direct);
+  EXPECT_DOUBLE_EQ(set.outputs.ws_keepalive_s, 2.5);
+  EXPECT_EQ(to_json(parse_server_config(to_json(set).dump())).dump(), to_json(set).dump());
 }
 
 TEST(ServerConfig, ChainKeysAndServerKeysShareOneFile) {
@@ -113,6 +119,9 @@ TEST(ServerConfig, BadInputNamesItsJsonPath) {
             "/outputs/udp/0: \"127.0.0.1:99999\": port must be 0..65535");
   EXPECT_EQ(error_of(R"({"outputs": {"ws_queue": 0}})"), "/outputs/ws_queue: must be within [1, 1024], got 0");
   EXPECT_EQ(error_of(R"({"outputs": {"ws_threads": 65}})"), "/outputs/ws_threads: must be within [0, 64], got 65");
+  EXPECT_EQ(error_of(R"({"outputs": {"ws_direct": "yes"}})"), "/outputs/ws_direct: expected true or false");
+  EXPECT_EQ(error_of(R"({"outputs": {"ws_keepalive_s": 0.1}})"),
+            "/outputs/ws_keepalive_s: must be within [0.2, 3600], got 0.1");
   EXPECT_EQ(error_of(R"({"outputs": {"udp_multicast": {"ttl": 256}}})"),
             "/outputs/udp_multicast/ttl: must be within [0, 255], got 256");
   EXPECT_EQ(error_of(R"({"outputs": {"udp_multicast": {"interface": "eth0"}}})"),
