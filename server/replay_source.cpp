@@ -109,24 +109,26 @@ void ReplaySource::deliver(std::size_t k) {
   SourceFrame f;
   f.markers = trial_.frame(k);
   f.source_frame = trial_.first_frame + static_cast<std::int64_t>(k);
-  f.rx_ns = realtime_ns();
-  f.capture_ns = f.rx_ns;
   f.discontinuity = discontinuity_;
   discontinuity_ = false;
-  sink_(f);
   next_ = k + 1;
   if (next_ >= trial_.frame_count) {
     if (!options_.loop) {
       ended_ = true;
-      return;
+    } else {
+      next_ = 0;
+      discontinuity_ = true;
+      // The first frame of the next loop is due one period after the last one.
+      anchor_time_ = due_time(trial_.frame_count);
+      anchor_frame_ = 0;
     }
-    next_ = 0;
-    discontinuity_ = true;
-    // The first frame of the next loop is due one period after the last one.
-    anchor_time_ = due_time(trial_.frame_count);
-    anchor_frame_ = 0;
   }
+  // The next tick is armed first: re-arming the timer is a system call that would otherwise
+  // sit between this frame's receipt and its solve.
   schedule();
+  f.rx_ns = realtime_ns();
+  f.capture_ns = f.rx_ns;
+  sink_(f);
 }
 
 std::optional<std::string> ReplaySource::control(std::string_view op, const nlohmann::json& msg) {
