@@ -33,17 +33,16 @@ endif()
 
 # legikd's added latency with 1..64 WebSocket clients (a bench tool that starts legikd itself;
 # its clients are a minimal RFC 6455 client of their own, one thread each).
-add_executable(bench_latency bench_latency.cpp latency_client.cpp legikd_process.cpp)
+add_executable(bench_latency bench_latency.cpp latency_client.cpp legikd_process.cpp loopback_floor.cpp)
 target_include_directories(bench_latency PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_latency PRIVATE CLI11::CLI11 fmt::fmt Threads::Threads)
-target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>"
-                                                 LEGIK_BENCH_LOOPBACK_PATH="$<TARGET_FILE:bench_loopback>")
-add_dependencies(bench_latency legikd bench_loopback)
+target_compile_definitions(bench_latency PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>")
+add_dependencies(bench_latency legikd)
 legik_target(bench_latency)
 
 # The platform floor under bench_latency: one message fanned out to N loopback TCP connections
 # by a bare sender (no legikd), kernel receive timestamps at the receiver.
-add_executable(bench_loopback bench_loopback.cpp)
+add_executable(bench_loopback bench_loopback.cpp loopback_floor.cpp)
 target_include_directories(bench_loopback PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_loopback PRIVATE CLI11::CLI11 Threads::Threads)
 legik_target(bench_loopback)

@@ -14,8 +14,15 @@
 //                                              [--seconds 5] [--warmup 1] [--legikd PATH] [--per-client]
 //                                              [--client-threads 1 (0: one per client)]
 //                                              [--legikd-arg=ARG ...] [--natnet-connect PORT]
+//                                              [--with-floor [--rounds 4]] [--json]
+// --with-floor also measures the platform floor (loopback_floor.hpp: a bare sender, the same
+// clients, rate, message size and client threads) in slices alternating with legikd's, and
+// prints legikd's rx→arrival as a ratio to the floor's tick→arrival.
 #include <algorithm>
+#include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <iterator>
 #include <exception>
 #include <string>
 #include <vector>
@@ -28,6 +35,7 @@
 
 #include "tests/bench/latency_client.hpp"
 #include "tests/bench/legikd_process.hpp"
+#include "tests/bench/loopback_floor.hpp"
 
 namespace {
 
@@ -44,7 +52,7 @@ struct Options {
   std::vector<std::string> legikd_args;  // "{sink}" is replaced by the UDP sink's port
   bool with_floor = false;               // run bench_loopback's bare sender per cell, print the ratio
   bool json = false;                     // {"cells":[...]} on stdout (the table goes to stderr)
-  std::string loopback = LEGIK_BENCH_LOOPBACK_PATH;
+  std::size_t rounds = 4;                // --with-floor: alternating legikd / floor slices per cell
   unsigned short natnet_connect = 0;     // legikd's NatNet server command port, 0 = none
 };
 
@@ -140,29 +148,10 @@ CellFigures print_row(double rate, std::size_t n, std::vector<ClientRecord>& rec
   return {quantiles(server), quantiles(total)};
 }
 
-//! The platform floor of one cell: bench_loopback's bare sender fanning a message of the same
-//! size out to `n` loopback connections at `rate`, run now (the same machine state).
-Quantiles run_floor(const std::string& exe, std::size_t n, double rate, double seconds) {
-  const std::string cmd = fmt::format("'{}' --clients {} --rate {} --seconds {}", exe, n, rate, seconds);
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) throw std::runtime_error("cannot run " + cmd);
-  char line[8192];
-  Quantiles q;
-  bool found = false;
-  const std::string prefix = fmt::format("| {} | ", n);
-  while (std::fgets(line, sizeof line, p) != nullptr) {
-    const std::string s(line);
-    if (s.rfind(prefix, 0) != 0) continue;
-    // | n | threads | rate | messages | p50 / p99 / max | ...
-    std::size_t col = 0, pos = 0;
-    for (int bar = 0; bar < 4 && pos != std::string::npos; ++bar) pos = s.find('|', pos + 1);
-    if (pos == std::string::npos) break;
-    col = pos + 1;
-    found = std::sscanf(s.c_str() + col, " %lf / %lf / %lf", &q.p50, &q.p99, &q.max) == 3;
-  }
-  const int rc = ::pclose(p);
-  if (!found || rc != 0) throw std::runtime_error(fmt::format("{}: no result row (exit {})", cmd, rc));
-  return q;
+//! The wire size of a server's WebSocket text frame carrying `payload` bytes.
+std::size_t ws_frame_bytes(double payload) {
+  const auto n = static_cast<std::size_t>(payload + 0.5);
+  return n + (n < 126 ? 2 : n <= 0xffff ? 4 : 10);
 }
 
 struct Cell {
@@ -175,6 +164,10 @@ struct Cell {
 void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
   legik::bench::UdpSink sink(o.natnet_connect);
   legik::bench::LegikdProcess server(o.legikd, rate, with_sink(o.legikd_args, sink.port()));
+  // With the floor, the cell's seconds are split into o.rounds alternating slices of legikd and
+  // of the bare sender, so that both see the same machine (a shared VM drifts within seconds).
+  const std::size_t rounds = o.with_floor ? o.rounds : 1;
+  const double slice = o.seconds / static_cast<double>(rounds);
   for (const std::size_t n : o.clients) {
     legik::bench::ClientRun run;
     run.host = server.host();
@@ -182,21 +175,48 @@ void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
     run.clients = n;
     run.threads = o.client_threads == 0 ? n : o.client_threads;
     run.warmup = std::chrono::milliseconds(static_cast<long>(o.warmup * 1000.0));
-    run.measure = std::chrono::milliseconds(static_cast<long>(o.seconds * 1000.0));
-    legik::bench::ProcessSample before, self_before;
-    std::vector<ClientRecord> records = legik::bench::run_clients(run, [&] {
-      before = server.sample();
-      self_before = legik::bench::self_sample();
-    });
-    const auto after = server.sample();
-    const auto self_after = legik::bench::self_sample();
-    Cell c{rate, n, print_row(rate, n, records, before, after, legik::bench::cpu_share(self_before, self_after),
+    run.measure = std::chrono::milliseconds(static_cast<long>(slice * 1000.0));
+    std::vector<ClientRecord> records;
+    std::vector<std::int64_t> floor_ns;
+    legik::bench::ProcessSample used, self_used;  // summed over the legikd slices
+    for (std::size_t r = 0; r < rounds; ++r) {
+      legik::bench::ProcessSample before, self_before;
+      std::vector<ClientRecord> got = legik::bench::run_clients(run, [&] {
+        before = server.sample();
+        self_before = legik::bench::self_sample();
+      });
+      const auto after = server.sample();
+      const auto self_after = legik::bench::self_sample();
+      used.wall_s += after.wall_s - before.wall_s;
+      used.cpu_s += after.cpu_s - before.cpu_s;
+      used.rss_kb = after.rss_kb;
+      used.hwm_kb = after.hwm_kb;
+      self_used.wall_s += self_after.wall_s - self_before.wall_s;
+      self_used.cpu_s += self_after.cpu_s - self_before.cpu_s;
+      std::uint64_t bytes = 0, frames = 0;
+      for (const auto& c : got) {
+        bytes += c.bytes;
+        frames += c.frames;
+      }
+      records.insert(records.end(), std::make_move_iterator(got.begin()), std::make_move_iterator(got.end()));
+      if (!o.with_floor) continue;
+      // The same clients, rate, message size (legikd's mean frame on the wire) and client threads.
+      legik::bench::FloorRun f;
+      f.connections = n;
+      f.rate_hz = rate;
+      f.seconds = slice;
+      f.message_bytes = ws_frame_bytes(frames ? static_cast<double>(bytes) / static_cast<double>(frames) : 1100.0);
+      f.receiver_threads = run.threads;
+      const std::vector<std::int64_t> ns = legik::bench::run_floor(f).all();
+      floor_ns.insert(floor_ns.end(), ns.begin(), ns.end());
+    }
+    Cell c{rate, n, print_row(rate, n, records, legik::bench::ProcessSample{}, used, cpu_share({}, self_used),
                               o.per_client), std::nullopt};
     if (o.with_floor) {
-      c.floor = run_floor(o.loopback, n, rate, o.seconds);
+      c.floor = quantiles(floor_ns);
       std::fprintf(stderr, "bench_latency: %.0f Hz, %zu clients: legikd rx→arrival p50/p99 %.0f/%.0f µs, floor "
-                   "(bench_loopback, same cell, just after) %.0f/%.0f µs: ratio %.2f / %.2f\n", rate, n,
-                   c.legikd.total.p50, c.legikd.total.p99, c.floor->p50, c.floor->p99,
+                   "(the bare sender, %zu slices alternating with legikd's) %.0f/%.0f µs: ratio %.2f / %.2f\n", rate, n,
+                   c.legikd.total.p50, c.legikd.total.p99, rounds, c.floor->p50, c.floor->p99,
                    c.legikd.total.p50 / std::max(1.0, c.floor->p50), c.legikd.total.p99 / std::max(1.0, c.floor->p99));
     }
     cells.push_back(c);
@@ -240,10 +260,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_flag("--per-client", o.per_client, "print each client's p50/p99 (sorted) to stderr");
   cli.add_flag("--with-floor", o.with_floor,
-               "after each cell, run bench_loopback's bare sender for the same clients, rate and seconds and "
-               "print legikd's figures as a ratio to that floor");
+               "measure bench_loopback's bare sender in each cell too (the same clients, rate, seconds, message size "
+               "and client threads, in slices alternating with legikd's) and print legikd's figures as a ratio to it");
+  cli.add_option("--rounds", o.rounds, "--with-floor: the alternating slices of each (the cell's seconds split between them)")
+      ->check(CLI::Range(1, 20))->capture_default_str();
   cli.add_flag("--json", o.json, "print {\"cells\":[...]} on stdout (the table goes to stderr)");
-  cli.add_option("--loopback", o.loopback, "the bench_loopback executable (--with-floor)")->capture_default_str();
   cli.add_option("--legikd-arg", o.legikd_args,
                  "an extra legikd argument (repeatable); {sink} is the port of a UDP sink this bench drains, "
                  "e.g. --legikd-arg=--vmc --legikd-arg=127.0.0.1:{sink}")
