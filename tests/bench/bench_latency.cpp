@@ -159,6 +159,8 @@ struct Cell {
   std::size_t clients = 0;
   CellFigures legikd;
   std::optional<Quantiles> floor;
+  //! The median over the rounds of each round's p99 ratio (robust to one slice's stall).
+  double ratio_p99_rounds_median = 0.0;
 };
 
 void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
@@ -178,6 +180,7 @@ void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
     run.measure = std::chrono::milliseconds(static_cast<long>(slice * 1000.0));
     std::vector<ClientRecord> records;
     std::vector<std::int64_t> floor_ns;
+    std::vector<double> round_ratios;  // p99 of legikd's slice / p99 of the floor's, per round
     legik::bench::ProcessSample used, self_used;  // summed over the legikd slices
     for (std::size_t r = 0; r < rounds; ++r) {
       legik::bench::ProcessSample before, self_before;
@@ -198,6 +201,8 @@ void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
         bytes += c.bytes;
         frames += c.frames;
       }
+      std::vector<std::int64_t> slice_total;
+      for (const auto& c : got) slice_total.insert(slice_total.end(), c.total_ns.begin(), c.total_ns.end());
       records.insert(records.end(), std::make_move_iterator(got.begin()), std::make_move_iterator(got.end()));
       if (!o.with_floor) continue;
       // The same clients, rate, message size (legikd's mean frame on the wire) and client threads.
@@ -207,17 +212,23 @@ void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
       f.seconds = slice;
       f.message_bytes = ws_frame_bytes(frames ? static_cast<double>(bytes) / static_cast<double>(frames) : 1100.0);
       f.receiver_threads = run.threads;
-      const std::vector<std::int64_t> ns = legik::bench::run_floor(f).all();
+      std::vector<std::int64_t> ns = legik::bench::run_floor(f).all();
       floor_ns.insert(floor_ns.end(), ns.begin(), ns.end());
+      round_ratios.push_back(quantiles(slice_total).p99 / std::max(1.0, quantiles(ns).p99));
     }
     Cell c{rate, n, print_row(rate, n, records, legik::bench::ProcessSample{}, used, cpu_share({}, self_used),
                               o.per_client), std::nullopt};
     if (o.with_floor) {
       c.floor = quantiles(floor_ns);
+      std::sort(round_ratios.begin(), round_ratios.end());
+      const std::size_t m = round_ratios.size();
+      c.ratio_p99_rounds_median = m % 2 ? round_ratios[m / 2] : 0.5 * (round_ratios[m / 2 - 1] + round_ratios[m / 2]);
       std::fprintf(stderr, "bench_latency: %.0f Hz, %zu clients: legikd rx→arrival p50/p99 %.0f/%.0f µs, floor "
-                   "(the bare sender, %zu slices alternating with legikd's) %.0f/%.0f µs: ratio %.2f / %.2f\n", rate, n,
+                   "(the bare sender, %zu slices alternating with legikd's) %.0f/%.0f µs: ratio %.2f / %.2f (p99 ratio, "
+                   "median of the rounds' %.2f)\n", rate, n,
                    c.legikd.total.p50, c.legikd.total.p99, rounds, c.floor->p50, c.floor->p99,
-                   c.legikd.total.p50 / std::max(1.0, c.floor->p50), c.legikd.total.p99 / std::max(1.0, c.floor->p99));
+                   c.legikd.total.p50 / std::max(1.0, c.floor->p50), c.legikd.total.p99 / std::max(1.0, c.floor->p99),
+                   c.ratio_p99_rounds_median);
     }
     cells.push_back(c);
     if (!o.legikd_args.empty() || o.natnet_connect != 0) {
@@ -237,8 +248,9 @@ void print_json(const std::vector<Cell>& cells, FILE* out) {
     s += fmt::format("{}{{\"clients\":{},\"rate_hz\":{},\"legikd\":{},\"rx_to_publish\":{}", i ? "," : "", c.clients,
                      c.rate, q(c.legikd.total), q(c.legikd.server));
     if (c.floor) {
-      s += fmt::format(",\"floor\":{},\"ratio_p50\":{:.3f},\"ratio_p99\":{:.3f}", q(*c.floor),
-                       c.legikd.total.p50 / std::max(1.0, c.floor->p50), c.legikd.total.p99 / std::max(1.0, c.floor->p99));
+      s += fmt::format(",\"floor\":{},\"ratio_p50\":{:.3f},\"ratio_p99\":{:.3f},\"ratio_p99_rounds_median\":{:.3f}",
+                       q(*c.floor), c.legikd.total.p50 / std::max(1.0, c.floor->p50),
+                       c.legikd.total.p99 / std::max(1.0, c.floor->p99), c.ratio_p99_rounds_median);
     }
     s += "}";
   }
