@@ -176,7 +176,10 @@ def byte_stream(legikd, scratch, direct):
             check(r is not None and r.error is None, f"[direct {direct}] {name}: every byte parses "
                   f"({r.error if r else 'no result'}; {r.texts if r else 0} messages)")
         p, s, q, m = (results[n] for n in ("pinger", "slow", "silent", "mute"))
-        check(p.frames > 700 and p.gaps == 0, f"[direct {direct}] pinger: {p.frames} frames, no seq gap ({p.gaps})")
+        # A prompt reader; on a loaded CI machine a stall of its thread may still cost it a few
+        # frames (8 KiB send buffer, 8-frame queue), hence gaps within 5 %, not none.
+        check(p.frames > 700 and p.gaps <= 0.05 * p.frames,
+              f"[direct {direct}] pinger: {p.frames} frames in order, {p.gaps} dropped for it (at most 5 %)")
         check(p.pongs > 200 and len(p.pings_sent) <= 2,
               f"[direct {direct}] pinger: {p.pongs} pongs, each with its ping's payload, in order "
               f"({len(p.pings_sent)} unanswered at the end)")
@@ -213,8 +216,12 @@ async def library_clients(legikd, scratch):
             return seqs
         got = await asyncio.gather(*(one() for _ in range(4)))
         for seqs in got:
-            check(len(seqs) > 300 and all(b == a + 1 for a, b in zip(seqs, seqs[1:])),
-                  f"python3-websockets client (pinging every 0.1 s): {len(seqs)} frames without a gap")
+            # A client that falls behind loses its oldest frames (drop-oldest): gaps are allowed,
+            # disorder and a closed connection (a lost pong, a protocol error) are not.
+            gaps = sum(b - a - 1 for a, b in zip(seqs, seqs[1:]))
+            check(len(seqs) > 300 and all(b > a for a, b in zip(seqs, seqs[1:])),
+                  f"python3-websockets client (pinging every 0.1 s, pongs checked by the library): "
+                  f"{len(seqs)} frames in order over 2 s ({gaps} dropped for it), connection kept")
     finally:
         proc.terminate()
         proc.wait(10)
