@@ -25,6 +25,10 @@ struct PosePriorOptions {
   double velocity_weight_s = 0.1;   //!< seconds: key = [toe position, velocity × this]
   std::size_t max_samples = 600;    //!< calibration samples kept (evenly thinned); bounds lookup cost
   bool mirror_other_leg = true;     //!< add the other leg's samples mirrored about the sagittal plane
+  //! Thesis prior variant: root the chain at the regressed hip joint centre (ASIS + back markers,
+  //! regression_hip_centre) instead of the ASIS marker: the femur is rigid, so the hip centre's
+  //! distance to the knee marker varies far less with hip flexion than the ASIS marker's.
+  bool hip_root = true;
 };
 
 //! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's

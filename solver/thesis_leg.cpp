@@ -45,7 +45,7 @@ class ThesisModel final : public LegModelImpl {
     std::vector<std::size_t> out;
     for (const ResolvedLeg& leg : r.legs) out.insert(out.end(), leg.chain.begin(), leg.chain.end());
     // The regressed hip centre: the back markers calibrate it too (their mean gives the tilt).
-    if (set_.hip_regression) {
+    if (hip_root()) {
       for (std::size_t i : back_markers(r)) out.push_back(i);
     }
     return out;
@@ -112,7 +112,7 @@ class ThesisModel final : public LegModelImpl {
       const std::vector<std::size_t>& idx = stream_.legs[leg_index(side)].chain;
       for (std::size_t j = 1; j + 1 < n; ++j) res.measured[j - 1] = marker_at(frame, idx[j]);
       const Vec3 root = config_.variant == ThesisVariant::Sacrum ? Vec3(0.5 * (left + right))
-                        : set_.hip_regression ? hip_centre(frame, left, right, stream_back_, side)
+                        : hip_root() ? hip_centre(frame, left, right, stream_back_, side)
                                               : marker_at(frame, idx[0]);
       const Vec3 tip = marker_at(frame, idx[n - 1]);
       if (!have_frame || !all_finite(root) || !all_finite(tip)) {
@@ -233,9 +233,16 @@ class ThesisModel final : public LegModelImpl {
     if (!pelvis_frame(left, right, up_, pelvis)) return false;
     const auto& idx = r.legs[leg_index(side)].chain;
     for (std::size_t j = 0; j < idx.size(); ++j) p[j] = marker_at(frame, idx[j]);
-    if (set_.hip_regression) p[0] = hip_centre(frame, left, right, calibration_back_, side);
+    if (hip_root()) p[0] = hip_centre(frame, left, right, calibration_back_, side);
     if (config_.variant == ThesisVariant::Sacrum) p[0] = 0.5 * (left + right);
     return all_finite(p[0]);
+  }
+
+  //! The chain starts at the regressed hip centre: heel-less sets always, the prior variant by
+  //! default (PosePriorOptions::hip_root); the plain variants keep the ASIS marker (or sacrum).
+  [[nodiscard]] bool hip_root() const noexcept {
+    return set_.hip_regression ||
+           (config_.variant == ThesisVariant::Prior && config_.prior.hip_root);
   }
 
   //! The pelvis markers that are not a chain origin (sacrum, PSIS): the back of the pelvis.

@@ -153,6 +153,31 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
   }
 }
 
+// The thesis prior variant on the trials its defaults were NOT chosen on (analogfpscale04 among
+// them: no thesis-model rule was designed from it). Prints the exact means; guarded loosely.
+TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
+                           "c3d/c3dorg/sample00/codamotion_gaitwands_20150204.c3d", "c3d/c3dorg/sample09/PlugInC3D.c3d",
+                           "c3d/gaitalytics/test_small.c3d", "trc/osim/motion_capture_walk.trc",
+                           "c3d/c3dorg/sample25/analogfpscale04.c3d"}) {
+    const Trial trial = load_trial(data / file);
+    for (const char* alg : {"fabrik", "lsq"}) {
+      LegModelConfig config;
+      config.variant = ThesisVariant::Prior;
+      config.algorithm = alg;
+      const TrialRun run = run_trial(trial, config);
+      print_row(file, run);
+      std::printf("  %s prior %s knee mean %.4f heel mean %.4f m\n", file, alg, run.metrics.mean_error("knee"),
+                  run.metrics.mean_error("heel"));
+      EXPECT_GT(run.metrics.frames_evaluated, 50u) << file << " " << alg;
+      EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("knee"), 0.04) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("heel"), 0.05) << file << " " << alg;
+    }
+  }
+}
+
 // c3dorg/sample25/analogfpscale04.c3d: its left leg stands still through the calibration window
 // (hip-ankle distance 0.811-0.813 m) while the right one walks; fitted to that one pose, the
 // bend laws were 20-57 degrees off in every later swing (3.77 cm mean, 14.8 cm max). With the
