@@ -96,15 +96,17 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
       if (config.variant == ThesisVariant::Prior && alg == "lsq") {
         // The regression of docs/accuracy.md fixed: lsq with the prior at least as accurate as
         // the FABRIK targets (measured knee 1.6-2.4 cm, heel 1.8-3.1 cm; before 3.4-5.0 / 3.4-4.6;
-        // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.026) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.034) << what;
+        // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm; session 9, the chain rooted at the
+        // regressed hip centre: knee 0.88-1.94 cm, heel 1.20-2.89 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.022) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.032) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
         // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm; guarded
         // at the measured level since the prior's pose is turned toward the toe (session 8:
-        // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.028) << what;
+        // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84; session 9, the chain
+        // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.025) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.035) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
       }
@@ -154,7 +156,9 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
 }
 
 // The thesis prior variant on the trials its defaults were NOT chosen on (analogfpscale04 among
-// them: no thesis-model rule was designed from it). Prints the exact means; guarded loosely.
+// them: no thesis-model rule was designed from it). Prints the exact means. Session 9 (chain
+// rooted at the regressed hip centre) measured FABRIK knee 1.04-3.61 cm, heel 1.60-3.28 cm, lsq
+// knee 1.09-3.53 cm, heel 1.28-4.10 cm (analogfpscale04 the worst of both); guarded ~10 % above.
 TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
@@ -172,8 +176,8 @@ TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
                   run.metrics.mean_error("heel"));
       EXPECT_GT(run.metrics.frames_evaluated, 50u) << file << " " << alg;
       EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << file << " " << alg;
-      EXPECT_LE(run.metrics.mean_error("knee"), 0.04) << file << " " << alg;
-      EXPECT_LE(run.metrics.mean_error("heel"), 0.05) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("knee"), 0.040) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("heel"), 0.045) << file << " " << alg;
     }
   }
 }
