@@ -96,15 +96,17 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
       if (config.variant == ThesisVariant::Prior && alg == "lsq") {
         // The regression of docs/accuracy.md fixed: lsq with the prior at least as accurate as
         // the FABRIK targets (measured knee 1.6-2.4 cm, heel 1.8-3.1 cm; before 3.4-5.0 / 3.4-4.6;
-        // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.026) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.034) << what;
+        // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm; session 9, the chain rooted at the
+        // regressed hip centre: knee 0.88-1.94 cm, heel 1.20-2.89 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.022) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.032) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
         // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm; guarded
         // at the measured level since the prior's pose is turned toward the toe (session 8:
-        // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.028) << what;
+        // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84; session 9, the chain
+        // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.025) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.035) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
       }
@@ -150,6 +152,33 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     // Measured 3.2-5.1 cm (codamotion_gaitwands_19970212 5.11 cm, the only one over the issue's
     // 5 cm): a guard at the measured level, tightened from 5.6 cm with the knee-marker offset.
     EXPECT_LE(run.metrics.max_error("knee_marker"), 0.052) << file;
+  }
+}
+
+// The thesis prior variant on the trials its defaults were NOT chosen on (analogfpscale04 among
+// them: no thesis-model rule was designed from it). Prints the exact means. Session 9 (chain
+// rooted at the regressed hip centre) measured FABRIK knee 1.04-3.61 cm, heel 1.60-3.28 cm, lsq
+// knee 1.09-3.53 cm, heel 1.28-4.10 cm (analogfpscale04 the worst of both); guarded ~10 % above.
+TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
+  LEGIK_TEST_DATA_OR_SKIP(data);
+  for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
+                           "c3d/c3dorg/sample00/codamotion_gaitwands_20150204.c3d", "c3d/c3dorg/sample09/PlugInC3D.c3d",
+                           "c3d/gaitalytics/test_small.c3d", "trc/osim/motion_capture_walk.trc",
+                           "c3d/c3dorg/sample25/analogfpscale04.c3d"}) {
+    const Trial trial = load_trial(data / file);
+    for (const char* alg : {"fabrik", "lsq"}) {
+      LegModelConfig config;
+      config.variant = ThesisVariant::Prior;
+      config.algorithm = alg;
+      const TrialRun run = run_trial(trial, config);
+      print_row(file, run);
+      std::printf("  %s prior %s knee mean %.4f heel mean %.4f m\n", file, alg, run.metrics.mean_error("knee"),
+                  run.metrics.mean_error("heel"));
+      EXPECT_GT(run.metrics.frames_evaluated, 50u) << file << " " << alg;
+      EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("knee"), 0.040) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("heel"), 0.045) << file << " " << alg;
+    }
   }
 }
 
