@@ -204,8 +204,20 @@ const std::array<LegLayout, 2>& LegTracker::layouts() const noexcept { return im
 
 CalibrationSummary LegTracker::calibrate(const Trial& trial, const CalibrationWindow& window) {
   const ResolvedMarkerSet r = resolve_marker_set(impl_->set_, trial.labels, impl_->needs());
-  const WindowFrames frames =
-      select_calibration_frames(trial, impl_->calibration_markers(r), window);
+  const std::vector<std::size_t> required = impl_->calibration_markers(r);
+  std::vector<std::size_t> preferred = impl_->preferred_calibration_markers(r);
+  WindowFrames frames;
+  bool drawn = false;
+  if (!preferred.empty()) {
+    preferred.insert(preferred.begin(), required.begin(), required.end());
+    try {
+      frames = select_calibration_frames(trial, preferred, window);
+      drawn = true;
+    } catch (const std::invalid_argument&) {
+      // Too few frames show the preferred points too: the window needs the required ones only.
+    }
+  }
+  if (!drawn) frames = select_calibration_frames(trial, required, window);
   impl_->calibrate(trial, r, frames);
   impl_->calibrated_ = true;
   impl_->reset();

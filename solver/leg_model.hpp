@@ -118,8 +118,8 @@ struct CalibrationSummary {
   std::size_t window_end = 0;     //!< first frame after the window (of the calibration trial)
   std::size_t frames_used = 0;    //!< fully visible frames the window contained
   std::size_t prior_samples = 0;  //!< pose-prior samples kept (0 without a prior)
-  //! How the joint centres no marker marks were placed, e.g. "left hip: SCoRE (...)"; empty for
-  //! the thesis and tracked models.
+  //! How the joint centres no marker marks were placed, e.g. "left hip: SCoRE (...)", or where
+  //! the thesis prior's chain starts; empty for the plain thesis variants and the tracked model.
   std::string note;
 };
 

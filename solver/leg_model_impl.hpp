@@ -30,6 +30,13 @@ class LegModelImpl {
   //! Every point of a trial resolved as `r` that must be visible in a calibration frame.
   [[nodiscard]] virtual std::vector<std::size_t> calibration_markers(
       const ResolvedMarkerSet& r) const = 0;
+  //! Points a calibration frame should show as well where the trial has enough such frames (the
+  //! window is then drawn from those); otherwise the window needs calibration_markers only.
+  [[nodiscard]] virtual std::vector<std::size_t> preferred_calibration_markers(
+      const ResolvedMarkerSet& r) const {
+    (void)r;
+    return {};
+  }
   virtual void calibrate(const Trial& trial, const ResolvedMarkerSet& r,
                          const WindowFrames& window) = 0;
   virtual void solve(std::span<const Marker> frame, FrameResult& out) noexcept = 0;

@@ -44,17 +44,32 @@ class ThesisModel final : public LegModelImpl {
       const ResolvedMarkerSet& r) const override {
     std::vector<std::size_t> out;
     for (const ResolvedLeg& leg : r.legs) out.insert(out.end(), leg.chain.begin(), leg.chain.end());
-    // The regressed hip centre: the back markers calibrate it too (their mean gives the tilt).
-    if (hip_root()) {
+    // The heel-less sets' regressed hip centre: the back markers calibrate it too (their mean
+    // gives the tilt). The prior's hip root does without them where they are missing (calibrate).
+    if (set_.hip_regression) {
       for (std::size_t i : back_markers(r)) out.push_back(i);
     }
     return out;
+  }
+
+  //! The prior's hip root: a window whose frames also show the back markers, where there is one.
+  [[nodiscard]] std::vector<std::size_t> preferred_calibration_markers(const ResolvedMarkerSet& r) const override {
+    if (set_.hip_regression || config_.variant != ThesisVariant::Prior || !config_.prior.hip_root) return {};
+    return back_markers(r);
   }
 
   void calibrate(const Trial& trial, const ResolvedMarkerSet& r,
                  const WindowFrames& window) override {
     calibrate_up(trial, r, window);
     calibration_back_ = back_markers(r);
+    prior_hip_root_ = config_.variant == ThesisVariant::Prior && config_.prior.hip_root;
+    calibration_note_.clear();
+    if (prior_hip_root_) {
+      calibration_note_ = back_seen(trial, window, calibration_back_)
+                              ? "chain root: the regressed hip centre (ASIS and back markers)"
+                              : "chain root: the regressed hip centre, the pelvis's tilt from the up axis "
+                                "(no sacrum or PSIS marker in the calibration window)";
+    }
     rate_ = trial.rate > 0.0 ? trial.rate : 100.0;
     const std::size_t n = legs_[0].chain.joint_count;
     std::array<Samples, 2> samples;
@@ -240,9 +255,22 @@ class ThesisModel final : public LegModelImpl {
 
   //! The chain starts at the regressed hip centre: heel-less sets always, the prior variant by
   //! default (PosePriorOptions::hip_root); the plain variants keep the ASIS marker (or sacrum).
-  [[nodiscard]] bool hip_root() const noexcept {
-    return set_.hip_regression ||
-           (config_.variant == ThesisVariant::Prior && config_.prior.hip_root);
+  [[nodiscard]] bool hip_root() const noexcept { return set_.hip_regression || prior_hip_root_; }
+
+  //! True when a back marker (sacrum or PSIS) is seen in at least 90 % of the window's frames
+  //! (the regression then takes the pelvis's tilt from them, else from the up axis).
+  static bool back_seen(const Trial& trial, const WindowFrames& window, const std::vector<std::size_t>& back) {
+    if (back.empty() || window.frames.empty()) return false;
+    std::size_t seen = 0;
+    for (std::size_t f : window.frames) {
+      for (std::size_t i : back) {
+        if (all_finite(marker_at(trial.frame(f), i))) {
+          ++seen;
+          break;
+        }
+      }
+    }
+    return 10 * seen >= 9 * window.frames.size();
   }
 
   //! The pelvis markers that are not a chain origin (sacrum, PSIS): the back of the pelvis.
@@ -322,6 +350,9 @@ class ThesisModel final : public LegModelImpl {
   ResolvedMarkerSet stream_;
   std::vector<std::size_t> stream_back_;       //!< back markers of the stream (hip_regression)
   std::vector<std::size_t> calibration_back_;  //!< and of the calibration trial
+  //! The prior variant roots its chain at the regressed hip centre (PosePriorOptions::hip_root);
+  //! set by calibrate.
+  bool prior_hip_root_ = false;
   std::array<Leg, 2> legs_;
   Vec3 up_ = Vec3::UnitZ();
   double rate_ = 100.0;

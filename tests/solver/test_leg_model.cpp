@@ -107,6 +107,34 @@ TEST(LegModel, PriorBeatsThePlainThesisOnSyntheticGait) {
   EXPECT_LT(prior.metrics.mean_error("heel"), plain.metrics.mean_error("heel"));
 }
 
+TEST(LegModel, PriorRootsAtTheHipCentreWithOrWithoutVisibleBackMarkers) {
+  // With the sacrum and PSIS markers the regression takes the pelvis's tilt from them; where no
+  // frame shows them all (btk FunctionalWalk.c3d) the window is drawn without them, and where
+  // none is seen the tilt comes from the up axis: the prior calibrates instead of failing.
+  const TrialRun with = run_trial(synthetic_walk(), thesis(ThesisVariant::Prior));
+  Trial hidden = synthetic_walk();
+  for (const char* name : {"SACR", "LPSI", "RPSI"}) {
+    const auto i = hidden.find(name);
+    if (!i) continue;
+    for (std::size_t f = 0; f < hidden.frame_count; ++f) hidden.frame(f)[*i] = Marker::missing();
+  }
+  LegTracker tracker(thesis(ThesisVariant::Prior), hidden.labels);
+  const CalibrationSummary cal = tracker.calibrate(hidden, CalibrationWindow{});
+  EXPECT_NE(cal.note.find("from the up axis"), std::string::npos) << cal.note;
+  LegTracker seen(thesis(ThesisVariant::Prior), synthetic_walk().labels);
+  const CalibrationSummary cal_seen = seen.calibrate(synthetic_walk(), CalibrationWindow{});
+  EXPECT_NE(cal_seen.note.find("ASIS and back markers"), std::string::npos) << cal_seen.note;
+  const TrialRun without = run_trial(hidden, thesis(ThesisVariant::Prior));
+  std::printf("synthetic walk, prior: knee %.2f / heel %.2f cm with the back markers, %.2f / %.2f without\n",
+              100 * with.metrics.mean_error("knee"), 100 * with.metrics.mean_error("heel"),
+              100 * without.metrics.mean_error("knee"), 100 * without.metrics.mean_error("heel"));
+  EXPECT_LE(without.metrics.mean_error("knee"), 0.03);
+  EXPECT_LE(without.metrics.mean_error("heel"), 0.03);
+  // The plain variants keep the ASIS root: no note.
+  LegTracker plain(thesis(ThesisVariant::Unconstrained), synthetic_walk().labels);
+  EXPECT_TRUE(plain.calibrate(synthetic_walk(), CalibrationWindow{}).note.empty());
+}
+
 TEST(LegModel, TrackedModelAgainstTrueJointCentres) {
   const Trial& trial = synthetic_walk();
   const TrialRun run = run_trial(trial, tracked());
