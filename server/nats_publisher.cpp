@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <mutex>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -46,20 +48,34 @@ struct NatsPublisher::Connection {
   std::string url;
   std::atomic<bool> closing{false};  //!< our own close: not a transition to log
 
+  // libnats delivers a connection's callbacks on its own thread, after natsConnection_Close has
+  // returned; the closed callback comes last, once per connection. release() waits for it, so
+  // that no callback runs on a Connection (or its owner) that has been destroyed.
+  static constexpr auto kCloseWait = std::chrono::seconds(2);
+  std::mutex closed_mutex;
+  std::condition_variable closed_cv;
+  std::uint64_t closed_seen = 0;  //!< closed callbacks delivered (guarded by closed_mutex)
+  std::uint64_t released = 0;     //!< connections closed or replaced (each one closed callback)
+
   ~Connection() {
     closing = true;
     release();
     if (options != nullptr) natsOptions_Destroy(options);
   }
 
-  void release() noexcept {
+  //! Closes the connection; true once libnats has delivered its last callback for every
+  //! connection closed so far, false when that did not happen within kCloseWait.
+  bool release() noexcept {
     if (hello_sub != nullptr) natsSubscription_Destroy(hello_sub);
     hello_sub = nullptr;
     if (nc != nullptr) {
       natsConnection_Close(nc);
       natsConnection_Destroy(nc);
+      ++released;
     }
     nc = nullptr;
+    std::unique_lock lock(closed_mutex);
+    return closed_cv.wait_for(lock, kCloseWait, [this] { return closed_seen >= released; });
   }
 
   //! Connects (or starts libnats' retries: NATS_NOT_YET_CONNECTED) and subscribes to the hello
@@ -96,25 +112,37 @@ struct NatsPublisher::Connection {
   std::uint64_t redials = 0;
 
   // libnats' threads: each transition is logged once.
+  static void on_closed(natsConnection*, void* self) {
+    auto* c = static_cast<Connection*>(self);
+    {
+      std::lock_guard lock(c->closed_mutex);
+      ++c->closed_seen;
+    }
+    c->closed_cv.notify_all();
+  }
   static void on_connected(natsConnection*, void* self) {
     auto* c = static_cast<Connection*>(self);
+    if (c->closing) return;
     if (!c->owner->counts_.connected.exchange(true)) spdlog::info("NATS: connected to {}", c->url);
     c->owner->set_pending_hello_from_current();
   }
   static void on_reconnected(natsConnection*, void* self) {
     auto* c = static_cast<Connection*>(self);
+    if (c->closing) return;
     ++c->owner->counts_.reconnects;
     if (!c->owner->counts_.connected.exchange(true)) spdlog::info("NATS: reconnected to {}", c->url);
     c->owner->set_pending_hello_from_current();
   }
   static void on_disconnected(natsConnection*, void* self) {
     auto* c = static_cast<Connection*>(self);
-    if (c->owner->counts_.connected.exchange(false) && !c->closing) {
+    if (c->closing) return;
+    if (c->owner->counts_.connected.exchange(false)) {
       spdlog::warn("NATS: disconnected from {}; frames are dropped until it is back (retrying every 250 ms)", c->url);
     }
   }
   static void on_error(natsConnection*, natsSubscription*, natsStatus s, void* self) {
     auto* c = static_cast<Connection*>(self);
+    if (c->closing) return;
     ++c->owner->counts_.errors;
     spdlog::debug("NATS: {}", natsStatus_GetText(s));
   }
@@ -122,7 +150,7 @@ struct NatsPublisher::Connection {
   static void on_hello_request(natsConnection* nc, natsSubscription*, natsMsg* msg, void* self) {
     auto* c = static_cast<Connection*>(self);
     const char* reply = natsMsg_GetReply(msg);
-    if (reply != nullptr && reply[0] != '\0') {
+    if (!c->closing && reply != nullptr && reply[0] != '\0') {
       std::string hello;
       {
         std::lock_guard lock(c->owner->control_mutex_);
@@ -168,6 +196,7 @@ NatsPublisher::NatsPublisher(const StreamInfo& info, Metrics& metrics, const Nat
   // which joins that thread, is not held (e2e_nats.py's stalled broker).
   check(natsOptions_SetWriteDeadline(c.options, 200), "write deadline");
   check(natsOptions_SetDisconnectedCB(c.options, &Connection::on_disconnected, &c), "callbacks");
+  check(natsOptions_SetClosedCB(c.options, &Connection::on_closed, &c), "callbacks");
   check(natsOptions_SetReconnectedCB(c.options, &Connection::on_reconnected, &c), "callbacks");
   check(natsOptions_SetErrorHandler(c.options, &Connection::on_error, &c), "callbacks");
   check(natsOptions_SetRetryOnFailedConnect(c.options, true, &Connection::on_connected, &c), "retry");
@@ -187,6 +216,14 @@ NatsPublisher::~NatsPublisher() {
   stop_ = true;
   handoff_.wake();
   if (sender_.joinable()) sender_.join();
+  connection_->closing = true;
+  if (!connection_->release()) {
+    // A callback may still come: leave its target allocated rather than freed under it.
+    spdlog::warn("NATS: libnats did not report the connection closed within {} s; leaving it",
+                 std::chrono::duration_cast<std::chrono::seconds>(Connection::kCloseWait).count());
+    (void)connection_.release();
+    return;
+  }
   connection_.reset();
 }
 

@@ -129,7 +129,9 @@ def run_client(port, name, seconds, ping_every=None, rcvbuf=None, read_bytes=655
         next_ping = time.monotonic()
         k = 0
         while time.monotonic() < end:
-            if ping_every is not None and not send_nothing and time.monotonic() >= next_ping:
+            # The last second only reads: every ping sent must have its pong by the end.
+            if (ping_every is not None and not send_nothing and time.monotonic() >= next_ping
+                    and time.monotonic() < end - 1.0):
                 payload = f"{name}-{k}".encode()
                 k += 1
                 r.pings_sent.append(payload)
@@ -180,7 +182,7 @@ def byte_stream(legikd, scratch, direct):
         # ASan legikd, parallel tests) it falls behind its 8 KiB send buffer and 8-frame queue and
         # loses frames (drop-oldest, 10 % in one CI run), so the checks are order and the bytes.
         check(p.frames > 700, f"[direct {direct}] pinger: {p.frames} frames in order, {p.gaps} dropped for it")
-        check(p.pongs > 200 and len(p.pings_sent) <= 2,
+        check(p.pongs > 200 and not p.pings_sent,
               f"[direct {direct}] pinger: {p.pongs} pongs, each with its ping's payload, in order "
               f"({len(p.pings_sent)} unanswered at the end)")
         check(s.frames > 50 and s.gaps > 0 and s.pongs >= 5,
