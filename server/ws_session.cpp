@@ -190,9 +190,7 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     ws_.set_option(timeouts);
     ws_.control_callback([this](websocket::frame_type kind, beast::string_view) {
       heard_ = true;
-      if (kind == websocket::frame_type::pong) return;
-      beast_may_write_ = true;  // Beast answers pings and closes itself
-      ++control_frames_;
+      if (kind != websocket::frame_type::pong) ++control_frames_;  // Beast answers pings and closes itself
     });
     ws_.set_option(websocket::stream_base::decorator(
         [subprotocol, name = ctx_.server_name](websocket::response_type& res) {
@@ -295,10 +293,13 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
     if (!writing_) do_write();
   }
 
+  //! A ping or close arrived whose answer Beast may still be writing.
+  [[nodiscard]] bool beast_may_write() const noexcept { return control_frames_ != control_frames_answered_; }
+
   //! The direct write (see the class comment); false when nothing was written and `text` is to
   //! be queued.
   bool write_direct(const SharedText& text, bool is_frame) {
-    if (!direct_ || beast_may_write_ || writing_ || !queue_.empty() || !open_ || closing_) return false;
+    if (!direct_ || beast_may_write() || writing_ || !queue_.empty() || !open_ || closing_) return false;
     const std::string& t = *text;
     const std::size_t need = t.size() + kDirectSlack;
     const int fd = ws_.next_layer().native_handle();
@@ -489,8 +490,8 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   void on_write(beast::error_code ec) {
     writing_ = false;
     if (ec) return finish(ec, "write");
-    // Begun after the client's last ping or close: Beast's answer went out before it.
-    if (control_frames_at_write_ == control_frames_) beast_may_write_ = false;
+    // Beast's answers to the pings and closes received before this write began went out before it.
+    control_frames_answered_ = control_frames_at_write_;
     if (queue_.empty()) return publish_state();  // finished while the write was in flight
     if (queue_.front().frame) sent_.fetch_add(1, std::memory_order_relaxed);
     queue_.pop_front();
@@ -559,8 +560,8 @@ class WsSession final : public WsClient, public std::enable_shared_from_this<WsS
   bool heard_ = false;   //!< a message or control frame arrived in this keep-alive interval
   bool pinged_ = false;  //!< the keep-alive pinged and has heard nothing since
   bool direct_;          //!< direct writes allowed (options.direct_write; off after a partial one)
-  bool beast_may_write_ = false;          //!< a ping or close arrived whose answer may be in flight
   std::uint64_t control_frames_ = 0;      //!< pings and closes received
+  std::uint64_t control_frames_answered_ = 0;  //!< of those, the ones Beast surely answered
   std::uint64_t control_frames_at_write_ = 0;  //!< control_frames_ when the write in flight began
   std::size_t direct_room_ = 0;           //!< send memory surely free (a lower bound)
   SendQueue queue_;

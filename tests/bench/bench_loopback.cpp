@@ -17,15 +17,12 @@
 #include <CLI/CLI.hpp>
 
 #include "tests/bench/loopback_floor.hpp"
+#include "tests/bench/percentile.hpp"
 
 namespace {
 
-double quantile(std::vector<std::int64_t> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
-  return static_cast<double>(v[std::min(i, v.size() - 1)]) / 1000.0;
-}
+//! A nearest-rank percentile of nanosecond samples, in µs.
+double quantile(const std::vector<std::int64_t>& ns, double q) { return legik::bench::percentile(ns, q) / 1000.0; }
 
 }  // namespace
 
