@@ -218,7 +218,7 @@ App::App(const ServerConfig& config) : config_(config) {
   metrics_.set_subjects(info_);
 
   pipeline_ = std::make_unique<Pipeline>(
-      io_, *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up)});
+      *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up)});
   subject_watch_ = std::make_unique<FrameCallback>([this] {
     if (subject_solver().take_state_change()) announce_subjects();
   });
@@ -289,6 +289,7 @@ App::App(const ServerConfig& config) : config_(config) {
   if (const std::size_t threads = ws_thread_count(config_.outputs.ws_threads); threads > 1) {
     senders_ = std::make_unique<SenderThreads>(threads);
     ctx_->senders = senders_.get();
+    ws_.set_writes_inline(false);
     spdlog::info("WebSocket clients on {} sender threads", threads);
   }
   ctx_->server_name = std::string("legikd ") + kVersion;

@@ -193,7 +193,7 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   counter_text(out, "legik_frames_solved_total", "counter", "Frames solved.", c.frames_solved);
   counter_text(out, "legik_frames_published_total", "counter", "Frames published (seq).", c.frames_published);
   counter_text(out, "legik_frames_dropped_total", "counter",
-               "Frames skipped because a newer frame arrived before they were solved.", c.frames_dropped);
+               "Frames the source skipped (a replay that fell more than 100 ms behind its clock).", c.frames_dropped);
   counter_text(out, "legik_frames_degraded_total", "counter", "Frames published as degraded.", c.frames_degraded);
   counter_text(out, "legik_frames_over_budget_total", "counter", "Frames not solved within budget_us.",
                c.frames_over_budget);
@@ -275,6 +275,9 @@ std::string prometheus_text(const Metrics& m, std::span<const ClientStats> clien
   subjects_text(out, m.subjects);
   histogram_text(out, "legik_solve_seconds", "Per-frame solve time.", m.solve_us);
   histogram_text(out, "legik_total_seconds", "Receive to publish time.", m.total_us);
+  histogram_text(out, "legik_first_send_seconds",
+                 "Receive to the frame's first WebSocket send issued (legikd without sender threads).",
+                 m.first_send_us);
   histogram_text(out, "legik_record_flush_seconds", "Recording flush time (write + fdatasync).", m.record_flush_us);
   return fmt::to_string(out);
 }

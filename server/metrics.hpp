@@ -55,7 +55,7 @@ struct Counters {
   std::uint64_t frames_in = 0;         //!< frames received from the source
   std::uint64_t frames_solved = 0;     //!< frames that went through the solver
   std::uint64_t frames_published = 0;  //!< frames handed to the publishers (seq count)
-  std::uint64_t frames_dropped = 0;    //!< frames skipped because a newer one arrived (newest wins)
+  std::uint64_t frames_dropped = 0;    //!< frames the source skipped (a replay more than kMaxLag behind)
   std::uint64_t frames_degraded = 0;   //!< published frames with status degraded (incl. over budget)
   std::uint64_t frames_over_budget = 0;
   std::uint64_t malformed_input = 0;   //!< unparsable source packets and bad client messages
@@ -122,6 +122,11 @@ struct Metrics {
   LatencyHistogram last_solve_us;    //!< the last complete second (stats, status line)
   LatencyHistogram last_total_us;
   LatencyHistogram record_flush_us;  //!< recording: each flush (write + fdatasync), writer thread
+  //! Since start: receipt to the frame's first WebSocket send, as it is issued (solved and
+  //! serialised for the first client that wants it; the kernel's own sendmsg time, which the bare
+  //! floor pays too, is not in it). Only where sessions write on the io thread (no sender
+  //! threads, ws_senders.hpp).
+  LatencyHistogram first_send_us;
 
   //! Per subject (StreamInfo::subjects order); empty until set_subjects.
   std::vector<SubjectCounters> subjects;

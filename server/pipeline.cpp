@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 
-#include <boost/asio/post.hpp>
-
 #include "server/output_axes.hpp"
 
 namespace legik::server {
@@ -40,9 +38,8 @@ FrameStatus frame_status(const std::vector<ChainFrame>& chains, std::span<const 
   return degraded ? FrameStatus::Degraded : FrameStatus::Ok;
 }
 
-Pipeline::Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics,
-                   PipelineOptions options)
-    : io_(io), solver_(solver), metrics_(metrics), options_(options),
+Pipeline::Pipeline(FrameSolver& solver, Metrics& metrics, PipelineOptions options)
+    : solver_(solver), metrics_(metrics), options_(options),
       rotate_(!options.output_rotation.isIdentity()) {
   size_chains();
 }
@@ -59,32 +56,13 @@ void Pipeline::on_stream_changed(const StreamInfo& info) {
   for (FramePublisher* p : publishers_) p->on_stream_changed(info);
 }
 
-void Pipeline::on_frame(const SourceFrame& frame) {
-  ++metrics_.counters.frames_in;
-  const bool discontinuity = frame.discontinuity || (has_pending_ && pending_.discontinuity);
-  if (has_pending_) ++metrics_.counters.frames_dropped;  // replaced before it was solved
-  pending_markers_.assign(frame.markers.begin(), frame.markers.end());
-  pending_ = frame;
-  pending_.markers = pending_markers_;
-  pending_.discontinuity = discontinuity;
-  if (has_pending_) return;  // the handler already posted will take the newest
-  has_pending_ = true;
-  asio::post(io_, [this] { run_pending(); });
-}
-
 bool Pipeline::ready_for_next() const noexcept {
-  if (has_pending_) return false;
   return std::all_of(publishers_.begin(), publishers_.end(),
                      [](const FramePublisher* p) { return p->ready_for_next(); });
 }
 
-void Pipeline::run_pending() {
-  if (!has_pending_) return;
-  has_pending_ = false;
-  process(pending_);
-}
-
-void Pipeline::process(const SourceFrame& frame) {
+void Pipeline::on_frame(const SourceFrame& frame) {
+  ++metrics_.counters.frames_in;
   if (frame.discontinuity) solver_.reset();
   const auto t0 = std::chrono::steady_clock::now();
   solver_.solve(frame.markers, record_.chains);

@@ -1,9 +1,12 @@
 #pragma once
 
-// Source frame -> solve -> FrameRecord -> publishers + metrics, on the io_context thread.
-// Newest wins: a frame that arrives while an earlier one still waits to be solved replaces it
-// (counted as dropped). A frame solved later than budget_us after it was received is published
-// as degraded.
+// Source frame -> solve -> FrameRecord -> publishers + metrics, on the io_context thread, in
+// the source's own handler: a frame is solved and published as it is handed over. (It used to be
+// posted, so that a frame arriving before the post ran could replace it; on the one io thread
+// that could not happen, and the post put a trip through the scheduler and its reactor poll
+// between a frame's receipt and its solve: docs/benchmarks.md, session 10.) Sources drop frames
+// themselves when they fall behind (the replay past kMaxLag). A frame solved later than
+// budget_us after it was received is published as degraded.
 
 #include <cstdint>
 #include <span>
@@ -24,7 +27,7 @@ struct PipelineOptions {
 
 class Pipeline {
  public:
-  Pipeline(asio::io_context& io, FrameSolver& solver, Metrics& metrics, PipelineOptions options);
+  Pipeline(FrameSolver& solver, Metrics& metrics, PipelineOptions options);
 
   void add_publisher(FramePublisher& p) { publishers_.push_back(&p); }
   //! Puts `now` where `old` was (same order); no-op when `old` is not a publisher.
@@ -35,24 +38,19 @@ class Pipeline {
   }
   //! Removes `p` (e.g. a recording that could not continue).
   void remove_publisher(FramePublisher& p) { std::erase(publishers_, &p); }
-  //! Takes a frame from a source (copies its markers); solving is posted to the io_context.
+  //! Takes a frame from a source, solves and publishes it (the markers are read during the call).
   void on_frame(const SourceFrame& frame);
-  //! Solves and publishes `frame` now (what the posted handler runs; tests call it directly).
-  void process(const SourceFrame& frame);
   [[nodiscard]] const FrameRecord& last() const noexcept { return record_; }
   //! The solver's chains grew (a subject was added): sizes the frame's chains again and tells
   //! every publisher, before the next frame. Allocates.
   void on_stream_changed(const StreamInfo& info);
-  //! No frame waits to be solved and every publisher would take the next one without dropping
-  //! it for a consumer that keeps up (FramePublisher::ready_for_next): what a replay at speed max
+  //! Every publisher would take the next frame without dropping it for a consumer that keeps up (FramePublisher::ready_for_next): what a replay at speed max
   //! waits for before it hands over its next frame.
   [[nodiscard]] bool ready_for_next() const noexcept;
 
  private:
-  void run_pending();
   void size_chains();
 
-  asio::io_context& io_;
   FrameSolver& solver_;
   Metrics& metrics_;
   PipelineOptions options_;
@@ -60,10 +58,6 @@ class Pipeline {
   std::vector<FramePublisher*> publishers_;
   FrameRecord record_;
   std::uint64_t next_seq_ = 0;
-  // The frame waiting to be solved (newest wins).
-  std::vector<Marker> pending_markers_;
-  SourceFrame pending_{};
-  bool has_pending_ = false;
 };
 
 //! The status of a frame from its chains and whether it made the budget.

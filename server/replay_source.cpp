@@ -68,8 +68,8 @@ void ReplaySource::schedule() {
   if (!running_ || paused_ || ended_) return;
   if (is_max_speed(options_.speed)) {
     // A timer that is already due (not a post), so that pause, seek and stop cancel a pending
-    // hand-over. It completes after the pipeline's posted solve of the frame just delivered:
-    // that handler is queued before the timer's expiry is seen.
+    // hand-over. It completes after the frame just delivered was solved (the pipeline solves in
+    // the sink call) and after the handlers that delivery queued (its writes).
     timer_.expires_at(Clock::time_point::min());
   } else {
     timer_.expires_at(due_time(next_));

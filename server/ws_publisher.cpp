@@ -40,6 +40,7 @@ void WsPublisher::remove(const WsClient* client) noexcept {
 
 void WsPublisher::publish(const FrameRecord& frame) {
   groups_.clear();
+  bool first = writes_inline_;
   // send() may not remove clients synchronously, but iterate over indices to be safe.
   for (std::size_t i = 0; i < clients_.size(); ++i) {
     const std::shared_ptr<WsClient> client = clients_[i];
@@ -50,6 +51,10 @@ void WsPublisher::publish(const FrameRecord& frame) {
     if (it == groups_.end()) {
       groups_.emplace_back(sub, pool_.make(writer_.write(frame, info_, sub)));
       it = groups_.end() - 1;
+    }
+    if (first) {
+      first = false;
+      metrics_.first_send_us.record(static_cast<double>(realtime_ns() - frame.t.rx_ns) / 1000.0);
     }
     client->send(it->second, true);
   }

@@ -78,6 +78,9 @@ class WsPublisher final : public FramePublisher {
   void close_all();
   [[nodiscard]] std::size_t client_count() const noexcept { return clients_.size(); }
   [[nodiscard]] std::vector<ClientStats> client_stats() const;
+  //! Whether the clients write on the io thread, so that publish() can time the frame's first
+  //! send (Metrics::first_send_us); false with sender threads.
+  void set_writes_inline(bool on) noexcept { writes_inline_ = on; }
 
  private:
   const StreamInfo& info_;
@@ -86,6 +89,7 @@ class WsPublisher final : public FramePublisher {
   FrameWriter writer_;
   MessagePool pool_;
   std::vector<std::pair<Subscription, SharedText>> groups_;  //!< this frame's texts
+  bool writes_inline_ = true;
 };
 
 }  // namespace legik::server

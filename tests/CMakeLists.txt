@@ -171,7 +171,7 @@ legik_add_test(test_solver_behaviour SOURCES solver/test_solver_behaviour.cpp be
 legik_add_test(test_solver_bounds SOURCES solver/test_solver_bounds.cpp LIBS legik_test_chains)
 # The wire parsers of the latency benches' clients (bench_latency, bench_nats).
 legik_add_test(test_latency_client SOURCES bench/test_latency_client.cpp bench/latency_client.cpp
-               LIBS Threads::Threads)
+               bench/legikd_process.cpp LIBS Threads::Threads legik::server)
 legik_add_test(test_solver_switch SOURCES server/test_solver_switch.cpp LIBS legik::server)
 legik_add_test(test_web_assets SOURCES server/test_web_assets.cpp LIBS legik::server)
 # The dashboard in headless chromium (playwright-core from tests/web/node_modules); exit 77 = skipped.

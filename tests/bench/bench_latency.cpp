@@ -6,6 +6,9 @@
 //           kernel receive timestamp of the client's socket
 //   total   arrival - rx_ns
 //   read    read - rx_ns: total plus the client thread's own wake-up (CLOCK_REALTIME after recvmsg)
+//   first send  legikd's rx -> the first WebSocket send of each frame issued (its /metrics histogram
+//           legik_first_send_seconds, read around each slice: quantiles interpolated inside the
+//           1-1.5-2-3-5-7 buckets, the share at or under 30 us exact)
 // p50/p99/max over every frame of every client, frames lost to seq gaps (per client; the worst
 // client shown), source frames the server skipped, legikd's CPU share and its memory from /proc.
 // Bounded: about (warmup + seconds + 1) per cell; stops by itself.
@@ -92,19 +95,28 @@ std::string cell(const Quantiles& q) { return fmt::format("{:.0f} / {:.0f} / {:.
 void print_header() {
   std::printf("| rate Hz | clients | frames/client | server rx→pub µs p50/p99/max | client pub→arrival µs "
               "p50/p99/max | **total rx→arrival** µs p50/p99/max | rx→read by the client µs p50/p99/max | "
-              "lost (sum / worst client) | server skipped | CPU legikd / clients | legikd RSS / HWM MB |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "lost (sum / worst client) | server skipped | CPU legikd / clients | legikd RSS / HWM MB | "
+              "rx→first send µs p50/p99 (share ≤ 30 µs) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
 }
+
+//! legikd's own rx -> first WebSocket send issued (its legik_first_send_seconds histogram, read from
+//! /metrics around each measured slice): bucket-interpolated quantiles, the share at <= 30 us exact.
+struct FirstSend {
+  double p50 = 0.0, p99 = 0.0, share_30 = 0.0;
+  double frames = 0.0;
+};
 
 struct CellFigures {
   Quantiles server;  //!< rx -> publish in legikd
   Quantiles total;   //!< rx -> arrival at the clients (kernel receive timestamp)
+  FirstSend first_send;
 };
 
 CellFigures print_row(double rate, std::size_t n, std::vector<ClientRecord>& records,
                const legik::bench::ProcessSample& before, const legik::bench::ProcessSample& after,
-               double client_cpu, bool per_client) {
+               double client_cpu, bool per_client, const FirstSend& first_send) {
   std::uint64_t frames = 0, lost = 0, worst = 0, skipped = 0, untimed = 0;
   std::size_t failed = 0;
   for (const auto& r : records) {
@@ -137,15 +149,18 @@ CellFigures print_row(double rate, std::size_t n, std::vector<ClientRecord>& rec
                  static_cast<unsigned long long>(untimed));
   }
   const double cpu = legik::bench::cpu_share(before, after);
-  std::printf("| %.0f | %zu%s | %.0f | %s | %s | %s | %s | %llu / %llu | %llu | %.0f %% / %.0f %% | %.1f / %.1f |\n", rate, n,
+  std::printf("| %.0f | %zu%s | %.0f | %s | %s | %s | %s | %llu / %llu | %llu | %.0f %% / %.0f %% | %.1f / %.1f | %s |\n", rate, n,
               failed ? fmt::format(" ({} failed)", failed).c_str() : "",
               static_cast<double>(frames) / static_cast<double>(std::max<std::size_t>(1, n)),
               cell(quantiles(server)).c_str(), cell(quantiles(client)).c_str(),
               cell(quantiles(total)).c_str(), cell(quantiles(read)).c_str(), static_cast<unsigned long long>(lost),
               static_cast<unsigned long long>(worst), static_cast<unsigned long long>(skipped),
-              100.0 * cpu, 100.0 * client_cpu, after.rss_kb / 1024.0, after.hwm_kb / 1024.0);
+              100.0 * cpu, 100.0 * client_cpu, after.rss_kb / 1024.0, after.hwm_kb / 1024.0,
+              first_send.frames > 0.0
+                  ? fmt::format("{:.1f} / {:.1f} ({:.1f} %)", first_send.p50, first_send.p99, 100.0 * first_send.share_30).c_str()
+                  : "-");
   std::fflush(stdout);
-  return {quantiles(server), quantiles(total)};
+  return {quantiles(server), quantiles(total), first_send};
 }
 
 //! The wire size of a server's WebSocket text frame carrying `payload` bytes.
@@ -182,14 +197,25 @@ void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
     std::vector<std::int64_t> floor_ns;
     std::vector<double> round_ratios;  // p99 of legikd's slice / p99 of the floor's, per round
     legik::bench::ProcessSample used, self_used;  // summed over the legikd slices
+    legik::bench::HistogramCounts first_send;       // summed over the legikd slices
     for (std::size_t r = 0; r < rounds; ++r) {
       legik::bench::ProcessSample before, self_before;
+      legik::bench::HistogramCounts sent_before;
       std::vector<ClientRecord> got = legik::bench::run_clients(run, [&] {
         before = server.sample();
         self_before = legik::bench::self_sample();
+        sent_before = legik::bench::parse_histogram(server.http_get("/metrics"), "legik_first_send_seconds");
       });
       const auto after = server.sample();
       const auto self_after = legik::bench::self_sample();
+      const auto sent_after = legik::bench::parse_histogram(server.http_get("/metrics"), "legik_first_send_seconds");
+      if (first_send.cumulative.empty()) {
+        first_send.bounds_us = sent_after.bounds_us;
+        first_send.cumulative.assign(sent_after.cumulative.size(), 0.0);
+      }
+      for (std::size_t i = 0; i < first_send.cumulative.size() && i < sent_after.cumulative.size(); ++i) {
+        first_send.cumulative[i] += sent_after.cumulative[i] - (i < sent_before.cumulative.size() ? sent_before.cumulative[i] : 0.0);
+      }
       used.wall_s += after.wall_s - before.wall_s;
       used.cpu_s += after.cpu_s - before.cpu_s;
       used.rss_kb = after.rss_kb;
@@ -216,8 +242,15 @@ void run_rate(const Options& o, double rate, std::vector<Cell>& cells) {
       floor_ns.insert(floor_ns.end(), ns.begin(), ns.end());
       round_ratios.push_back(quantiles(slice_total).p99 / std::max(1.0, quantiles(ns).p99));
     }
+    FirstSend fs;
+    if (!first_send.cumulative.empty()) {
+      fs.frames = first_send.cumulative.back();
+      fs.p50 = legik::bench::histogram_quantile({}, first_send, 0.50);
+      fs.p99 = legik::bench::histogram_quantile({}, first_send, 0.99);
+      fs.share_30 = legik::bench::histogram_share_under({}, first_send, 30.0);
+    }
     Cell c{rate, n, print_row(rate, n, records, legik::bench::ProcessSample{}, used, cpu_share({}, self_used),
-                              o.per_client), std::nullopt};
+                              o.per_client, fs), std::nullopt};
     if (o.with_floor) {
       c.floor = quantiles(floor_ns);
       std::sort(round_ratios.begin(), round_ratios.end());
@@ -247,6 +280,11 @@ void print_json(const std::vector<Cell>& cells, FILE* out) {
     const Cell& c = cells[i];
     s += fmt::format("{}{{\"clients\":{},\"rate_hz\":{},\"legikd\":{},\"rx_to_publish\":{}", i ? "," : "", c.clients,
                      c.rate, q(c.legikd.total), q(c.legikd.server));
+    const FirstSend& fs = c.legikd.first_send;
+    if (fs.frames > 0.0) {
+      s += fmt::format(",\"rx_to_first_send\":{{\"p50_us\":{:.1f},\"p99_us\":{:.1f},\"share_le_30us\":{:.4f},\"frames\":{:.0f}}}",
+                       fs.p50, fs.p99, fs.share_30, fs.frames);
+    }
     if (c.floor) {
       s += fmt::format(",\"floor\":{},\"ratio_p50\":{:.3f},\"ratio_p99\":{:.3f},\"ratio_p99_rounds_median\":{:.3f}",
                        q(*c.floor), c.legikd.total.p50 / std::max(1.0, c.floor->p50),

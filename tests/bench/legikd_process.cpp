@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -227,4 +229,91 @@ void UdpSink::run() {
   }
 }
 
+std::string LegikdProcess::http_get(const std::string& path) const {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw std::runtime_error("http_get: socket failed");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(port_);
+  ::inet_pton(AF_INET, host_.c_str(), &a.sin_addr);
+  timeval tv{2, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  std::string out;
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0) {
+    const std::string req = "GET " + path + " HTTP/1.0\r\nHost: " + host_ + "\r\n\r\n";
+    if (::send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
+      char buf[16384];
+      for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) out.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(fd);
+  const auto body = out.find("\r\n\r\n");
+  if (out.rfind("HTTP/1.", 0) != 0 || out.find(" 200 ") > out.find("\r\n") || body == std::string::npos) {
+    throw std::runtime_error("http_get " + path + ": no 200 answer from legikd");
+  }
+  return out.substr(body + 4);
+}
+
+HistogramCounts parse_histogram(const std::string& text, const std::string& name) {
+  HistogramCounts h;
+  const std::string prefix = name + "_bucket{le=\"";
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(prefix, 0) != 0) continue;
+    const auto close = line.find("\"}", prefix.size());
+    if (close == std::string::npos) continue;
+    const std::string le = line.substr(prefix.size(), close - prefix.size());
+    h.bounds_us.push_back(le == "+Inf" ? std::numeric_limits<double>::infinity() : std::stod(le) * 1e6);
+    h.cumulative.push_back(std::stod(line.substr(close + 2)));
+  }
+  return h;
+}
+
+namespace {
+//! after - before per bucket (not cumulative); empty when the two do not match.
+std::vector<double> bucket_delta(const HistogramCounts& before, const HistogramCounts& after) {
+  if (after.cumulative.empty() || (!before.cumulative.empty() && before.cumulative.size() != after.cumulative.size())) {
+    return {};
+  }
+  std::vector<double> d(after.cumulative.size());
+  double prev = 0.0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double c = after.cumulative[i] - (before.cumulative.empty() ? 0.0 : before.cumulative[i]);
+    d[i] = c - prev;
+    prev = c;
+  }
+  return d;
+}
+}  // namespace
+
+double histogram_quantile(const HistogramCounts& before, const HistogramCounts& after, double q) {
+  const std::vector<double> d = bucket_delta(before, after);
+  double total = 0.0;
+  for (const double x : d) total += x;
+  if (!(total > 0.0)) return 0.0;
+  const double want = q * total;
+  double seen = 0.0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (seen + d[i] >= want && d[i] > 0.0) {
+      const double lo = i == 0 ? 0.0 : after.bounds_us[i - 1];
+      const double hi = std::isinf(after.bounds_us[i]) ? lo : after.bounds_us[i];
+      return lo + (hi - lo) * (want - seen) / d[i];
+    }
+    seen += d[i];
+  }
+  return after.bounds_us.size() > 1 ? after.bounds_us[after.bounds_us.size() - 2] : 0.0;
+}
+
+double histogram_share_under(const HistogramCounts& before, const HistogramCounts& after, double bound_us) {
+  const std::vector<double> d = bucket_delta(before, after);
+  double total = 0.0, under = 0.0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    total += d[i];
+    if (after.bounds_us[i] <= bound_us * (1.0 + 1e-9)) under += d[i];
+  }
+  return total > 0.0 ? under / total : 0.0;
+}
+
 }  // namespace legik::bench
+

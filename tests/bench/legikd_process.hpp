@@ -20,6 +20,20 @@ struct ProcessSample {
   double hwm_kb = 0.0;    //!< VmHWM (peak resident)
 };
 
+//! The cumulative bucket counts of one Prometheus histogram in `text` (legikd's /metrics), in
+//! order, with their upper bounds in microseconds (the last +inf); empty when it is absent.
+struct HistogramCounts {
+  std::vector<double> bounds_us;
+  std::vector<double> cumulative;
+};
+[[nodiscard]] HistogramCounts parse_histogram(const std::string& text, const std::string& name);
+//! Quantile q of the frames counted in `after` but not in `before` (the same histogram read
+//! twice), interpolated linearly inside its bucket; 0 when none.
+[[nodiscard]] double histogram_quantile(const HistogramCounts& before, const HistogramCounts& after, double q);
+//! The share of those frames at or under `bound_us` (a bucket bound: exact, not interpolated).
+[[nodiscard]] double histogram_share_under(const HistogramCounts& before, const HistogramCounts& after,
+                                           double bound_us);
+
 //! CPU time used between two samples as a share of one core.
 [[nodiscard]] double cpu_share(const ProcessSample& before, const ProcessSample& after) noexcept;
 
@@ -41,6 +55,8 @@ class LegikdProcess {
   [[nodiscard]] unsigned short port() const noexcept { return port_; }
   //! Reads /proc/PID/stat and /proc/PID/status.
   [[nodiscard]] ProcessSample sample() const;
+  //! The body of `GET path` (HTTP/1.0, at most 2 s). Throws std::runtime_error on failure.
+  [[nodiscard]] std::string http_get(const std::string& path) const;
 
  private:
   void shutdown() noexcept;

@@ -5,6 +5,8 @@
 #include <string>
 
 #include "tests/bench/latency_client.hpp"
+#include "tests/bench/legikd_process.hpp"
+#include "server/metrics.hpp"
 
 namespace {
 
@@ -70,3 +72,28 @@ TEST(FrameFields, ReadsTheStageTimesOfAFrame) {
 }
 
 }  // namespace
+
+TEST(MetricsHistogram, QuantilesAndShareOfTheFramesBetweenTwoReadsOfLegikdsMetrics) {
+  legik::server::Metrics m;
+  for (int i = 0; i < 50; ++i) m.first_send_us.record(4.0);  // bucket (3, 5]
+  const auto before =
+      legik::bench::parse_histogram(legik::server::prometheus_text(m, {}), "legik_first_send_seconds");
+  ASSERT_EQ(before.bounds_us.size(), legik::server::LatencyHistogram::kBuckets);
+  EXPECT_DOUBLE_EQ(before.cumulative.back(), 50.0);
+  for (int i = 0; i < 98; ++i) m.first_send_us.record(12.0);  // (10, 15]
+  m.first_send_us.record(25.0);                               // (20, 30]
+  m.first_send_us.record(40.0);                               // (30, 50]
+  const auto after =
+      legik::bench::parse_histogram(legik::server::prometheus_text(m, {}), "legik_first_send_seconds");
+  // Only the 100 frames recorded between the two reads count.
+  const double p50 = legik::bench::histogram_quantile(before, after, 0.50);
+  EXPECT_GT(p50, 10.0);
+  EXPECT_LE(p50, 15.0);
+  const double p99 = legik::bench::histogram_quantile(before, after, 0.99);
+  EXPECT_GT(p99, 20.0);
+  EXPECT_LE(p99, 30.0);
+  EXPECT_DOUBLE_EQ(legik::bench::histogram_share_under(before, after, 30.0), 0.99);
+  EXPECT_DOUBLE_EQ(legik::bench::histogram_share_under(before, after, 15.0), 0.98);
+  EXPECT_EQ(legik::bench::histogram_quantile(after, after, 0.5), 0.0);  // nothing in between
+  EXPECT_TRUE(legik::bench::parse_histogram("garbage", "legik_first_send_seconds").cumulative.empty());
+}

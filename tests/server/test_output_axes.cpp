@@ -148,13 +148,13 @@ TEST(OutputAxes, PipelinePublishesPositionsInTheOutputAxesWithOrientations) {
   Metrics metrics;
   test::CopyingSolver solver{1, 3};
   test::RecordingPublisher out;
-  Pipeline pipeline{io, solver, metrics, PipelineOptions{1e6, up_rotation(UpAxis::Z, UpAxis::Y)}};
+  Pipeline pipeline{solver, metrics, PipelineOptions{1e6, up_rotation(UpAxis::Z, UpAxis::Y)}};
   pipeline.add_publisher(out);
   const std::vector<Marker> m = {{0.0, 0.1, 1.0}, {0.0, 0.1, 0.5}, {-0.3, 0.1, 0.1}};
   SourceFrame f;
   f.markers = m;
   f.rx_ns = realtime_ns();
-  pipeline.process(f);
+  pipeline.on_frame(f);
   ASSERT_EQ(out.frames.size(), 1u);
   const ChainFrame& c = out.frames[0].chains[0];
   expect_vec(c.pos[0], Vec3(0.0, 1.0, -0.1));     // Z-up hip, 1 m high, is 1 m up in Y

@@ -23,11 +23,10 @@ SourceFrame frame_of(const std::vector<Marker>& m, std::int64_t number) {
 }
 
 struct PipelineTest : ::testing::Test {
-  asio::io_context io;
   Metrics metrics;
   test::CopyingSolver solver{2, 3};
   test::RecordingPublisher out;
-  Pipeline pipeline{io, solver, metrics, PipelineOptions{1e6}};
+  Pipeline pipeline{solver, metrics, PipelineOptions{1e6}};
   PipelineTest() { pipeline.add_publisher(out); }
 };
 
@@ -35,8 +34,6 @@ TEST_F(PipelineTest, SolvesAndPublishesWithStageTimesAndSeq) {
   const auto m = markers(6, 1.0);
   for (int i = 0; i < 3; ++i) {
     pipeline.on_frame(frame_of(m, 10 + i));
-    io.run();
-    io.restart();
   }
   ASSERT_EQ(out.frames.size(), 3u);
   for (std::uint64_t i = 0; i < 3; ++i) {
@@ -63,50 +60,49 @@ TEST_F(PipelineTest, EachSubjectsChainsAreCountedByStatus) {
   info.subjects = {{"A", {0}, SubjectState::Tracking, 0}, {"B", {1}, SubjectState::Calibrating, 0}};
   metrics.set_subjects(info);
   auto m = markers(6, 1.0);
-  pipeline.process(frame_of(m, 1));
+  pipeline.on_frame(frame_of(m, 1));
   m[4] = Marker::missing();  // chain 1's input
-  pipeline.process(frame_of(m, 2));
+  pipeline.on_frame(frame_of(m, 2));
   ASSERT_EQ(metrics.subjects.size(), 2u);
   EXPECT_EQ(metrics.subjects[0].converged, 2u);
   EXPECT_EQ(metrics.subjects[1].converged, 1u);
   EXPECT_EQ(metrics.subjects[1].missing_input, 1u);
 }
 
-TEST_F(PipelineTest, NewestWinsWhenFramesArriveFasterThanTheyAreSolved) {
+TEST_F(PipelineTest, EveryFrameIsSolvedInTheSourcesHandlerInOrder) {
   const auto a = markers(6, 1.0);
   const auto b = markers(6, 2.0);
-  const auto c = markers(6, 3.0);
   pipeline.on_frame(frame_of(a, 1));
-  pipeline.on_frame(frame_of(b, 2));
-  pipeline.on_frame(frame_of(c, 3));  // all three before the io_context gets to solve
-  io.run();
+  // Published during the call: nothing is posted between a frame's receipt and its solve.
   ASSERT_EQ(out.frames.size(), 1u);
-  EXPECT_EQ(out.frames[0].source_frame, 3);
-  EXPECT_EQ(out.frames[0].chains[0].pos[0].x(), 3.0);
-  EXPECT_EQ(out.frames[0].seq, 0u);  // seq counts published frames: no gap for clients
-  EXPECT_EQ(metrics.counters.frames_in, 3u);
-  EXPECT_EQ(metrics.counters.frames_dropped, 2u);
-  EXPECT_EQ(metrics.counters.frames_solved, 1u);
+  EXPECT_EQ(out.frames[0].source_frame, 1);
+  EXPECT_EQ(out.frames[0].chains[0].pos[0].x(), 1.0);
+  pipeline.on_frame(frame_of(b, 2));
+  ASSERT_EQ(out.frames.size(), 2u);
+  EXPECT_EQ(out.frames[1].chains[0].pos[0].x(), 2.0);
+  EXPECT_EQ(out.frames[1].seq, 1u);
+  EXPECT_EQ(metrics.counters.frames_in, 2u);
+  EXPECT_EQ(metrics.counters.frames_solved, 2u);
+  EXPECT_EQ(metrics.counters.frames_dropped, 0u);
 }
 
-TEST_F(PipelineTest, DiscontinuityResetsTheSolverEvenIfItsFrameWasReplaced) {
+TEST_F(PipelineTest, DiscontinuityResetsTheSolverBeforeItsFrame) {
   const auto a = markers(6, 1.0);
   SourceFrame first = frame_of(a, 1);
   first.discontinuity = true;
   pipeline.on_frame(first);
   pipeline.on_frame(frame_of(a, 2));
-  io.run();
   EXPECT_EQ(solver.resets, 1);
 }
 
 TEST_F(PipelineTest, OverBudgetIsPublishedAsDegraded) {
-  Pipeline tight{io, solver, metrics, PipelineOptions{1.0}};
+  Pipeline tight{solver, metrics, PipelineOptions{1.0}};
   test::RecordingPublisher rec;
   tight.add_publisher(rec);
   const auto m = markers(6, 1.0);
   SourceFrame f = frame_of(m, 1);
   f.rx_ns -= 5'000'000;  // received 5 ms ago: already over a 1 us budget
-  tight.process(f);
+  tight.on_frame(f);
   ASSERT_EQ(rec.frames.size(), 1u);
   EXPECT_EQ(rec.frames[0].status, FrameStatus::Degraded);
   EXPECT_EQ(metrics.counters.frames_over_budget, 1u);
@@ -129,7 +125,7 @@ TEST(FrameStatus, FromChainStatuses) {
 TEST_F(PipelineTest, MissingMarkerMakesThatChainMissingAndTheFramePartial) {
   auto m = markers(6, 1.0);
   m[4] = Marker::missing();
-  pipeline.process(frame_of(m, 1));
+  pipeline.on_frame(frame_of(m, 1));
   ASSERT_EQ(out.frames.size(), 1u);
   EXPECT_EQ(out.frames[0].status, FrameStatus::Partial);
   EXPECT_EQ(out.frames[0].chains[1].status, SolveStatus::InvalidInput);

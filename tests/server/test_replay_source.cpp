@@ -199,7 +199,7 @@ TEST(ReplaySource, MaxSpeedThroughThePipelineDeliversEveryFrameToASlowConsumer) 
   asio::io_context io;
   Metrics metrics;
   test::CopyingSolver solver{1, 1};
-  Pipeline pipeline{io, solver, metrics, PipelineOptions{1e6}};
+  Pipeline pipeline{solver, metrics, PipelineOptions{1e6}};
   SlowConsumer consumer(io);
   pipeline.add_publisher(consumer);
   ReplaySource src(io, ramp_trial(300, 100.0), {kMaxSpeed, false},

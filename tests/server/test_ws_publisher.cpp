@@ -87,6 +87,21 @@ TEST_F(PublisherTest, PublishingAllocatesNothingAfterWarmUp) {
   EXPECT_EQ(b->frames, 200u);
 }
 
+TEST_F(PublisherTest, TimesEachFramesFirstWriteFromItsReceipt) {
+  add();
+  add();
+  FrameRecord f = test::sample_frame(0);
+  f.t.rx_ns = realtime_ns() - 2'000'000;  // received 2 ms ago
+  publisher.publish(f);
+  ASSERT_EQ(metrics.first_send_us.count(), 1u);  // once per frame, not per client
+  EXPECT_GE(metrics.first_send_us.max(), 2000.0);
+  EXPECT_LT(metrics.first_send_us.max(), 2000.0 + 1e6);
+  publisher.set_writes_inline(false);  // sender threads write: not timed here
+  f.seq = 1;
+  publisher.publish(f);
+  EXPECT_EQ(metrics.first_send_us.count(), 1u);
+}
+
 TEST_F(PublisherTest, StatsGoOnlyToClientsThatAskedAndCloseAllClosesEveryone) {
   auto a = add();
   auto b = add(R"({"stats":true})");
