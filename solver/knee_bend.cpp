@@ -52,6 +52,12 @@ Eigen::Matrix<double, Outputs, kBendFeatures> ridge_fit(std::span<const BendSamp
   return ata.ldlt().solve(atb).transpose();
 }
 
+ResidualKernel::Features kernel_features(const Mat3& pelvis, const Vec3& u, double flex) noexcept {
+  ResidualKernel::Features z;
+  z << pelvis.transpose() * u, flex;
+  return z;
+}
+
 }  // namespace
 
 double flexion_measure(const Chain& chain, double dist) noexcept {
@@ -129,6 +135,65 @@ OffsetRegression fit_offset_regression(std::span<const BendSample> samples,
     m.hi = m.hi.cwiseMax(o);
   }
   m.weights = ridge_fit<2>(samples, ridge, [&](std::size_t i) -> const Vec2& { return offsets[i]; });
+  return m;
+}
+
+Vec3 ResidualKernel::predict(const Mat3& pelvis, const Vec3& u, double flex) const noexcept {
+  if (empty()) return Vec3::Zero();
+  const Features z = (kernel_features(pelvis, u, flex) - mean).cwiseProduct(inv_scale);
+  Vec3 sum = Vec3::Zero();
+  for (Eigen::Index i = 0; i < centres.cols(); ++i) {
+    const double e = gamma * (centres.col(i) - z).squaredNorm();
+    if (e < 30.0) sum += std::exp(-e) * weights.col(i);  // exp(-30) ~ 1e-13: nothing to add
+  }
+  return sum.cwiseMax(lo).cwiseMin(hi);
+}
+
+ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
+                                   std::span<const Vec3> residuals, double width, double ridge) {
+  if (samples.size() != residuals.size()) {
+    throw std::invalid_argument("residual kernel: " + std::to_string(samples.size()) +
+                                " samples but " + std::to_string(residuals.size()) + " residuals");
+  }
+  ResidualKernel m;
+  if (!(width > 0.0) || samples.size() < 10) return m;
+  // A long window (WholeTrial, or many seconds at a high rate) is thinned evenly to at most
+  // kMaxKernelSamples centres: the fit is O(n^3) and predict() O(n).
+  const std::size_t total = samples.size();
+  const auto n = static_cast<Eigen::Index>(std::min(total, kMaxKernelSamples));
+  auto pick = [&](Eigen::Index i) {
+    return static_cast<std::size_t>(i) * total / static_cast<std::size_t>(n);
+  };
+  Eigen::Matrix<double, kKernelFeatures, Eigen::Dynamic> x(kKernelFeatures, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const BendSample& s = samples[pick(i)];
+    x.col(i) = kernel_features(s.pelvis, s.axis, s.flex);
+  }
+  m.mean = x.rowwise().mean();
+  x.colwise() -= m.mean;
+  for (int k = 0; k < kKernelFeatures; ++k) {
+    const double sd = std::sqrt(x.row(k).squaredNorm() / static_cast<double>(n));
+    m.inv_scale(k) = sd > 1e-6 ? 1.0 / sd : 0.0;
+  }
+  x = m.inv_scale.asDiagonal() * x;
+  m.gamma = 1.0 / (2.0 * width * width);
+  Eigen::MatrixXd gram(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j <= i; ++j) {
+      gram(i, j) = gram(j, i) = std::exp(-m.gamma * (x.col(i) - x.col(j)).squaredNorm());
+    }
+  }
+  gram.diagonal().array() += ridge;
+  Eigen::MatrixXd r(n, 3);
+  m.lo = m.hi = residuals[pick(0)];
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Vec3& v = residuals[pick(i)];
+    r.row(i) = v.transpose();
+    m.lo = m.lo.cwiseMin(v);
+    m.hi = m.hi.cwiseMax(v);
+  }
+  m.weights = gram.ldlt().solve(r).transpose();
+  m.centres = std::move(x);
   return m;
 }
 

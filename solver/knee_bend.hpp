@@ -3,6 +3,7 @@
 // Internal to legik_solver: how the tracked model places the knee marker about the hip-ankle
 // line (its bend direction and how far the leg may extend), all calibrated from the window.
 
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -68,6 +69,39 @@ struct OffsetRegression {
 //! sample on every weight but the constant). Throws std::invalid_argument when the sizes differ.
 [[nodiscard]] OffsetRegression fit_offset_regression(std::span<const BendSample> samples,
                                                      std::span<const Vec2> offsets, double ridge);
+
+//! A nonlinear correction on top of the affine fits above: Gaussian-kernel ridge regression of
+//! the window's residuals of (the bend angle about u, the offset along u, the offset away from
+//! u) on the hip-ankle direction in the pelvis frame and the flexion measure, each standardised
+//! over the window. Near a window pose it adds what the affine maps missed there; far from every
+//! window pose it fades to zero (the affine fits alone). predict() clamps each component to the
+//! range of the residuals it was fitted to and does not allocate.
+inline constexpr int kKernelFeatures = 4;
+//! At most this many window samples become kernel centres (evenly thinned beyond): bounds the
+//! calibration's O(n^3) fit and the per-frame O(n) sum (~3 us per leg at 500 centres). The
+//! shared and held-out trials' windows have 66-447 samples per leg (316 with mirroring).
+inline constexpr std::size_t kMaxKernelSamples = 500;
+struct ResidualKernel {
+  using Features = Eigen::Matrix<double, kKernelFeatures, 1>;
+  Eigen::Matrix<double, kKernelFeatures, Eigen::Dynamic> centres;  //!< standardised window samples
+  Eigen::Matrix<double, 3, Eigen::Dynamic> weights;                //!< per sample, per output
+  Features mean = Features::Zero();       //!< of the window's features
+  Features inv_scale = Features::Zero();  //!< 1 / standard deviation (0: a constant feature)
+  double gamma = 0.0;                     //!< 1 / (2 width^2)
+  Vec3 lo = Vec3::Zero();                 //!< smallest fitted residual, per component
+  Vec3 hi = Vec3::Zero();                 //!< largest fitted residual, per component
+
+  [[nodiscard]] bool empty() const noexcept { return centres.cols() == 0; }
+  //! (angle in radians, along, away in metres); zero when empty().
+  [[nodiscard]] Vec3 predict(const Mat3& pelvis, const Vec3& u, double flex) const noexcept;
+};
+//! Fits residuals[i] on samples[i] (at most kMaxKernelSamples of them): `width` is the
+//! Gaussian's standard deviation in the standardised feature space, `ridge` is added to the
+//! kernel matrix's unit diagonal. Empty when width <= 0 or with fewer than 10 samples. Throws
+//! std::invalid_argument when the sizes differ.
+[[nodiscard]] ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
+                                                 std::span<const Vec3> residuals, double width,
+                                                 double ridge);
 
 //! The offset (along u, away from u) of `point` from the apex of the triangle with sides l1, l2
 //! (the chain's lengths) on the base hip -> hip + dist * u (u unit; dist > 0).

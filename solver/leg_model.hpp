@@ -83,6 +83,11 @@ struct TrackedOptions {
   //! other leg's) fits its bend and knee-marker offset laws to the other leg's window samples
   //! too, reflected about the pelvis's sagittal plane (as the pose prior does for every leg).
   bool mirror_static_leg = true;
+  //! After the affine bend and offset regressions, a Gaussian-kernel ridge regression of their
+  //! window residuals (bend angle about the hip-ankle line, the two offsets) on the pelvis-frame
+  //! hip-ankle direction and the flexion measure corrects the pole and the knee marker
+  //! (docs/accuracy.md, "Tracked model (session 10)").
+  bool residual_kernel = true;
 };
 
 //! When the cluster model trusts SCoRE over its fallback, by FunctionalJoint::excitation_ball

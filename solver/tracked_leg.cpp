@@ -2,7 +2,8 @@
 // marker clusters; hip and ankle centres come from calibrated offsets in those bodies; the knee
 // (the point on the knee axis where the knee marker sits) is solved between them, and the knee
 // marker is predicted from it through a pose-dependent offset calibrated in the window, then
-// compared with the measured knee marker.
+// compared with the measured knee marker. The bend direction and the offset are affine fits on
+// the window plus a kernel correction of what those fits leave there (ResidualKernel).
 
 #include <algorithm>
 #include <cmath>
@@ -37,6 +38,13 @@ constexpr double kOffsetRidge = 3e-5;
 //! held-out gait trials the ratio is 0.65-1.53 except c3dorg/sample25/analogfpscale04's left leg
 //! (0.08: window hip-ankle range 2 mm against the right leg's 75 mm; docs/accuracy.md).
 constexpr double kStaticFlexRatio = 0.25;
+//! The residual kernel (TrackedOptions::residual_kernel): the Gaussian's standard deviation in
+//! the standardised (pelvis-frame hip-ankle direction, flexion measure) space, and the ridge
+//! added to the kernel matrix's unit diagonal. Chosen on the six shared gait trials (plateau:
+//! width 0.47-0.79, ridge 0.3-1); the held-out trials were only checked (docs/accuracy.md,
+//! "Tracked model (session 10)").
+constexpr double kKernelWidth = 0.63;
+constexpr double kKernelRidge = 1.0;
 
 //! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
 Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
@@ -120,7 +128,8 @@ class TrackedModel final : public LegModelImpl {
       t.tip = ankle_point(leg, foot, pts[2]);
       t.frame = pelvis.rotation * leg.chain_frame_local;
       t.has_pole = true;
-      t.pole = pole_direction(leg, pelvis, foot);
+      Vec3 correction = Vec3::Zero();
+      t.pole = pole_direction(leg, pelvis, foot, correction);
       limit_reach(leg);
       seed_from_pole(leg);
       t.observed[0] = t.root;
@@ -135,7 +144,7 @@ class TrackedModel final : public LegModelImpl {
       // marker, so the toe keeps the foot body's ankle-to-toe offset from it.
       res.joints[3] = res.joints[2] + foot.rotation * (leg.foot.local[1] - leg.ankle_local);
       res.point_count = 2;
-      res.estimated[0] = knee_marker(leg, pelvis, foot);
+      res.estimated[0] = knee_marker(leg, pelvis, foot, correction.tail<2>());
       res.estimated[1] = knee_centre(leg, side, res.estimated[0]);
       if (res.status == SolveStatus::InvalidInput) mark_invalid(res, kJoints, 2);
     }
@@ -157,6 +166,8 @@ class TrackedModel final : public LegModelImpl {
     BendRegression bend_regression;
     //! The knee marker's (along, away from) the hip-ankle line offset from the chain's apex.
     OffsetRegression marker_offset;
+    //! The kernel correction of the window's residuals of (bend angle, offset along, away).
+    ResidualKernel residual;
     Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
     //! Largest hip-ankle distance solved at: the knee marker (on the lateral epicondyle) stays
     //! off the hip-ankle line by its extended-pose distance instead of the leg going straight.
@@ -190,10 +201,18 @@ class TrackedModel final : public LegModelImpl {
   //! TrackedOptions::mirror_static_leg when this leg stood still in the window, to the `other`
   //! leg's, reflected about the pelvis's sagittal plane).
   void fit_bend(Leg& leg, const LegSamples& own, const LegSamples& other) const;
-  Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) const noexcept;
+  //! The pole of the laws and the regression, turned about the hip-ankle line by the residual
+  //! kernel's angle; `correction` gets the kernel's (angle, along, away) (zero without one).
+  Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,
+                      Vec3& correction) const noexcept;
+  //! The pole of the laws and the regression alone (body rotations, unit u, clamped flexion).
+  Vec3 pole_from(const Leg& leg, const Mat3& pelvis, const Mat3& foot, const Vec3& u,
+                 double flex) const noexcept;
   //! The knee marker: the chain's apex moved by the calibrated offset along the hip-ankle line
-  //! and away from it (the chain's joints, and so its lengths, stay as solved).
-  static Vec3 knee_marker(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot) noexcept;
+  //! and away from it plus the residual kernel's `correction` of both (the chain's joints, and
+  //! so its lengths, stay as solved).
+  static Vec3 knee_marker(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,
+                          const Vec2& correction) noexcept;
   Vec3 knee_centre(const Leg& leg, LegSide side, const Vec3& marker) const noexcept;
   //! Pulls the ankle target toward the hip onto leg.reach when it is farther (stance frames whose
   //! hip-ankle distance exceeds the extended leg are hip/ankle-centre error, not a straight knee).
@@ -329,10 +348,24 @@ void TrackedModel::fit_bend(Leg& leg, const LegSamples& own, const LegSamples& o
   leg.bend_pelvis = fit_bend_law(all.bend, false);
   leg.bend_regression = fit_bend_regression(all.bend, kBendRidge);
   leg.marker_offset = fit_offset_regression(all.bend, all.offsets, kOffsetRidge);
+  leg.residual = {};
+  if (!config_.tracked.residual_kernel) return;
+  // What the affine fits leave on the window: the measured bend direction's angle about u from
+  // the pole they give, and the offsets less the offset regression's (clamped) estimate.
+  std::vector<Vec3> residuals;
+  residuals.reserve(all.bend.size());
+  for (std::size_t i = 0; i < all.bend.size(); ++i) {
+    const BendSample& s = all.bend[i];
+    const Vec3 pole = perpendicular_unit(pole_from(leg, s.pelvis, s.foot, s.axis, s.flex), s.axis);
+    const double angle = std::atan2(s.axis.dot(pole.cross(s.direction)), pole.dot(s.direction));
+    const Vec2 off = all.offsets[i] - leg.marker_offset.predict(s.pelvis, s.foot, s.axis, s.flex);
+    residuals.emplace_back(angle, off.x(), off.y());
+  }
+  leg.residual = fit_residual_kernel(all.bend, residuals, kKernelWidth, kKernelRidge);
 }
 
-Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis,
-                               const RigidPose& foot) noexcept {
+Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,
+                               const Vec2& correction) noexcept {
   const Vec3& h = leg.result.joints[0];
   const Vec3& k = leg.result.joints[1];
   const Vec3 axis = leg.result.joints[2] - h;
@@ -340,12 +373,12 @@ Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis,
   if (!(dist > 1e-9)) return k;
   const Vec3 u = axis / dist;
   const double flex = std::clamp(flexion_measure(leg.chain, dist), leg.flex_min, leg.flex_max);
-  const Vec2 off = leg.marker_offset.predict(pelvis.rotation, foot.rotation, u, flex);
+  const Vec2 off = leg.marker_offset.predict(pelvis.rotation, foot.rotation, u, flex) + correction;
   return k + off.x() * u + off.y() * perpendicular_unit(k - h, u);
 }
 
-Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
-                                  const RigidPose& foot) const noexcept {
+Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,
+                                  Vec3& correction) const noexcept {
   const Vec3 axis = leg.targets.tip - leg.targets.root;
   const double dist = axis.norm();
   const Vec3 u = axis / dist;
@@ -353,19 +386,27 @@ Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis,
   // stance leg straighter than any calibration frame, a deeper bend) their quadratic / affine
   // terms extrapolate and the bend direction can swing by 90-180 degrees (docs/accuracy.md).
   const double flex = std::clamp(flexion_measure(leg.chain, dist), leg.flex_min, leg.flex_max);
-  const Vec3 f = leg.bend_foot.predict(foot.rotation, u, flex);
-  const Vec3 p = leg.bend_pelvis.predict(pelvis.rotation, u, flex);
+  const Vec3 pole = pole_from(leg, pelvis.rotation, foot.rotation, u, flex);
+  correction = leg.residual.predict(pelvis.rotation, u, flex);
+  if (correction.x() == 0.0) return pole;
+  const Vec3 perp = pole - pole.dot(u) * u;
+  return std::cos(correction.x()) * perp + std::sin(correction.x()) * u.cross(perp);
+}
+
+Vec3 TrackedModel::pole_from(const Leg& leg, const Mat3& pelvis, const Mat3& foot, const Vec3& u,
+                             double flex) const noexcept {
+  const Vec3 f = leg.bend_foot.predict(foot, u, flex);
+  const Vec3 p = leg.bend_pelvis.predict(pelvis, u, flex);
   switch (config_.tracked.pole) {
     case PoleSource::Foot: return f;
     case PoleSource::Pelvis: return p;
     case PoleSource::Both: return f + p;
-    case PoleSource::Regression:
-      return leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex);
+    case PoleSource::Regression: return leg.bend_regression.predict(pelvis, foot, u, flex);
     case PoleSource::All: {
       // The regression's estimate of a unit vector is shorter where the window's directions
       // disagree (e.g. near full extension, where the marker passes close to the hip-ankle line
       // and its direction turns fast): its length weighs it against the unit angle laws.
-      const Vec3 r = leg.bend_regression.predict(pelvis.rotation, foot.rotation, u, flex);
+      const Vec3 r = leg.bend_regression.predict(pelvis, foot, u, flex);
       return (r - r.dot(u) * u) + perpendicular_unit(f + p, u);
     }
   }

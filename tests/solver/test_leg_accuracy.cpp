@@ -128,10 +128,17 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
     expect_no_garbage(run, what);
     std::printf("  %s knee_marker mean %.4f max %.4f m\n", what.c_str(),
                 run.metrics.mean_error("knee_marker"), run.metrics.max_error("knee_marker"));
-    // Issue targets: mean <= 2 cm and max <= 5 cm (measured 0.83-1.51 cm mean, 2.16-4.83 cm max;
-    // osim/walking2 4.83 cm and pycgm/Movement_trial 4.82 cm are the closest, docs/accuracy.md).
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.02) << what;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.05) << what;
+    // Measured with the residual kernel (session 10): 0.67-1.23 cm mean (ccd on bzoo/HC002D06
+    // 1.27), 1.78-4.57 cm max (pycgm/Movement_trial 4.57 cm the largest; docs/accuracy.md).
+    // Guarded at the measured level, tightened from the issue's first targets of 2 / 5 cm.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0135) << what;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.048) << what;
+    if (alg == "fabrik") {
+      // The kernel is what moves it: without it 0.83-1.51 cm mean on these trials.
+      config.tracked.residual_kernel = false;
+      const TrialRun affine = run_trial(trial, config);
+      EXPECT_LT(run.metrics.mean_error("knee_marker"), affine.metrics.mean_error("knee_marker")) << what;
+    }
   }
 }
 
@@ -148,10 +155,11 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     const TrialRun run = run_trial(load_trial(data / file), config);
     print_row(file, run);
     EXPECT_GT(run.metrics.frames_evaluated, 50u) << file;
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.02) << file;
-    // Measured 3.2-5.1 cm (codamotion_gaitwands_19970212 5.11 cm, the only one over the issue's
-    // 5 cm): a guard at the measured level, tightened from 5.6 cm with the knee-marker offset.
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.052) << file;
+    // Measured with the residual kernel (session 10): 0.71-1.14 cm mean, 2.93-4.81 cm max
+    // (codamotion_gaitwands_19970212 4.81 cm; 5.11 cm before it): guards at the measured level,
+    // tightened from 2.0 cm / 5.2 cm.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0125) << file;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.049) << file;
   }
 }
 
@@ -186,7 +194,8 @@ TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
 // (hip-ankle distance 0.811-0.813 m) while the right one walks; fitted to that one pose, the
 // bend laws were 20-57 degrees off in every later swing (3.77 cm mean, 14.8 cm max). With the
 // right leg's window samples mirrored in (TrackedOptions::mirror_static_leg) it measures 2.00 cm
-// mean and 4.72 cm max (docs/accuracy.md, "Accuracy round 2 (session 8)"). The trial was held out
+// mean and 4.72 cm max (docs/accuracy.md, "Accuracy round 2 (session 8)"; 2.01 / 4.65 cm with
+// the residual kernel of session 10). The trial was held out
 // until session 8; the static-leg rule was designed from its diagnosis, so it no longer is.
 TEST(TrackedStaticLeg, LearnsTheBendFromTheOtherLegOnAnalogfpscale04) {
   LEGIK_TEST_DATA_OR_SKIP(data);
