@@ -1,6 +1,8 @@
-// The tracked model's knee-bend helpers: extended reach, quantile, the bend laws and regression.
+// The tracked model's knee-bend helpers: extended reach, quantile, the bend laws and regression,
+// the offset regression and the residual kernel.
 #include "solver/knee_bend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <span>
@@ -110,6 +112,61 @@ TEST(KneeBend, OffsetRegressionRecoversAnAffineMapAndClampsToTheFittedRange) {
   EXPECT_TRUE((far.array() >= fit.lo.array()).all() && (far.array() <= fit.hi.array()).all());
   EXPECT_THROW((void)fit_offset_regression(samples, std::span(offsets).first(10), 0.0),
                std::invalid_argument);
+}
+
+TEST(KneeBend, ResidualKernelFollowsASmoothResidualNearTheWindowAndFadesFarFromIt) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> uni(-0.5, 0.5);
+  // A residual that is not affine in the features: a bump in the flexion measure and a product
+  // of two pelvis-frame direction components.
+  auto truth = [](const BendSample& s) {
+    const Vec3 v = s.pelvis.transpose() * s.axis;
+    return Vec3(0.3 * std::sin(20.0 * s.flex), 0.01 * v.x() * v.y() * 10.0, -0.005 * std::cos(15.0 * s.flex));
+  };
+  std::vector<BendSample> samples;
+  std::vector<Vec3> residuals;
+  for (int i = 0; i < 300; ++i) {
+    BendSample s = random_bend_sample(rng, uni);
+    samples.push_back(s);
+    residuals.push_back(truth(s));
+  }
+  const ResidualKernel k = fit_residual_kernel(samples, residuals, 0.63, 1e-3);
+  ASSERT_FALSE(k.empty());
+  EXPECT_EQ(k.centres.cols(), 300);
+  // New poses inside the window's range: the kernel recovers most of the residual.
+  double err = 0.0, base = 0.0;
+  for (int i = 0; i < 100; ++i) {
+    const BendSample s = random_bend_sample(rng, uni);
+    err += (k.predict(s.pelvis, s.axis, s.flex) - truth(s)).cwiseAbs().x();
+    base += truth(s).cwiseAbs().x();
+  }
+  EXPECT_LT(err, 0.1 * base) << err / base;  // measured 0.04
+  // Clamped to the fitted residuals' range, and zero far from every window pose.
+  for (int c = 0; c < 3; ++c) {
+    double lo = 1.0, hi = -1.0;
+    for (const Vec3& r : residuals) {
+      lo = std::min(lo, r(c));
+      hi = std::max(hi, r(c));
+    }
+    EXPECT_DOUBLE_EQ(k.lo(c), lo);
+    EXPECT_DOUBLE_EQ(k.hi(c), hi);
+  }
+  const BendSample& s = samples.front();
+  EXPECT_LT(k.predict(s.pelvis, s.axis, 5.0).norm(), 1e-9);
+  // Off (width 0), too few samples, mismatched sizes; a long window is thinned.
+  EXPECT_TRUE(fit_residual_kernel(samples, residuals, 0.0, 1.0).empty());
+  EXPECT_TRUE(fit_residual_kernel(std::span(samples).first(5), std::span(residuals).first(5), 0.63, 1.0).empty());
+  EXPECT_EQ(fit_residual_kernel(samples, residuals, 0.0, 1.0).predict(s.pelvis, s.axis, s.flex), Vec3::Zero());
+  EXPECT_THROW((void)fit_residual_kernel(samples, std::span(residuals).first(10), 0.63, 1.0),
+               std::invalid_argument);
+  std::vector<BendSample> many;
+  std::vector<Vec3> many_residuals;
+  for (std::size_t i = 0; i < 2 * kMaxKernelSamples + 7; ++i) {
+    many.push_back(samples[i % samples.size()]);
+    many_residuals.push_back(residuals[i % samples.size()]);
+  }
+  EXPECT_EQ(fit_residual_kernel(many, many_residuals, 0.63, 1.0).centres.cols(),
+            static_cast<Eigen::Index>(kMaxKernelSamples));
 }
 
 TEST(KneeBend, ApexOffsetIsZeroAtTheTriangleApexAndMeasuresAlongAndAway) {
