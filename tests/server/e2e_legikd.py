@@ -292,6 +292,8 @@ async def run(legikd, scratch):
         check(metric(m1, "legik_malformed_input_total") >= 1, "/metrics counts malformed input")
         check(metric(m1, "legik_clients_rejected_total") is not None, "/metrics has rejected clients")
         check("legik_total_seconds_bucket{le=\"+Inf\"}" in m1, "/metrics has the latency histogram")
+        check(metric(m1, "legik_first_send_seconds_count") == 0,
+              "/metrics: with sender threads the first send is not timed on the server thread")
 
         listener.stop.set()
         listener.join(2)
@@ -327,6 +329,10 @@ async def run_on_the_server_thread(legikd, scratch):
     proc, port = start_legikd(legikd, os.path.join(scratch, "one_thread"), 9, ws_threads=1)
     try:
         await asyncio.wait_for(many_clients(port, 1), 20)
+        _, _, text = http_get(port, "/metrics")
+        sent = metric(text, "legik_first_send_seconds_count") or 0
+        check(sent > 0 and "legik_first_send_seconds_bucket{le=\"+Inf\"} %d" % sent in text,
+              f"ws_threads 1: /metrics times the frames' first WebSocket send ({sent} frames)")
         proc.send_signal(signal.SIGTERM)
         check(proc.wait(10) == 0, "ws_threads 1: legikd exits 0 on SIGTERM")
     finally:
