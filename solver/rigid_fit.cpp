@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 namespace legik {
@@ -121,6 +122,38 @@ SphereFit fit_sphere(std::span<const Vec3> points, const Vec3& guess, double gue
   for (const Vec3& p : points) sq += ((p - c).norm() - r) * ((p - c).norm() - r);
   fit.rms_residual = std::sqrt(sq / static_cast<double>(points.size()));
   return fit;
+}
+
+SphereFit pin_to_excitation(std::span<const Vec3> points, const SphereFit& fit, const Vec3& guess,
+                            double theta) {
+  if (points.empty()) throw std::invalid_argument("pin_to_excitation: no points");
+  const double n = static_cast<double>(points.size());
+  Vec3 mean = Vec3::Zero();
+  for (const Vec3& p : points) mean += (p - fit.centre).normalized();
+  mean /= n;
+  Mat3 cov = Mat3::Zero();
+  for (const Vec3& p : points) {
+    const Vec3 d = (p - fit.centre).normalized() - mean;
+    cov += d * d.transpose();
+  }
+  cov /= n;
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);
+  const double t8 = std::pow(theta, 8);
+  Vec3 keep;
+  for (int i = 0; i < 3; ++i) {
+    const double s8 = std::pow(std::max(eig.eigenvalues()(i), 0.0), 4);  // eigenvalue = s^2
+    keep(i) = s8 + t8 > 0.0 ? s8 / (s8 + t8) : 1.0;
+  }
+  const Mat3& v = eig.eigenvectors();
+  SphereFit out;
+  out.centre = guess + v * keep.asDiagonal() * v.transpose() * (fit.centre - guess);
+  double sum = 0.0;
+  for (const Vec3& p : points) sum += (p - out.centre).norm();
+  out.radius = sum / n;
+  double sq = 0.0;
+  for (const Vec3& p : points) sq += ((p - out.centre).norm() - out.radius) * ((p - out.centre).norm() - out.radius);
+  out.rms_residual = std::sqrt(sq / n);
+  return out;
 }
 
 }  // namespace legik

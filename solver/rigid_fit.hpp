@@ -57,4 +57,14 @@ struct SphereFit {
 [[nodiscard]] SphereFit fit_sphere(std::span<const Vec3> points, const Vec3& guess,
                                    double guess_sigma, double point_sigma = 0.002);
 
+//! The sphere `fit` of `points` moved toward `guess` along the directions the points do not
+//! sweep: with s_i^2 the eigenvalues of the covariance of the unit directions (p - centre) /
+//! |p - centre| (s_i: the angular spread, radians, along eigenvector v_i), the centre's offset
+//! from the guess keeps the fraction s_i^8 / (s_i^8 + theta^8) of its v_i component (a steep smooth
+//! step at `theta` radians), and the radius becomes the mean distance of the points from the new
+//! centre. A direction swept well beyond theta keeps the fit, one hardly swept takes the guess.
+//! Throws std::invalid_argument with no points.
+[[nodiscard]] SphereFit pin_to_excitation(std::span<const Vec3> points, const SphereFit& fit,
+                                          const Vec3& guess, double theta);
+
 }  // namespace legik

@@ -22,6 +22,13 @@ namespace {
 
 constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression hip guess
 constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
+//! Angular spread (radians) of the knee marker about the fitted hip centre below which a
+//! direction counts as not swept by the window's motion, so that the hip centre follows the
+//! regression hip along it (pin_to_excitation). A walking window sweeps 0.19-0.33 rad along the
+//! flexion direction and 0.04-0.13 rad sideways, but only 0.012-0.034 rad along the thigh (the
+//! sphere's curvature, i.e. the thigh length); a leg that hardly moved sweeps < 0.01 rad. Chosen
+//! on the six shared gait trials (docs/accuracy.md, "Tracked model, round 2 (session 10)").
+constexpr double kHipExcitation = 0.015;
 
 //! Per-sample ridge penalty of the bend regression's weights (its features are unit-vector
 //! components and the flexion measure): small, it only keeps the 11-weight fit well-posed on a
@@ -270,7 +277,12 @@ TrackedModel::LegSamples TrackedModel::calibrate_leg(const Trial& trial, const R
     throw std::invalid_argument("tracked model: too few calibration frames with fitted pelvis "
                                 "and foot for the " + std::string(to_string(side)) + " leg");
   }
-  const SphereFit hip = fit_sphere(knee_in_pelvis, median(hip_guess), kHipGuessSigma);
+  // The fit's prior is weak against hundreds of window frames, so a direction the knee marker
+  // did not sweep (the thigh length in a short walk, everything for a leg that stood) was set by
+  // marker noise and soft tissue: along such directions the centre follows the regression hip.
+  const Vec3 hip_prior = median(hip_guess);
+  const SphereFit hip = pin_to_excitation(
+      knee_in_pelvis, fit_sphere(knee_in_pelvis, hip_prior, kHipGuessSigma), hip_prior, kHipExcitation);
   const SphereFit ankle = fit_sphere(knee_in_foot, median(ankle_guess), kAnkleGuessSigma);
   leg.hip_local = hip.centre;
   leg.chain.lengths[0] = hip.radius;

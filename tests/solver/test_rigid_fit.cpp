@@ -52,6 +52,35 @@ TEST(RigidFit, SphereFitFindsTheCentreOfAnArcUpToThePrior) {
   EXPECT_THROW((void)fit_sphere(std::vector<Vec3>(3, centre), centre, 0.03), std::invalid_argument);
 }
 
+TEST(RigidFit, PinToExcitationTakesTheGuessOnlyAlongDirectionsNotSwept) {
+  const Vec3 centre(0.1, 0.2, 1.0);
+  const Vec3 guess = centre + Vec3(0.03, -0.02, 0.04);
+  // A flexion sweep (about x, ~0.3 rad spread) with an abduction (about y, ~0.1 rad) sweeps every
+  // direction, the one along the thigh (the radius) too, beyond theta: the fit is kept.
+  std::vector<Vec3> wide, arc;
+  for (int i = 0; i < 200; ++i) {
+    const double a = -0.5 + 1.0 * i / 199.0;
+    const double b = 0.15 * std::sin(5.0 * a);
+    wide.push_back(centre + 0.4 * Vec3(std::sin(b), std::sin(a) * std::cos(b), -std::cos(a) * std::cos(b)));
+    arc.push_back(centre + 0.4 * Vec3(0.0, std::sin(a), -std::cos(a)));
+  }
+  const SphereFit exact{centre, 0.4, 0.0};
+  const SphereFit kept = pin_to_excitation(wide, exact, guess, 0.015);
+  EXPECT_LT((kept.centre - centre).norm(), 1e-3);
+  EXPECT_NEAR(kept.radius, 0.4, 1e-3);
+  // The arc does not sweep x (spread 0): x takes the guess, y and z stay.
+  const SphereFit pinned = pin_to_excitation(arc, exact, guess, 0.015);
+  EXPECT_NEAR(pinned.centre.x(), guess.x(), 1e-9);
+  EXPECT_NEAR(pinned.centre.y(), centre.y(), 1e-3);
+  EXPECT_NEAR(pinned.centre.z(), centre.z(), 1e-3);
+  // A leg that stood (every point in one place) takes the guess entirely.
+  const std::vector<Vec3> still(20, centre + Vec3(0.0, 0.0, -0.4));
+  const SphereFit stood = pin_to_excitation(still, exact, guess, 0.015);
+  EXPECT_LT((stood.centre - guess).norm(), 1e-9);
+  EXPECT_NEAR(stood.radius, (still.front() - guess).norm(), 1e-9);
+  EXPECT_THROW((void)pin_to_excitation(std::vector<Vec3>{}, exact, guess, 0.015), std::invalid_argument);
+}
+
 TEST(RigidFit, MedianIsRobustToOutliers) {
   std::vector<double> v{1.0, 1.1, 0.9, 50.0, 1.05};
   EXPECT_DOUBLE_EQ(median(v), 1.05);
