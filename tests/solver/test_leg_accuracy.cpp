@@ -128,10 +128,11 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
     expect_no_garbage(run, what);
     std::printf("  %s knee_marker mean %.4f max %.4f m\n", what.c_str(),
                 run.metrics.mean_error("knee_marker"), run.metrics.max_error("knee_marker"));
-    // Measured with the residual kernel (session 10): 0.67-1.23 cm mean (ccd on bzoo/HC002D06
-    // 1.27), 1.78-4.57 cm max (pycgm/Movement_trial 4.57 cm the largest; docs/accuracy.md).
-    // Guarded at the measured level, tightened from the first targets of 2 / 5 cm.
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0135) << what;
+    // Measured with the residual kernel and the hip pinned to the window's excitation (session
+    // 10, round 2): 0.67-1.17 cm mean, 1.78-4.58 cm max (pycgm/Movement_trial 1.17 / 4.58 cm the
+    // largest; docs/accuracy.md). Guarded at the measured level, tightened from 1.35 cm (and
+    // from the first targets of 2 / 5 cm).
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0125) << what;
     EXPECT_LE(run.metrics.max_error("knee_marker"), 0.048) << what;
     if (alg == "fabrik") {
       // The kernel is what moves it: without it 0.83-1.51 cm mean on these trials.
@@ -208,8 +209,10 @@ TEST(TrackedStaticLeg, LearnsTheBendFromTheOtherLegOnAnalogfpscale04) {
   std::printf("  %s knee_marker mean %.4f max %.4f m\n", file, run.metrics.mean_error("knee_marker"),
               run.metrics.max_error("knee_marker"));
   EXPECT_GT(run.metrics.frames_evaluated, 200u);
-  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.021);
-  EXPECT_LE(run.metrics.max_error("knee_marker"), 0.05);
+  // 1.78 / 4.31 cm since the hip centre is pinned to the window's excitation (session 10, round
+  // 2: this leg hardly swept the knee marker, so its hip follows the regression); was 0.021 / 0.05.
+  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.019);
+  EXPECT_LE(run.metrics.max_error("knee_marker"), 0.046);
   config.tracked.mirror_static_leg = false;
   const TrialRun off = run_trial(trial, config);
   EXPECT_GT(off.metrics.max_error("knee_marker"), 0.10);  // the rule is what moves it (14.8 cm)
