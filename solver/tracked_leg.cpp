@@ -24,7 +24,7 @@ constexpr double kHipGuessSigma = 0.03;    // metres: weight of the regression h
 constexpr double kAnkleGuessSigma = 0.02;  // metres: weight of the ankle-marker guess
 //! Angular spread (radians) of the knee marker about the fitted hip centre below which a
 //! direction counts as not swept by the window's motion, so that the hip centre follows the
-//! regression hip along it (pin_to_excitation). A walking window sweeps 0.19-0.33 rad along the
+//! regression hip along it (pin_to_excitation). A walking window sweeps 0.18-0.33 rad along the
 //! flexion direction and 0.04-0.13 rad sideways, but only 0.012-0.034 rad along the thigh (the
 //! sphere's curvature, i.e. the thigh length); a leg that hardly moved sweeps < 0.01 rad. Chosen
 //! on the six shared gait trials (docs/accuracy.md, "Tracked model, round 2 (session 10)").
