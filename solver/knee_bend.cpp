@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include <Eigen/Cholesky>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace legik {
 namespace {
@@ -138,14 +143,82 @@ OffsetRegression fit_offset_regression(std::span<const BendSample> samples,
   return m;
 }
 
+namespace {
+//! exp(-e) for e >= 0 in single precision (relative error ~2e-7; 0 beyond e = 80), branch-free:
+//! 2^(-e log2 e) split into an integer power, set in the exponent bits, and a fraction in
+//! [-0.5, 0.5] by its degree-6 Taylor polynomial (the coefficients are (ln 2)^k / k!).
+constexpr float kExpCoef[7] = {1.0f, 6.9314718e-1f, 2.4022651e-1f, 5.5504109e-2f,
+                               9.6181291e-3f, 1.3333558e-3f, 1.5403530e-4f};
+constexpr float kLog2e = 1.44269504f;
+constexpr float kExpCap = 80.0f;
+//! Adding and subtracting 1.5 * 2^23 rounds a float (|x| < 2^22) to the nearest integer.
+constexpr float kRound = 12582912.0f;
+
+[[maybe_unused]] inline float exp_neg(float e) noexcept {
+  const float x = -std::min(e, kExpCap) * kLog2e;
+  const float n = (x + kRound) - kRound;
+  const float f = x - n;
+  float p = kExpCoef[6];
+  for (int i = 5; i >= 0; --i) p = p * f + kExpCoef[i];
+  const auto bits = static_cast<std::int32_t>(n + 127.0f) << 23;  // 2^n, n in [-116, 0]
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+#if defined(__SSE2__)
+//! The same, four at a time.
+inline __m128 exp_neg(__m128 e) noexcept {
+  const __m128 x = _mm_mul_ps(_mm_min_ps(e, _mm_set1_ps(kExpCap)), _mm_set1_ps(-kLog2e));
+  const __m128 n = _mm_sub_ps(_mm_add_ps(x, _mm_set1_ps(kRound)), _mm_set1_ps(kRound));
+  const __m128 f = _mm_sub_ps(x, n);
+  __m128 p = _mm_set1_ps(kExpCoef[6]);
+  for (int i = 5; i >= 0; --i) p = _mm_add_ps(_mm_mul_ps(p, f), _mm_set1_ps(kExpCoef[i]));
+  const __m128i bits = _mm_slli_epi32(_mm_add_epi32(_mm_cvtps_epi32(n), _mm_set1_epi32(127)), 23);
+  return _mm_mul_ps(p, _mm_castsi128_ps(bits));
+}
+#endif
+}  // namespace
+
 Vec3 ResidualKernel::predict(const Mat3& pelvis, const Vec3& u, double flex) const noexcept {
   if (empty()) return Vec3::Zero();
-  const Features z = (kernel_features(pelvis, u, flex) - mean).cwiseProduct(inv_scale);
+  const Features zd = (kernel_features(pelvis, u, flex) - mean).cwiseProduct(inv_scale);
+  const float z[kKernelFeatures] = {static_cast<float>(zd(0)), static_cast<float>(zd(1)),
+                                    static_cast<float>(zd(2)), static_cast<float>(zd(3))};
+  const float g = static_cast<float>(gamma);
+  const float* c[kKernelFeatures] = {packed.row(0).data(), packed.row(1).data(),
+                                     packed.row(2).data(), packed.row(3).data()};
+  const float* w[3] = {packed.row(4).data(), packed.row(5).data(), packed.row(6).data()};
+  const Eigen::Index cols = packed.cols();
   Vec3 sum = Vec3::Zero();
-  for (Eigen::Index i = 0; i < centres.cols(); ++i) {
-    const double e = gamma * (centres.col(i) - z).squaredNorm();
-    if (e < 30.0) sum += std::exp(-e) * weights.col(i);  // exp(-30) ~ 1e-13: nothing to add
+#if defined(__SSE2__)
+  // Four centres at a time (x86-64 always has SSE2; GCC does not vectorise the scalar loop).
+  __m128 acc[3] = {_mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps()};
+  for (Eigen::Index i = 0; i < cols; i += 4) {
+    __m128 r2 = _mm_setzero_ps();
+    for (int k = 0; k < kKernelFeatures; ++k) {
+      const __m128 d = _mm_sub_ps(_mm_loadu_ps(c[k] + i), _mm_set1_ps(z[k]));
+      r2 = _mm_add_ps(r2, _mm_mul_ps(d, d));
+    }
+    const __m128 k = exp_neg(_mm_mul_ps(_mm_set1_ps(g), r2));
+    for (int o = 0; o < 3; ++o) acc[o] = _mm_add_ps(acc[o], _mm_mul_ps(k, _mm_loadu_ps(w[o] + i)));
   }
+  for (int o = 0; o < 3; ++o) {
+    alignas(16) float lanes[4];
+    _mm_store_ps(lanes, acc[o]);
+    sum(o) = (static_cast<double>(lanes[0]) + lanes[1]) + (static_cast<double>(lanes[2]) + lanes[3]);
+  }
+#else
+  for (Eigen::Index i = 0; i < cols; ++i) {
+    float r2 = 0.0f;
+    for (int k = 0; k < kKernelFeatures; ++k) {
+      const float d = c[k][i] - z[k];
+      r2 += d * d;
+    }
+    const float k = exp_neg(g * r2);
+    for (int o = 0; o < 3; ++o) sum(o) += static_cast<double>(k * w[o][i]);
+  }
+#endif
   return sum.cwiseMax(lo).cwiseMin(hi);
 }
 
@@ -194,6 +267,11 @@ ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
   }
   m.weights = gram.ldlt().solve(r).transpose();
   m.centres = std::move(x);
+  const Eigen::Index padded = (n + kKernelLanes - 1) / kKernelLanes * kKernelLanes;
+  m.packed.setZero(kKernelFeatures + 3, padded);
+  m.packed.topRows<kKernelFeatures>().rightCols(padded - n).setConstant(1e3f);  // exp(-huge) = 0
+  m.packed.topLeftCorner(kKernelFeatures, n) = m.centres.cast<float>();
+  m.packed.bottomLeftCorner(3, n) = m.weights.cast<float>();
   return m;
 }
 

@@ -81,6 +81,8 @@ inline constexpr int kKernelFeatures = 4;
 //! calibration's O(n^3) fit and the per-frame O(n) sum (~3 us per leg at 500 centres). The
 //! shared and held-out trials' windows have 66-447 samples per leg (316 with mirroring).
 inline constexpr std::size_t kMaxKernelSamples = 500;
+//! predict()'s SIMD width (SSE2: four floats); the packed columns are a multiple of it.
+inline constexpr int kKernelLanes = 4;
 struct ResidualKernel {
   using Features = Eigen::Matrix<double, kKernelFeatures, 1>;
   Eigen::Matrix<double, kKernelFeatures, Eigen::Dynamic> centres;  //!< standardised window samples
@@ -90,6 +92,10 @@ struct ResidualKernel {
   double gamma = 0.0;                     //!< 1 / (2 width^2)
   Vec3 lo = Vec3::Zero();                 //!< smallest fitted residual, per component
   Vec3 hi = Vec3::Zero();                 //!< largest fitted residual, per component
+  //! centres and weights in single precision, one row per feature / output, the columns padded
+  //! to a multiple of kKernelLanes with far-away centres of weight 0: what predict() sums over
+  //! (the per-frame sum is ~4x faster so; it agrees with the double one to ~1e-6 relative).
+  Eigen::Matrix<float, kKernelFeatures + 3, Eigen::Dynamic, Eigen::RowMajor> packed;
 
   [[nodiscard]] bool empty() const noexcept { return centres.cols() == 0; }
   //! (angle in radians, along, away in metres); zero when empty().

@@ -151,6 +151,17 @@ TEST(KneeBend, ResidualKernelFollowsASmoothResidualNearTheWindowAndFadesFarFromI
     EXPECT_DOUBLE_EQ(k.lo(c), lo);
     EXPECT_DOUBLE_EQ(k.hi(c), hi);
   }
+  // The per-frame sum runs in single precision (packed, SIMD): at each window pose it agrees with
+  // the same sum in double precision over the fitted centres and weights.
+  for (int j = 0; j < 300; j += 37) {
+    Vec3 ref = Vec3::Zero();
+    for (Eigen::Index i = 0; i < k.centres.cols(); ++i) {
+      ref += std::exp(-k.gamma * (k.centres.col(i) - k.centres.col(j)).squaredNorm()) * k.weights.col(i);
+    }
+    ref = ref.cwiseMax(k.lo).cwiseMin(k.hi);
+    const Vec3 got = k.predict(samples[j].pelvis, samples[j].axis, samples[j].flex);
+    EXPECT_LT((got - ref).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + ref.cwiseAbs().maxCoeff())) << j;
+  }
   const BendSample& s = samples.front();
   EXPECT_LT(k.predict(s.pelvis, s.axis, 5.0).norm(), 1e-9);
   // Off (width 0), too few samples, mismatched sizes; a long window is thinned.
