@@ -78,9 +78,12 @@ struct OffsetRegression {
 //! range of the residuals it was fitted to and does not allocate.
 inline constexpr int kKernelFeatures = 4;
 //! At most this many window samples become kernel centres (evenly thinned beyond): bounds the
-//! calibration's O(n^3) fit and the per-frame O(n) sum (~3 us per leg at 500 centres). The
-//! shared and held-out trials' windows have 66-447 samples per leg (316 with mirroring).
-inline constexpr std::size_t kMaxKernelSamples = 500;
+//! calibration's O(n^3) fit and the per-frame O(n) sum. The shared and held-out trials' windows
+//! have 66-447 samples per leg (316 with mirroring); a live window at 1000 Hz has thousands. On
+//! those trials 200-500 give the same knee-marker means and maxima to 0.1 mm (150 starts to
+//! move them: docs/accuracy.md, "session 10"); 250 keeps a margin and halves legikd's per-frame
+//! kernel cost at high rates against 500.
+inline constexpr std::size_t kMaxKernelSamples = 250;
 //! predict()'s SIMD width (SSE2: four floats); the packed columns are a multiple of it.
 inline constexpr int kKernelLanes = 4;
 struct ResidualKernel {

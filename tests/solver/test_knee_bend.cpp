@@ -125,14 +125,15 @@ TEST(KneeBend, ResidualKernelFollowsASmoothResidualNearTheWindowAndFadesFarFromI
   };
   std::vector<BendSample> samples;
   std::vector<Vec3> residuals;
-  for (int i = 0; i < 300; ++i) {
+  static_assert(kMaxKernelSamples >= 200, "the samples below must all become centres");
+  for (int i = 0; i < 200; ++i) {
     BendSample s = random_bend_sample(rng, uni);
     samples.push_back(s);
     residuals.push_back(truth(s));
   }
   const ResidualKernel k = fit_residual_kernel(samples, residuals, 0.63, 1e-3);
   ASSERT_FALSE(k.empty());
-  EXPECT_EQ(k.centres.cols(), 300);
+  EXPECT_EQ(k.centres.cols(), 200);
   // New poses inside the window's range: the kernel recovers most of the residual.
   double err = 0.0, base = 0.0;
   for (int i = 0; i < 100; ++i) {
@@ -153,7 +154,7 @@ TEST(KneeBend, ResidualKernelFollowsASmoothResidualNearTheWindowAndFadesFarFromI
   }
   // The per-frame sum runs in single precision (packed, SIMD): at each window pose it agrees with
   // the same sum in double precision over the fitted centres and weights.
-  for (int j = 0; j < 300; j += 37) {
+  for (int j = 0; j < 200; j += 37) {
     Vec3 ref = Vec3::Zero();
     for (Eigen::Index i = 0; i < k.centres.cols(); ++i) {
       ref += std::exp(-k.gamma * (k.centres.col(i) - k.centres.col(j)).squaredNorm()) * k.weights.col(i);
