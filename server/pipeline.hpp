@@ -14,7 +14,6 @@
 
 #include "server/frame_solver.hpp"
 #include "server/metrics.hpp"
-#include "server/net.hpp"
 #include "server/source_frame.hpp"
 
 namespace legik::server {

@@ -85,6 +85,18 @@ RigidTemplate build_template(const std::vector<JointArray<Vec3>>& samples, std::
   return out;
 }
 
+namespace {
+//! Root mean square of |p - centre| - radius over `points` (not empty).
+double rms_residual(std::span<const Vec3> points, const Vec3& centre, double radius) noexcept {
+  double sq = 0.0;
+  for (const Vec3& p : points) {
+    const double e = (p - centre).norm() - radius;
+    sq += e * e;
+  }
+  return std::sqrt(sq / static_cast<double>(points.size()));
+}
+}  // namespace
+
 SphereFit fit_sphere(std::span<const Vec3> points, const Vec3& guess, double guess_sigma,
                      double point_sigma) {
   if (points.size() < 4) {
@@ -117,11 +129,7 @@ SphereFit fit_sphere(std::span<const Vec3> points, const Vec3& guess, double gue
     r += step(3);
     if (step.norm() < 1e-9) break;
   }
-  SphereFit fit{c, r, 0.0};
-  double sq = 0.0;
-  for (const Vec3& p : points) sq += ((p - c).norm() - r) * ((p - c).norm() - r);
-  fit.rms_residual = std::sqrt(sq / static_cast<double>(points.size()));
-  return fit;
+  return {c, r, rms_residual(points, c, r)};
 }
 
 SphereFit pin_to_excitation(std::span<const Vec3> points, const SphereFit& fit, const Vec3& guess,
@@ -150,9 +158,7 @@ SphereFit pin_to_excitation(std::span<const Vec3> points, const SphereFit& fit, 
   double sum = 0.0;
   for (const Vec3& p : points) sum += (p - out.centre).norm();
   out.radius = sum / n;
-  double sq = 0.0;
-  for (const Vec3& p : points) sq += ((p - out.centre).norm() - out.radius) * ((p - out.centre).norm() - out.radius);
-  out.rms_residual = std::sqrt(sq / n);
+  out.rms_residual = rms_residual(points, out.centre, out.radius);
   return out;
 }
 

@@ -29,6 +29,20 @@ Mat3 random_rotation(std::mt19937& rng) {
   return Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix();
 }
 
+//! `lo` and `hi` are the per-component minimum and maximum of `values` (a fit's clamp range).
+template <typename V>
+void expect_clamp_range(const V& lo, const V& hi, const std::vector<V>& values) {
+  for (Eigen::Index c = 0; c < lo.size(); ++c) {
+    double min = 1.0, max = -1.0;
+    for (const V& v : values) {
+      min = std::min(min, v(c));
+      max = std::max(max, v(c));
+    }
+    EXPECT_DOUBLE_EQ(lo(c), min) << c;
+    EXPECT_DOUBLE_EQ(hi(c), max) << c;
+  }
+}
+
 TEST(KneeBend, ExtendedReachKeepsTheMarkerOffTheLine) {
   const Chain c = two_segments(0.4, 0.38);
   EXPECT_DOUBLE_EQ(extended_reach(c, 0.0), 0.78);
@@ -97,15 +111,7 @@ TEST(KneeBend, OffsetRegressionRecoversAnAffineMapAndClampsToTheFittedRange) {
   }
   const OffsetRegression fit = fit_offset_regression(samples, offsets, 1e-12);
   EXPECT_LT((fit.weights - exact.weights).cwiseAbs().maxCoeff(), 1e-6);
-  for (int c = 0; c < 2; ++c) {
-    double lo = 1.0, hi = -1.0;
-    for (const Vec2& o : offsets) {
-      lo = std::min(lo, o(c));
-      hi = std::max(hi, o(c));
-    }
-    EXPECT_DOUBLE_EQ(fit.lo(c), lo);
-    EXPECT_DOUBLE_EQ(fit.hi(c), hi);
-  }
+  expect_clamp_range(fit.lo, fit.hi, offsets);
   // Far outside the fitted poses (a flexion 10x the window's) the offset stays in that range.
   const BendSample& s = samples.front();
   const Vec2 far = fit.predict(s.pelvis, s.foot, s.axis, 3.0);
@@ -143,15 +149,7 @@ TEST(KneeBend, ResidualKernelFollowsASmoothResidualNearTheWindowAndFadesFarFromI
   }
   EXPECT_LT(err, 0.1 * base) << err / base;  // measured 0.04
   // Clamped to the fitted residuals' range, and zero far from every window pose.
-  for (int c = 0; c < 3; ++c) {
-    double lo = 1.0, hi = -1.0;
-    for (const Vec3& r : residuals) {
-      lo = std::min(lo, r(c));
-      hi = std::max(hi, r(c));
-    }
-    EXPECT_DOUBLE_EQ(k.lo(c), lo);
-    EXPECT_DOUBLE_EQ(k.hi(c), hi);
-  }
+  expect_clamp_range(k.lo, k.hi, residuals);
   // The per-frame sum runs in single precision (packed, SIMD): at each window pose it agrees with
   // the same sum in double precision over the fitted centres and weights.
   for (int j = 0; j < 200; j += 37) {
