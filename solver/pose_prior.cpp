@@ -42,7 +42,8 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
     keys_.push_back(keys[src]);
     poses_.push_back(poses[src]);
   }
-  if (options.method != PriorMethod::Linear) return;
+  const bool knn_slope = options.method == PriorMethod::Knn && options.knn_slope != 0.0;
+  if (options.method != PriorMethod::Linear && !knn_slope) return;
   // Ridge-regularised normal equations over all samples (not only the thinned ones).
   Eigen::Matrix<double, 7, 7> ata = Eigen::Matrix<double, 7, 7>::Zero();
   std::array<Eigen::Matrix<double, 7, 1>, 3 * kMaxChainJoints> atb{};
@@ -62,7 +63,7 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
 }
 
 void PosePrior::lookup(const Key& key, JointArray<Vec3>& pose) const noexcept {
-  if (linear_ready_) {
+  if (options_.method == PriorMethod::Linear) {
     lookup_linear(key, pose);
   } else {
     lookup_knn(key, pose);
@@ -88,13 +89,22 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcep
   }
   for (std::size_t j = 0; j < joint_count_; ++j) pose[j].setZero();
   double wsum = 0.0;
+  Key mean_key = Key::Zero();
   for (std::size_t n = 0; n < filled; ++n) {
     const double w = 1.0 / (std::sqrt(best_d[n]) + 1e-3);
     wsum += w;
+    mean_key += w * keys_[best_i[n]];
     for (std::size_t j = 0; j < joint_count_; ++j) pose[j] += w * poses_[best_i[n]][j];
   }
-  if (wsum > 0.0) {
-    for (std::size_t j = 0; j < joint_count_; ++j) pose[j] /= wsum;
+  if (!(wsum > 0.0)) return;
+  for (std::size_t j = 0; j < joint_count_; ++j) pose[j] /= wsum;
+  if (!linear_ready_) return;
+  // First-order interpolation: the affine map's slope carries the mean pose from the
+  // neighbours' mean key part of the way to the query.
+  Eigen::Matrix<double, 7, 1> a;
+  a << options_.knn_slope * (key - mean_key / wsum), 0.0;
+  for (std::size_t j = 0; j < joint_count_; ++j) {
+    for (int c = 0; c < 3; ++c) pose[j](c) += coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
   }
 }
 

@@ -13,7 +13,8 @@ namespace legik {
 
 //! How the prior maps a key to a pose.
 enum class PriorMethod {
-  Knn,     ///< inverse-distance weighted mean of the k nearest calibration samples
+  Knn,     ///< inverse-distance weighted mean of the k nearest calibration samples, moved by
+           ///< part of the affine map's slope toward the query (PosePriorOptions::knn_slope)
   Linear,  ///< affine least-squares regression key -> pose
 };
 [[nodiscard]] PriorMethod parse_prior_method(std::string_view name);  //!< "knn" | "linear"
@@ -29,6 +30,14 @@ struct PosePriorOptions {
   //! regression_hip_centre) instead of the ASIS marker: the femur is rigid, so the hip centre's
   //! distance to the knee marker varies far less with hip flexion than the ASIS marker's.
   bool hip_root = true;
+  //! k-NN: the neighbours' weighted mean pose belongs to their weighted mean key, not to the
+  //! query; this fraction of the affine map's slope times (query - that mean key) is added to
+  //! it (0: the plain mean; 1 would put the prior's toe on the measured one, which a toe turn
+  //! of the whole way showed to be worse). Session 11: 0.2 (docs/accuracy.md).
+  double knn_slope = 0.2;
+  //! Thesis prior variant: the seed is built from the prior pose's segment directions with the
+  //! calibrated lengths (the mean of several poses has shorter segments), before the toe turn.
+  bool exact_length_seed = true;
 };
 
 //! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's

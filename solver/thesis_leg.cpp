@@ -324,6 +324,14 @@ class ThesisModel final : public LegModelImpl {
     }
     for (std::size_t j = 0; j < n; ++j) leg.targets.seed[j] = root + pelvis * (*local)[j];
     leg.targets.seed[0] = root;
+    if (config_.variant == ThesisVariant::Prior && config_.prior.exact_length_seed) {
+      // The mean of several poses has shorter segments: keep its directions, the chain's lengths.
+      for (std::size_t j = 1; j < n; ++j) {
+        const Vec3 d = pelvis * ((*local)[j] - (*local)[j - 1]);
+        const double len = d.norm();
+        if (len > 1e-9) leg.targets.seed[j] = leg.targets.seed[j - 1] + (leg.chain.lengths[j - 1] / len) * d;
+      }
+    }
     // Half the turn: the largest of the fractions 1/4, 1/2, 3/4, 1 that lowered every knee and
     // heel mean of the six shared trials (FABRIK; a full turn raised two heel means).
     if (config_.variant == ThesisVariant::Prior) align_toward_tip(leg.targets.seed, n, root, tip);

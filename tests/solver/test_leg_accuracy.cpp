@@ -98,17 +98,31 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // the FABRIK targets (measured knee 1.6-2.4 cm, heel 1.8-3.1 cm; before 3.4-5.0 / 3.4-4.6;
         // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm; session 9, the chain rooted at the
         // regressed hip centre: knee 0.88-1.94 cm, heel 1.20-2.89 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.022) << what;
+        // Session 11 (the k-NN slope term and the exact-length seed): knee 0.87-1.85 cm, heel
+        // 1.20-2.97 cm.
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.020) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.032) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
         // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm; guarded
         // at the measured level since the prior's pose is turned toward the toe (session 8:
         // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84; session 9, the chain
-        // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.025) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.035) << what;
+        // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm; session 11,
+        // the k-NN slope term and the exact-length seed: knee 0.80-2.03 cm, heel 1.34-3.22 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.022) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.034) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
+        // Session 11's two prior changes were kept because together they lower or keep every
+        // knee and heel mean of these six trials (FABRIK): checked against the prior without them.
+        LegModelConfig before = config;
+        before.prior.knn_slope = 0.0;
+        before.prior.exact_length_seed = false;
+        const TrialRun old = run_trial(trial, before);
+        std::printf("  %s knee mean %.5f (%.5f without the slope term and exact-length seed), heel %.5f (%.5f)\n",
+                    what.c_str(), run.metrics.mean_error("knee"), old.metrics.mean_error("knee"),
+                    run.metrics.mean_error("heel"), old.metrics.mean_error("heel"));
+        EXPECT_LE(run.metrics.mean_error("knee"), old.metrics.mean_error("knee") + 2e-5) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), old.metrics.mean_error("heel") + 2e-5) << what;
       }
     }
   }
@@ -168,6 +182,8 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
 // them: no thesis-model rule was designed from it). Prints the exact means. Session 9 (chain
 // rooted at the regressed hip centre) measured FABRIK knee 1.04-3.61 cm, heel 1.60-3.28 cm, lsq
 // knee 1.09-3.53 cm, heel 1.28-4.10 cm (analogfpscale04 the worst of both); guarded ~10 % above.
+// Session 11 (k-NN slope term, exact-length seed): FABRIK knee 1.00-3.65 cm, heel 1.53-3.22 cm,
+// lsq knee 1.07-3.54 cm, heel 1.28-3.76 cm; the guards stay.
 TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",

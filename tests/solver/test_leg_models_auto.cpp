@@ -113,7 +113,9 @@ struct HeelLessTarget {
 TEST(SharedFiles, HeelLessChainAccuracyOnTheFilesWithoutHeels) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   // Measured since the prior's toe alignment (session 8): 1.35/2.10, 1.05/1.07, 0.93/1.31,
-  // 1.38/1.74, 1.59/1.45, 1.14/1.18, 1.56/1.81 cm (before: 1.92/3.06 ... 1.60/2.42).
+  // 1.38/1.74, 1.59/1.45, 1.14/1.18, 1.56/1.81 cm (before: 1.92/3.06 ... 1.60/2.42). Session 11
+  // (k-NN slope term, exact-length seed; not used to choose): 1.28/1.87, 1.00/1.03, 1.06/1.05,
+  // 1.29/1.62, 1.40/1.25, 1.15/1.13, 1.63/1.62 cm.
   const std::vector<HeelLessTarget> targets{
       {"c3d/btk/others/561xxa01_anonym.C3D", 1.6, 2.4},   {"c3d/c3dorg/sample03/gait-pig-nz.c3d", 1.3, 1.3},
       {"c3d/c3dorg/sample03/gait-pig.c3d", 1.2, 1.6},       {"c3d/c3dorg/sample11/2198928.c3d", 1.7, 2.0},

@@ -115,5 +115,52 @@ TEST(PosePrior, NearestNeighbourReturnsTheSampleAtItsKey) {
   EXPECT_THROW(prior.build(keys, poses, 2, o), std::invalid_argument);
 }
 
+// The k-NN slope term (session 11): the neighbours' mean pose is carried toward the query by a
+// fraction of the affine map's slope. On poses that are an affine function of the key, with
+// the query between sparse samples, plain k-NN is off by the neighbours' mean key's offset; the
+// term removes that fraction of the error, all of it at fraction 1.
+TEST(PosePrior, KnnSlopeTermInterpolatesBetweenSamples) {
+  std::vector<PosePrior::Key> keys;
+  std::vector<JointArray<Vec3>> poses;
+  auto pose_of = [](const PosePrior::Key& k) {
+    JointArray<Vec3> p{};
+    p[1] = Vec3(0.5 * k(0) - 0.2 * k(3), 0.1 + k(1), -0.3 - 2.0 * k(0) + 0.7 * k(4));
+    return p;
+  };
+  for (int i = 0; i < 40; ++i) {
+    PosePrior::Key k;
+    k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0;
+    keys.push_back(k);
+    poses.push_back(pose_of(k));
+  }
+  PosePrior::Key q;
+  q << 0.512, 0.031, 0.0, 0.43, 0.05, 0.0;  // between samples
+  const Vec3 truth = pose_of(q)[1];
+  PosePriorOptions o;
+  o.neighbours = 4;
+  auto error = [&](double slope) {
+    o.knn_slope = slope;
+    PosePrior prior;
+    prior.build(keys, poses, 2, o);
+    JointArray<Vec3> out{};
+    prior.lookup(q, out);
+    return (out[1] - truth).norm();
+  };
+  const double plain = error(0.0);
+  EXPECT_GT(plain, 0.01);  // measured 0.018
+  // The ridge term of the affine fit biases it slightly (1e-6 per sample).
+  EXPECT_NEAR(error(1.0), 0.0, 1e-3);
+  EXPECT_NEAR(error(0.2), 0.8 * plain, 1e-3);
+  EXPECT_LT(error(0.2), plain);
+  // At a sample's own key the neighbours' mean key is that key (k = 1): no change.
+  o.neighbours = 1;
+  o.knn_slope = 0.2;
+  PosePrior prior;
+  prior.build(keys, poses, 2, o);
+  JointArray<Vec3> out{};
+  prior.lookup(keys[17], out);
+  EXPECT_NEAR((out[1] - poses[17][1]).norm(), 0.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace legik
