@@ -155,6 +155,8 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     config.model = LegModelKind::Tracked;
     const TrialRun run = run_trial(load_trial(data / file), config);
     print_row(file, run);
+    std::printf("  %s knee_marker mean %.4f max %.4f m\n", file, run.metrics.mean_error("knee_marker"),
+                run.metrics.max_error("knee_marker"));
     EXPECT_GT(run.metrics.frames_evaluated, 50u) << file;
     // Measured with the residual kernel (session 10): 0.71-1.14 cm mean, 2.93-4.81 cm max
     // (codamotion_gaitwands_19970212 4.81 cm; 5.11 cm before it): guards at the measured level,
