@@ -1,6 +1,7 @@
 #include "solver/knee_bend.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -223,7 +224,7 @@ Vec3 ResidualKernel::predict(const Mat3& pelvis, const Vec3& u, double flex) con
 }
 
 ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
-                                   std::span<const Vec3> residuals, double width, double ridge) {
+                                   std::span<const Vec3> residuals, double width, const Vec3& ridge) {
   if (samples.size() != residuals.size()) {
     throw std::invalid_argument("residual kernel: " + std::to_string(samples.size()) +
                                 " samples but " + std::to_string(residuals.size()) + " residuals");
@@ -256,7 +257,6 @@ ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
       gram(i, j) = gram(j, i) = std::exp(-m.gamma * (x.col(i) - x.col(j)).squaredNorm());
     }
   }
-  gram.diagonal().array() += ridge;
   Eigen::MatrixXd r(n, 3);
   m.lo = m.hi = residuals[pick(0)];
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -265,7 +265,20 @@ ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
     m.lo = m.lo.cwiseMin(v);
     m.hi = m.hi.cwiseMax(v);
   }
-  m.weights = gram.ldlt().solve(r).transpose();
+  // One factorisation per distinct ridge (the outputs sharing one are solved together).
+  m.weights.resize(3, n);
+  std::array<bool, 3> done{};
+  for (int o = 0; o < 3; ++o) {
+    if (done[static_cast<std::size_t>(o)]) continue;
+    Eigen::MatrixXd g = gram;
+    g.diagonal().array() += ridge(o);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(g);
+    for (int p = o; p < 3; ++p) {
+      if (ridge(p) != ridge(o)) continue;
+      m.weights.row(p) = ldlt.solve(r.col(p)).transpose();
+      done[static_cast<std::size_t>(p)] = true;
+    }
+  }
   m.centres = std::move(x);
   const Eigen::Index padded = (n + kKernelLanes - 1) / kKernelLanes * kKernelLanes;
   m.packed.setZero(kKernelFeatures + 3, padded);

@@ -105,12 +105,18 @@ struct ResidualKernel {
   [[nodiscard]] Vec3 predict(const Mat3& pelvis, const Vec3& u, double flex) const noexcept;
 };
 //! Fits residuals[i] on samples[i] (at most kMaxKernelSamples of them): `width` is the
-//! Gaussian's standard deviation in the standardised feature space, `ridge` is added to the
-//! kernel matrix's unit diagonal. Empty when width <= 0 or with fewer than 10 samples. Throws
-//! std::invalid_argument when the sizes differ.
+//! Gaussian's standard deviation in the standardised feature space, `ridge(o)` is added to the
+//! kernel matrix's unit diagonal for output o (angle, along, away). Empty when width <= 0 or with
+//! fewer than 10 samples. Throws std::invalid_argument when the sizes differ.
 [[nodiscard]] ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
                                                  std::span<const Vec3> residuals, double width,
-                                                 double ridge);
+                                                 const Vec3& ridge);
+//! The same ridge for every output.
+[[nodiscard]] inline ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
+                                                        std::span<const Vec3> residuals,
+                                                        double width, double ridge) {
+  return fit_residual_kernel(samples, residuals, width, Vec3::Constant(ridge));
+}
 
 //! The offset (along u, away from u) of `point` from the apex of the triangle with sides l1, l2
 //! (the chain's lengths) on the base hip -> hip + dist * u (u unit; dist > 0).

@@ -46,12 +46,16 @@ constexpr double kOffsetRidge = 3e-5;
 //! (0.08: window hip-ankle range 2 mm against the right leg's 75 mm; docs/accuracy.md).
 constexpr double kStaticFlexRatio = 0.25;
 //! The residual kernel (TrackedOptions::residual_kernel): the Gaussian's standard deviation in
-//! the standardised (pelvis-frame hip-ankle direction, flexion measure) space, and the ridge
+//! the standardised (pelvis-frame hip-ankle direction, flexion measure) space, and the ridges
 //! added to the kernel matrix's unit diagonal. Chosen on the six shared gait trials (plateau:
 //! width 0.47-0.79, ridge 0.3-1); the held-out trials were only checked (docs/accuracy.md,
-//! "Tracked model (session 10)").
+//! "Tracked model (session 10)"). The bend angle's residual (the bulk of the error, the
+//! tangential part) takes a smaller ridge than the two offsets' (small and noisy beside the
+//! affine offset regression): on the six, angle ridge 0.05-0.5 lower the worst max and the
+//! average together, 0.3 taken ("Tracked model (session 11)").
 constexpr double kKernelWidth = 0.63;
 constexpr double kKernelRidge = 1.0;
+constexpr double kKernelAngleRidge = 0.3;
 
 //! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
 Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
@@ -373,7 +377,8 @@ void TrackedModel::fit_bend(Leg& leg, const LegSamples& own, const LegSamples& o
     const Vec2 off = all.offsets[i] - leg.marker_offset.predict(s.pelvis, s.foot, s.axis, s.flex);
     residuals.emplace_back(angle, off.x(), off.y());
   }
-  leg.residual = fit_residual_kernel(all.bend, residuals, kKernelWidth, kKernelRidge);
+  leg.residual = fit_residual_kernel(all.bend, residuals, kKernelWidth,
+                                     Vec3(kKernelAngleRidge, kKernelRidge, kKernelRidge));
 }
 
 Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,

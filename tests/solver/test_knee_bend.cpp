@@ -179,6 +179,41 @@ TEST(KneeBend, ResidualKernelFollowsASmoothResidualNearTheWindowAndFadesFarFromI
             static_cast<Eigen::Index>(kMaxKernelSamples));
 }
 
+// Each output takes its own ridge (the tracked model regularises the bend angle's residual less
+// than the offsets'): output o of a fit with ridges (r0, r1, r2) is output o of the fit with r_o
+// for all three, and a smaller ridge fits the window's residuals more closely.
+TEST(KneeBend, ResidualKernelTakesARidgePerOutput) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> uni(-0.5, 0.5);
+  std::vector<BendSample> samples;
+  std::vector<Vec3> residuals;
+  for (int i = 0; i < 120; ++i) {
+    const BendSample s = random_bend_sample(rng, uni);
+    samples.push_back(s);
+    residuals.emplace_back(0.3 * std::sin(20.0 * s.flex) + 0.05 * uni(rng), 0.01 * uni(rng),
+                           -0.005 * std::cos(15.0 * s.flex));
+  }
+  const ResidualKernel mixed = fit_residual_kernel(samples, residuals, 0.63, Vec3(0.1, 1.0, 3.0));
+  const ResidualKernel r01 = fit_residual_kernel(samples, residuals, 0.63, 0.1);
+  const ResidualKernel r1 = fit_residual_kernel(samples, residuals, 0.63, 1.0);
+  const ResidualKernel r3 = fit_residual_kernel(samples, residuals, 0.63, 3.0);
+  ASSERT_FALSE(mixed.empty());
+  EXPECT_LT((mixed.weights.row(0) - r01.weights.row(0)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((mixed.weights.row(1) - r1.weights.row(1)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((mixed.weights.row(2) - r3.weights.row(2)).cwiseAbs().maxCoeff(), 1e-12);
+  // The packed single-precision copy is what predict() sums: it carries the per-output weights.
+  double fit01 = 0.0, fit1 = 0.0;
+  for (std::size_t j = 0; j < samples.size(); ++j) {
+    const BendSample& s = samples[j];
+    const Vec3 a = mixed.predict(s.pelvis, s.axis, s.flex);
+    const Vec3 b = r1.predict(s.pelvis, s.axis, s.flex);
+    EXPECT_LT(std::abs(a.y() - b.y()), 1e-6) << j;
+    fit01 += std::abs(a.x() - residuals[j].x());
+    fit1 += std::abs(b.x() - residuals[j].x());
+  }
+  EXPECT_LT(fit01, 0.8 * fit1) << fit01 / fit1;
+}
+
 TEST(KneeBend, ApexOffsetIsZeroAtTheTriangleApexAndMeasuresAlongAndAway) {
   const Chain c = two_segments(0.4, 0.38);
   const Vec3 hip(0.1, 0.2, 1.0);

@@ -130,10 +130,11 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
                 run.metrics.mean_error("knee_marker"), run.metrics.max_error("knee_marker"));
     // Measured with the residual kernel and the hip pinned to the window's excitation (session
     // 10, round 2): 0.67-1.17 cm mean, 1.78-4.58 cm max (pycgm/Movement_trial 1.17 / 4.58 cm the
-    // largest; docs/accuracy.md). Guarded at the measured level, tightened from 1.35 cm (and
-    // from the first targets of 2 / 5 cm).
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0125) << what;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.048) << what;
+    // largest; docs/accuracy.md); session 11, the kernel's angle ridge 0.3: 0.66-1.17 cm mean
+    // (ccd on HC002D06 1.17), 1.85-4.52 cm max (Movement_trial). Guarded at the measured level,
+    // tightened from 1.25 cm / 4.8 cm (and from the first targets of 2 / 5 cm).
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0120) << what;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.046) << what;
     if (alg == "fabrik") {
       // The kernel is what moves it: without it 0.83-1.51 cm mean on these trials.
       config.tracked.residual_kernel = false;
@@ -159,9 +160,9 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
                 run.metrics.max_error("knee_marker"));
     EXPECT_GT(run.metrics.frames_evaluated, 50u) << file;
     // Measured with the residual kernel (session 10): 0.71-1.14 cm mean, 2.93-4.81 cm max
-    // (codamotion_gaitwands_19970212 4.81 cm; 5.11 cm before it): guards at the measured level,
-    // tightened from 2.0 cm / 5.2 cm.
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0125) << file;
+    // (codamotion_gaitwands_19970212 4.81 cm; 5.11 cm before it); session 11 (angle ridge 0.3):
+    // 0.70-1.14 cm, 2.73-4.79 cm. Guards at the measured level, tightened from 2.0 cm / 5.2 cm.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0120) << file;
     EXPECT_LE(run.metrics.max_error("knee_marker"), 0.049) << file;
   }
 }
@@ -213,6 +214,7 @@ TEST(TrackedStaticLeg, LearnsTheBendFromTheOtherLegOnAnalogfpscale04) {
   EXPECT_GT(run.metrics.frames_evaluated, 200u);
   // 1.78 / 4.31 cm since the hip centre is pinned to the window's excitation (session 10, round
   // 2: this leg hardly swept the knee marker, so its hip follows the regression); was 0.021 / 0.05.
+  // 1.80 / 4.32 cm with the kernel's angle ridge 0.3 (session 11; 1.78 / 4.29 before).
   EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.019);
   EXPECT_LE(run.metrics.max_error("knee_marker"), 0.046);
   config.tracked.mirror_static_leg = false;
