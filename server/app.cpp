@@ -150,6 +150,7 @@ Trial App::open_source() {
   Trial trial = natnet->stream_trial();
   info_.source = {"natnet", natnet->name(), natnet->rate_hz()};
   natnet->set_sink([this](const SourceFrame& f) { pipeline_->on_frame(f); });
+  if (config_.prewarm_us > 0.0) natnet->set_prewarm({[this] { pipeline_->warm(); }, config_.prewarm_us});
   // A new asset (its labels appended) becomes a subject before the first frame that carries it.
   natnet->set_on_labels_changed([this](const std::vector<std::string>& labels) { on_labels_changed(labels); });
   source_ = std::move(natnet);
@@ -218,7 +219,7 @@ App::App(const ServerConfig& config) : config_(config) {
   metrics_.set_subjects(info_);
 
   pipeline_ = std::make_unique<Pipeline>(
-      *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up)});
+      *solver_, metrics_, PipelineOptions{config_.budget_us, up_rotation(source_up, output_up), config_.prewarm_us});
   subject_watch_ = std::make_unique<FrameCallback>([this] {
     if (subject_solver().take_state_change()) announce_subjects();
   });
@@ -272,6 +273,7 @@ App::App(const ServerConfig& config) : config_(config) {
         io_, std::move(trial), ReplayOptions{config_.source.speed, config_.source.loop},
         [this](const SourceFrame& f) { pipeline_->on_frame(f); }, metrics_);
     replay->set_ready([this] { return pipeline_->ready_for_next(); });
+    replay->set_prewarm(pipeline_->prewarm());
     replay_ = replay.get();
     source_ = std::move(replay);
   }

@@ -195,4 +195,13 @@ void LegTrackerSolver::solve(std::span<const Marker> markers, std::vector<ChainF
 
 void LegTrackerSolver::reset() noexcept { impl_->tracker.reset(); }
 
+void LegTrackerSolver::warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept {
+  if (!impl_->tracker.calibrated()) return;
+  impl_->tracker.save_state();
+  const FrameResult kept = impl_->result;
+  solve(markers, scratch);
+  impl_->result = kept;
+  impl_->tracker.restore_state();
+}
+
 }  // namespace legik::server

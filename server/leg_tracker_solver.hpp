@@ -49,6 +49,8 @@ class LegTrackerSolver final : public FrameSolver {
   [[nodiscard]] const std::vector<ChainInfo>& chains() const noexcept override { return chains_; }
   void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept override;
   void reset() noexcept override;
+  //! Nothing while calibrating (a frame would enter the calibration buffer).
+  void warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept override;
   //! What marker set the tracker uses and why.
   [[nodiscard]] const std::string& marker_set_description() const noexcept;
   [[nodiscard]] bool calibrated() const noexcept;

@@ -30,6 +30,7 @@ struct Flags {
   std::size_t calibration_frames = 0;
   std::string speed;
   double budget_us = 0.0, status_interval = -1.0;
+  double prewarm_us = -1.0;
   bool loop = false, no_loop = false, unicast = false, synthetic = false;
   std::vector<std::string> udp, origins, hosts, vmc;
   bool vmc_allow_remote = false;
@@ -71,6 +72,10 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_flag("--nats-allow-remote", f.nats_allow_remote, "allow a --nats broker that is not on loopback");
   app.add_option("--record", f.record, "record markers and joints to a C3D file");
   app.add_option("--budget-us", f.budget_us, "per-frame budget in microseconds (default 1000)");
+  app.add_option("--prewarm-us", f.prewarm_us,
+                 "dry-run the last frame this long before the next is due, to warm the caches "
+                 "(default 200; 0 = off)")
+      ->check(CLI::Range(0.0, 1e5));
   app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
   app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");
   app.add_option("--ws-sndbuf", f.ws_sndbuf, "SO_SNDBUF of each client socket in bytes (default: system)");
@@ -171,6 +176,7 @@ ServerConfig make_config(const Flags& f) {
   if (f.ws_threads >= 0) c.outputs.ws_threads = static_cast<std::size_t>(f.ws_threads);
   if (!f.ws_direct.empty()) c.outputs.ws_direct = f.ws_direct == "true";
   if (f.budget_us != 0.0) c.budget_us = f.budget_us;
+  if (f.prewarm_us >= 0.0) c.prewarm_us = f.prewarm_us;
   if (!f.log_level.empty()) c.logging.level = f.log_level;
   if (f.status_interval >= 0.0) c.logging.status_interval_s = f.status_interval;
   apply_chain_flags(f, c.chains);

@@ -56,7 +56,7 @@ NatNetSource::NatNetSource(asio::io_context& io, NatNetClientOptions options, Me
       metrics_(metrics),
       server_(options.server_address),
       client_(io, std::move(options), [this](const nn::Frame& f) { on_frame(f); }),
-      sync_timer_(io) {}
+      sync_timer_(io), warm_timer_(io) {}
 
 std::string NatNetSource::name() const {
   const auto& s = client_.server_info().sender;
@@ -104,6 +104,7 @@ void NatNetSource::start() { running_ = true; }
 void NatNetSource::stop() noexcept {
   running_ = false;
   sync_timer_.cancel();
+  warm_timer_.cancel();
   client_.stop();
 }
 
@@ -223,6 +224,28 @@ void NatNetSource::on_frame(const nn::Frame& frame) {
   f.discontinuity = discontinuity_;
   discontinuity_ = false;
   sink_(f);
+  schedule_warm();
+}
+
+void NatNetSource::schedule_warm() {
+  if (!prewarm_.warm) return;
+  const auto now = Clock::now();
+  if (last_sink_at_ != Clock::time_point{}) {
+    const double gap = std::chrono::duration<double, std::micro>(now - last_sink_at_).count();
+    if (period_us_ <= 0.0) {
+      period_us_ = gap;
+    } else if (gap < 2.0 * period_us_) {
+      period_us_ += 0.1 * (gap - period_us_);
+    }
+  }
+  last_sink_at_ = now;
+  const double lead = prewarm_.lead_for(period_us_);
+  if (lead <= 0.0) return;
+  warm_timer_.expires_at(now + std::chrono::duration_cast<Clock::duration>(
+                                   std::chrono::duration<double, std::micro>(period_us_ - lead)));
+  warm_timer_.async_wait([this](boost::system::error_code ec) {
+    if (!ec && running_) prewarm_.warm();
+  });
 }
 
 void NatNetSource::sync_metrics() {

@@ -56,6 +56,9 @@ class NatNetSource final : public FrameSource {
   [[nodiscard]] std::string name() const;
   //! Where frames go from start() on.
   void set_sink(FrameSink sink) { sink_ = std::move(sink); }
+  //! Calls `prewarm.warm` lead_for(period) before the next frame is expected: the period is the
+  //! frames' mean spacing as received (a smoothed average; a gap over twice it is not counted).
+  void set_prewarm(Prewarm prewarm) { prewarm_ = std::move(prewarm); }
   //! Called on the io thread with every label (the earlier ones first, at their indices) when a
   //! model definition adds labels to a non-empty list, before the first frame with the new
   //! labels goes to the sink. Labels added before the call are in stream_trial().
@@ -85,13 +88,19 @@ class NatNetSource final : public FrameSource {
   void note_rate(const natnet::Frame& frame);
   void sync_metrics();
   void schedule_sync();
+  //! Arms the dry run (set_prewarm) for the frame expected after this one.
+  void schedule_warm();
 
   asio::io_context& io_;
   Metrics& metrics_;
   std::string server_;
   NatNetClient client_;
   asio::steady_timer sync_timer_;
+  asio::steady_timer warm_timer_;
   FrameSink sink_;
+  Prewarm prewarm_;
+  Clock::time_point last_sink_at_{};
+  double period_us_ = 0.0;  //!< smoothed spacing of the frames handed to the sink
   LabelsChanged on_labels_changed_;
   std::vector<std::string> labels_;
   std::vector<std::string> set_names_;  //!< marker-set names of the resolved model, by index

@@ -49,6 +49,13 @@ void Pipeline::size_chains() {
   for (std::size_t c = 0; c < record_.chains.size(); ++c) {
     record_.chains[c].joint_count = solver_.chains()[c].joints.size();
   }
+  warm_chains_ = record_.chains;
+}
+
+void Pipeline::warm() noexcept {
+  if (next_seq_ == 0 || options_.prewarm_us <= 0.0) return;
+  solver_.warm(warm_markers_, warm_chains_);
+  for (FramePublisher* p : publishers_) p->warm(record_);
 }
 
 void Pipeline::on_stream_changed(const StreamInfo& info) {
@@ -88,6 +95,12 @@ void Pipeline::on_frame(const SourceFrame& frame) {
   for (FramePublisher* p : publishers_) p->publish(record_);
   ++metrics_.counters.frames_published;
   metrics_.record_latency(record_.solve_us, record_.total_us);
+  if (options_.prewarm_us > 0.0) {
+    // The source's markers are only valid during this call; warm() runs on a copy (made after
+    // the frame was published, so not on its path).
+    warm_markers_.assign(frame.markers.begin(), frame.markers.end());
+    record_.markers = warm_markers_;
+  }
 }
 
 }  // namespace legik::server

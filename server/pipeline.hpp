@@ -22,6 +22,8 @@ struct PipelineOptions {
   double budget_us = 1000.0;  //!< receive -> solved budget per frame
   //! Source axes -> output axes (`outputs.up`, output_axes.hpp), applied to every position.
   Mat3 output_rotation = Mat3::Identity();
+  //! How long before a frame is due its source calls warm() (0: never). See Pipeline::warm.
+  double prewarm_us = kDefaultPrewarmUs;
 };
 
 class Pipeline {
@@ -40,6 +42,18 @@ class Pipeline {
   //! Takes a frame from a source, solves and publishes it (the markers are read during the call).
   void on_frame(const SourceFrame& frame);
   [[nodiscard]] const FrameRecord& last() const noexcept { return record_; }
+  //! A dry run of the last frame through the solver (FrameSolver::warm) and the publishers'
+  //! serialisation (FramePublisher::warm): nothing is published, counted or changed. A source
+  //! calls it prewarm_us before its next frame is due, so that the frame meets warm caches: with
+  //! frames 8 ms apart (120 Hz) the solve and the serialisation otherwise run from cold caches at
+  //! 2-3 times their cost at 1000 Hz (docs/benchmarks.md, session 11). No-op before the first
+  //! frame. Never allocates.
+  void warm() noexcept;
+  //! The hook a source calls before each frame (empty when prewarm_us is 0).
+  [[nodiscard]] Prewarm prewarm() {
+    if (!(options_.prewarm_us > 0.0)) return {};
+    return {[this] { warm(); }, options_.prewarm_us};
+  }
   //! The solver's chains grew (a subject was added): sizes the frame's chains again and tells
   //! every publisher, before the next frame. Allocates.
   void on_stream_changed(const StreamInfo& info);
@@ -56,6 +70,8 @@ class Pipeline {
   bool rotate_ = false;  //!< output_rotation is not the identity
   std::vector<FramePublisher*> publishers_;
   FrameRecord record_;
+  std::vector<ChainFrame> warm_chains_;  //!< warm()'s scratch, sized like record_.chains
+  std::vector<Marker> warm_markers_;     //!< the last frame's markers, for warm()
   std::uint64_t next_seq_ = 0;
 };
 

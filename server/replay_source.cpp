@@ -72,7 +72,12 @@ void ReplaySource::schedule() {
     // the sink call) and after the handlers that delivery queued (its writes).
     timer_.expires_at(Clock::time_point::min());
   } else {
-    timer_.expires_at(due_time(next_));
+    const auto due = due_time(next_);
+    const double period_us = 1e6 / (trial_.rate * options_.speed);
+    const auto lead = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double, std::micro>(prewarm_.lead_for(period_us)));
+    warm_pending_ = lead.count() > 0 && Clock::now() < due - lead;
+    timer_.expires_at(warm_pending_ ? due - lead : due);
   }
   wait();
 }
@@ -90,6 +95,12 @@ void ReplaySource::on_tick() {
       return wait();
     }
     return deliver(next_);
+  }
+  if (warm_pending_) {
+    warm_pending_ = false;
+    prewarm_.warm();
+    timer_.expires_at(due_time(next_));
+    return wait();
   }
   // A late wake-up delivers the frames it missed one by one (the next timer is already due);
   // only when the replay fell more than kMaxLag behind does the newest due frame win, and the

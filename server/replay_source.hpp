@@ -41,6 +41,9 @@ class ReplaySource final : public FrameSource, public SourceControl {
   //! What speed max waits for before each frame (Pipeline::ready_for_next); without it, max
   //! hands frames over one per io_context turn.
   void set_ready(std::function<bool()> ready) { ready_ = std::move(ready); }
+  //! Calls `prewarm.warm` lead_for(period) before each frame is due (not at speed max, and not
+  //! for a frame that is already late).
+  void set_prewarm(Prewarm prewarm) { prewarm_ = std::move(prewarm); }
 
   void start() override;
   void stop() noexcept override;
@@ -67,6 +70,8 @@ class ReplaySource final : public FrameSource, public SourceControl {
   ReplayOptions options_;
   FrameSink sink_;
   std::function<bool()> ready_;
+  Prewarm prewarm_;
+  bool warm_pending_ = false;  //!< the armed timer is the dry run's, before next_ is due
   Metrics& metrics_;
   std::size_t next_ = 0;             //!< next frame index to deliver
   std::size_t anchor_frame_ = 0;     //!< pacing: anchor_frame_ is due at anchor_time_

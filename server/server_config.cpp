@@ -22,7 +22,7 @@ using nlohmann::json;
 
 const std::vector<std::string> kChainKeys = {"markerset", "model", "variant", "algorithm",
                                              "chains", "calibration", "solver"};
-const std::vector<std::string> kServerKeys = {"source", "budget_us", "outputs", "logging", "subjects"};
+const std::vector<std::string> kServerKeys = {"source", "budget_us", "prewarm_us", "outputs", "logging", "subjects"};
 
 std::string join(const std::vector<std::string>& v) {
   std::string out;
@@ -404,6 +404,7 @@ ServerConfig parse_server_config(std::string_view text) {
   if (j.contains("subjects")) c.subjects = read_subjects(j["subjects"], chain);
   if (j.contains("source")) read_source(j["source"], c.source);
   if (j.contains("budget_us")) c.budget_us = get_number(j["budget_us"], "/budget_us", 1.0, 1e7);
+  if (j.contains("prewarm_us")) c.prewarm_us = get_number(j["prewarm_us"], "/prewarm_us", 0.0, 1e5);
   if (j.contains("outputs")) read_outputs(j["outputs"], c.outputs);
   if (j.contains("logging")) read_logging(j["logging"], c.logging);
   validate(c);
@@ -512,6 +513,7 @@ json to_json(const ServerConfig& c) {
                    {"multicast_group", c.source.natnet_multicast_group},
                    {"data_port", c.source.natnet_data_port}, {"up", c.source.natnet_up}}}};
   j["budget_us"] = c.budget_us;
+  j["prewarm_us"] = c.prewarm_us;
   j["outputs"] = {{"listen", c.outputs.listen},
                   {"udp", c.outputs.udp},
                   {"udp_multicast",

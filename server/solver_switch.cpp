@@ -27,6 +27,10 @@ void SwitchableSolver::solve(std::span<const Marker> markers, std::vector<ChainF
 
 void SwitchableSolver::reset() noexcept { current_->reset(); }
 
+void SwitchableSolver::warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept {
+  current_->warm(markers, scratch);
+}
+
 std::string SwitchableSolver::algorithms() const {
   nlohmann::json chains = nlohmann::json::array();
   for (const ChainInfo& c : current_->chains()) {

@@ -35,6 +35,7 @@ class SwitchableSolver final : public FrameSolver, public AlgorithmControl {
   [[nodiscard]] const std::vector<ChainInfo>& chains() const noexcept override;
   void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept override;
   void reset() noexcept override;
+  void warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept override;
 
   //! {"op":"algorithms"}: the chains with their algorithm/variant and the names accepted.
   [[nodiscard]] std::string algorithms() const override;

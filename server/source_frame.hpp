@@ -23,6 +23,23 @@ struct SourceFrame {
 
 using FrameSink = std::function<void(const SourceFrame&)>;
 
+//! The default lead of the dry run before a frame (docs/benchmarks.md, session 11).
+inline constexpr double kDefaultPrewarmUs = 200.0;
+//! Sources warm only when frames are at least this many leads apart: at 1000 Hz the caches stay
+//! warm from one frame to the next, and a dry run per frame would double the solve's CPU time.
+inline constexpr double kPrewarmMinPeriodLeads = 5.0;
+
+//! What a source calls `lead_us` before each frame it expects (Pipeline::warm): a dry run that
+//! brings the solve's code and data into the caches. Empty `warm`: never.
+struct Prewarm {
+  std::function<void()> warm;
+  double lead_us = 0.0;
+  //! The lead for frames `period_us` apart, 0 for none (too close together, or no hook).
+  [[nodiscard]] double lead_for(double period_us) const noexcept {
+    return warm && lead_us > 0.0 && period_us >= kPrewarmMinPeriodLeads * lead_us ? lead_us : 0.0;
+  }
+};
+
 //! Receives every published frame (WebSocket, UDP, recording).
 class FramePublisher {
  public:
@@ -32,6 +49,9 @@ class FramePublisher {
   //! keeping up (a replay at speed max hands over its next frame only then). Lossy outputs (UDP)
   //! never hold back.
   [[nodiscard]] virtual bool ready_for_next() const noexcept { return true; }
+  //! A dry run of publish(): what publish() would compute for `frame` (its serialisation), into
+  //! scratch, with nothing sent or recorded (Pipeline::warm). Default: nothing.
+  virtual void warm(const FrameRecord& frame) noexcept { (void)frame; }
   //! The stream's chains changed between two frames (a subject was added: StreamInfo::chains and
   //! ::subjects grew; existing chains keep their indices). Called on the io thread before the
   //! first frame with the new chains; may allocate.

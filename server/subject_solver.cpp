@@ -46,7 +46,7 @@ SubjectSolver::SubjectSolver(const Trial& stream, SubjectSolverFactory factory, 
 
 void SubjectSolver::add_unmatched(const Subject& subject, const std::exception& why) {
   const auto named = names_.find(subject.prefix);
-  parts_.push_back(Part{subject.prefix, nullptr, {}, {}, {}, false, 0});
+  parts_.push_back(Part{subject.prefix, nullptr, {}, {}, {}, false, 0, {}, {}});
   subjects_.push_back(SubjectInfo{named != names_.end() ? named->second : subject.name, {}, SubjectState::Absent,
                                   subject.points.size()});
   notes_.push_back(std::string("unmatched: ") + why.what());
@@ -78,6 +78,8 @@ void SubjectSolver::add(const Trial& stream, Subject subject) {
     info.chains.push_back(chains_.size());
     chains_.push_back(std::move(chain));
   }
+  part.warm_markers = part.markers;
+  part.warm_out = part.out;
   parts_.push_back(std::move(part));
   subjects_.push_back(std::move(info));
   notes_.push_back(std::move(note));
@@ -130,6 +132,22 @@ void SubjectSolver::solve(std::span<const Marker> markers, std::vector<ChainFram
       subjects_[i].state = state;
       state_changed_ = true;
     }
+  }
+}
+
+void SubjectSolver::warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept {
+  (void)scratch;
+  for (Part& p : parts_) {
+    if (!p.solver) continue;
+    if (p.identity && markers.size() == p.stream_index.size()) {
+      p.solver->warm(markers, p.warm_out);
+      continue;
+    }
+    for (std::size_t k = 0; k < p.stream_index.size(); ++k) {
+      const std::size_t m = p.stream_index[k];
+      p.warm_markers[k] = m < markers.size() ? markers[m] : Marker::missing();
+    }
+    p.solver->warm(p.warm_markers, p.warm_out);
   }
 }
 

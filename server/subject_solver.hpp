@@ -46,6 +46,8 @@ class SubjectSolver final : public FrameSolver {
   [[nodiscard]] const std::vector<ChainInfo>& chains() const noexcept override { return chains_; }
   void solve(std::span<const Marker> markers, std::vector<ChainFrame>& out) noexcept override;
   void reset() noexcept override;
+  //! Each subject's warm() on its own markers; the subjects' states (absent runs) are untouched.
+  void warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept override;
   //! True while any subject collects its live calibration.
   [[nodiscard]] bool calibrating() const noexcept override;
 
@@ -69,6 +71,8 @@ class SubjectSolver final : public FrameSolver {
     std::vector<ChainFrame> out;             //!< the subject's chains, reused every frame
     bool identity = false;                   //!< stream_index is 0..n-1 over every stream label
     std::size_t unsolved_run = 0;            //!< consecutive frames with every chain unsolved
+    std::vector<Marker> warm_markers;        //!< warm()'s own copies of markers and out
+    std::vector<ChainFrame> warm_out;
   };
 
   void add(const Trial& stream, Subject subject);

@@ -67,6 +67,14 @@ void UdpPublisher::send(std::string_view text) {
   }
 }
 
+void UdpPublisher::warm(const FrameRecord& frame) noexcept {
+  if (destinations_.empty()) return;
+  try {
+    (void)writer_.write(frame, info_, all_);
+  } catch (...) {  // as in WsPublisher::warm
+  }
+}
+
 void UdpPublisher::publish(const FrameRecord& frame) {
   if (destinations_.empty()) return;
   const std::string_view whole = writer_.write(frame, info_, all_);

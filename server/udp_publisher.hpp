@@ -30,6 +30,8 @@ class UdpPublisher final : public FramePublisher {
   UdpPublisher(asio::io_context& io, const StreamInfo& info, Metrics& metrics,
                std::vector<udp::endpoint> destinations, const UdpMulticastConfig& multicast = {});
   void publish(const FrameRecord& frame) override;
+  //! Serialises `frame` (the whole frame) into the writer's buffer.
+  void warm(const FrameRecord& frame) noexcept override;
   //! Where datagrams are sent from.
   [[nodiscard]] udp::endpoint local_endpoint() const { return socket_.local_endpoint(); }
 

@@ -61,6 +61,14 @@ void WsPublisher::publish(const FrameRecord& frame) {
   groups_.clear();
 }
 
+void WsPublisher::warm(const FrameRecord& frame) noexcept {
+  if (clients_.empty()) return;
+  try {
+    (void)writer_.write(frame, info_, clients_.front()->subscription());
+  } catch (...) {  // the buffer grew past what it held (bad_alloc): the next publish() reports it
+  }
+}
+
 bool WsPublisher::ready_for_next() const noexcept {
   const auto now = std::chrono::steady_clock::now();
   return std::none_of(clients_.begin(), clients_.end(),

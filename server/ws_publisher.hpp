@@ -68,6 +68,8 @@ class WsPublisher final : public FramePublisher {
   void remove(const WsClient* client) noexcept;
   //! Sends `frame` to every client whose subscription wants its seq.
   void publish(const FrameRecord& frame) override;
+  //! Serialises `frame` for the first client's subscription into the writer's buffer.
+  void warm(const FrameRecord& frame) noexcept override;
   //! No client holds back (WsClient::holds_back).
   [[nodiscard]] bool ready_for_next() const noexcept override;
   //! The once-a-second `stats` message to the clients that asked for it.

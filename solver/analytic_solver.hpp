@@ -27,6 +27,8 @@ class AnalyticSolver final : public Solver {
   SolveStatus solve(const Chain& chain, const ChainTargets& targets,
                     ChainResult& out) noexcept override;
   void reset() noexcept override { warm_.reset(); }
+  void save_state() noexcept override { saved_warm_ = warm_; }
+  void restore_state() noexcept override { warm_ = saved_warm_; }
 
  private:
   //! Joint 2's position: the target minus the rigid tail, rotated into the two-bone annulus.
@@ -38,6 +40,7 @@ class AnalyticSolver final : public Solver {
 
   SolverOptions options_;
   WarmStart warm_;
+  WarmStart saved_warm_;
   JointArray<Vec3> directions_{};
   JointArray<Vec3> joints_{};
 };

@@ -129,6 +129,12 @@ class ClusterModel final : public LegModelImpl {
       if (leg.solver) leg.solver->reset();
     }
   }
+  void save_state() noexcept override {
+    for (Leg& leg : legs_) leg.save_state();
+  }
+  void restore_state() noexcept override {
+    for (Leg& leg : legs_) leg.restore_state();
+  }
 
  private:
   struct Leg : LegSolve {

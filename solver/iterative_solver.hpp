@@ -17,6 +17,8 @@ class IterativeSolver : public Solver {
   SolveStatus solve(const Chain& chain, const ChainTargets& targets,
                     ChainResult& out) noexcept final;
   void reset() noexcept final { warm_.reset(); }
+  void save_state() noexcept final { saved_warm_ = warm_; }
+  void restore_state() noexcept final { warm_ = saved_warm_; }
 
  protected:
   //! One iteration: moves joints_ and directions_ toward targets.tip. On return every joint is
@@ -53,6 +55,7 @@ class IterativeSolver : public Solver {
 
   SolverOptions options_;
   WarmStart warm_{WarmStart::Mode::Predicted};
+  WarmStart saved_warm_{WarmStart::Mode::Predicted};
   JointArray<Vec3> best_joints_{};
   JointArray<Vec3> best_directions_{};
   double best_residual_ = 0.0;

@@ -235,6 +235,8 @@ void LegTracker::solve(std::span<const Marker> frame, FrameResult& out) noexcept
 }
 
 void LegTracker::reset() noexcept { impl_->reset(); }
+void LegTracker::save_state() noexcept { impl_->save_state(); }
+void LegTracker::restore_state() noexcept { impl_->restore_state(); }
 
 std::vector<std::size_t> LegTracker::calibration_markers(std::span<const std::string> labels) const {
   return impl_->calibration_markers(resolve_marker_set(impl_->set_, labels, impl_->needs()));

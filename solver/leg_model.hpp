@@ -161,6 +161,11 @@ class LegTracker {
   void solve(std::span<const Marker> frame, FrameResult& out) noexcept;
   //! Forgets per-frame state (warm starts, velocities), e.g. after a seek or a gap.
   void reset() noexcept;
+  //! Keeps a copy of that per-frame state, which restore_state() puts back: solve() calls
+  //! between the two leave no trace (a dry run that brings the solve's code and data into the
+  //! caches before a frame is due; server/pipeline.hpp, prewarm). Never allocates.
+  void save_state() noexcept;
+  void restore_state() noexcept;
 
  private:
   std::unique_ptr<LegModelImpl> impl_;

@@ -41,6 +41,11 @@ class LegModelImpl {
                          const WindowFrames& window) = 0;
   virtual void solve(std::span<const Marker> frame, FrameResult& out) noexcept = 0;
   virtual void reset() noexcept = 0;
+  //! Solver::save_state / restore_state for the whole model: what one solve leaves for the next
+  //! (each leg's solver state, targets and result, and the model's own, e.g. the toe's last
+  //! position for its velocity).
+  virtual void save_state() noexcept = 0;
+  virtual void restore_state() noexcept = 0;
 
   LegModelConfig config_;
   LegMarkerSet set_;
@@ -98,6 +103,18 @@ struct LegSolve {
   std::unique_ptr<Solver> solver;
   ChainTargets targets;
   ChainResult result;
+  ChainTargets saved_targets;
+  ChainResult saved_result;
+  void save_state() noexcept {
+    if (solver) solver->save_state();
+    saved_targets = targets;
+    saved_result = result;
+  }
+  void restore_state() noexcept {
+    if (solver) solver->restore_state();
+    targets = saved_targets;
+    result = saved_result;
+  }
   //! Copies the chain result's joints, status, iterations, residual and time into `out`.
   void copy_to(LegResult& out) const noexcept {
     out.joint_count = chain.joint_count;

@@ -45,6 +45,18 @@ class LsqSolver final : public Solver {
     fabrik_.reset();
     has_previous_ = false;
   }
+  void save_state() noexcept override {
+    saved_warm_ = warm_;
+    saved_previous_ = previous_;
+    saved_has_previous_ = has_previous_;
+    fabrik_.save_state();
+  }
+  void restore_state() noexcept override {
+    warm_ = saved_warm_;
+    previous_ = saved_previous_;
+    has_previous_ = saved_has_previous_;
+    fabrik_.restore_state();
+  }
 
  private:
   void params_from_directions(const Chain& chain, const Mat3& frame) noexcept;
@@ -82,6 +94,9 @@ class LsqSolver final : public Solver {
   Params trial_ = Params::Zero();
   Params previous_ = Params::Zero();
   bool has_previous_ = false;
+  WarmStart saved_warm_{WarmStart::Mode::Predicted};
+  Params saved_previous_ = Params::Zero();
+  bool saved_has_previous_ = false;
   Residuals r_ = Residuals::Zero();
   Residuals r_plus_ = Residuals::Zero();
   Params seed_ = Params::Zero();

@@ -63,6 +63,11 @@ class Solver {
                             ChainResult& out) noexcept = 0;
   //! Forgets the warm-start state (e.g. after a seek or a gap).
   virtual void reset() noexcept {}
+  //! Keeps a copy of the state that carries from one solve to the next (warm start, temporal
+  //! prior), which restore_state() puts back: solves between the two leave no trace. Used to run
+  //! a frame's code and data through the caches before the frame is due (LegTracker::warm).
+  virtual void save_state() noexcept {}
+  virtual void restore_state() noexcept {}
 };
 
 //! "fabrik", "ccd", "analytic", "lsq". Throws std::invalid_argument naming the unknown algorithm.

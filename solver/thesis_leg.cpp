@@ -160,6 +160,20 @@ class ThesisModel final : public LegModelImpl {
       if (leg.solver) leg.solver->reset();
     }
   }
+  void save_state() noexcept override {
+    for (Leg& leg : legs_) {
+      leg.save_state();
+      leg.saved_has_prev = leg.has_prev;
+      leg.saved_prev_toe = leg.prev_toe;
+    }
+  }
+  void restore_state() noexcept override {
+    for (Leg& leg : legs_) {
+      leg.restore_state();
+      leg.has_prev = leg.saved_has_prev;
+      leg.prev_toe = leg.saved_prev_toe;
+    }
+  }
 
  private:
   struct Leg : LegSolve {
@@ -168,6 +182,8 @@ class ThesisModel final : public LegModelImpl {
     JointArray<Vec3> prior_pose{};
     bool has_prev = false;
     Vec3 prev_toe = Vec3::Zero();
+    bool saved_has_prev = false;
+    Vec3 saved_prev_toe = Vec3::Zero();
   };
 
   //! Calibration samples of one leg: poses relative to the root in the pelvis frame.

@@ -27,6 +27,7 @@ BAD_CONFIGS = [
     ('{"source": {"natnet": {"sever": "127.0.0.1"}}}', ": /source/natnet/sever: unknown key"),
     ('{"chains": {"left": {"joints": ["LASI", "LKNE"], "constrains": {}}}}', ": /chains/left/constrains: unknown key"),
     ('{"budget_us": "fast"}', ": /budget_us: expected a number"),
+    ('{"prewarm_us": -1}', ": /prewarm_us: must be within [0, 100000], got -1"),
     ('{"outputs": {"max_clients": 0}}', ": /outputs/max_clients: must be within [1, 4096], got 0"),
     ('{"outputs": {"ws_queue": 1.5}}', ": /outputs/ws_queue: expected a non-negative integer"),
     ('{"source": {"loop": "yes"}}', ": /source/loop: expected true or false"),
@@ -65,6 +66,9 @@ def bad_configs(legikd, scratch):
     out = run([legikd, "--ws-queue", "5000"])
     check(out.returncode == 2 and "/outputs/ws_queue: must be within [1, 1024], got 5000" in out.stderr,
           f"a flag goes through the same checks ({out.stderr.strip()})")
+    out = run([legikd, "--prewarm-us", "-5"])
+    check(out.returncode == 2 and "--prewarm-us" in out.stderr and "-5" in out.stderr,
+          f"a bad --prewarm-us: exit 2 naming the flag and the value ({out.stderr.strip()})")
 
 
 def stop(proc):

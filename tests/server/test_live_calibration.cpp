@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <string>
 
 #include "config/config_error.hpp"
 #include "config/leg_setup.hpp"
@@ -133,6 +134,75 @@ TEST(LiveCalibration, TrackedModelPublishesItsKneeMarkerEstimateBesideTheKneeJoi
   }
   EXPECT_GT(compared, 20u);
   EXPECT_GT(apart, 0u);  // the estimate is not just the joint again
+}
+
+// The pipeline's dry run before a frame is due (Pipeline::warm): a solver that ran warm() on
+// some frame before each solve must publish exactly what one that did not publishes (warm starts,
+// the prior's toe velocity, lsq's temporal prior, the last result all put back), for every model
+// and algorithm, and warm() allocates nothing.
+TEST(LiveCalibration, WarmBeforeEachFrameLeavesEverySolveAsItWas) {
+  const Trial trial = walk();
+  struct Case {
+    const char* model;
+    const char* variant;
+  };
+  for (const Case& m : {Case{"thesis", "prior"}, Case{"thesis", "unconstrained"}, Case{"thesis", "constrained"},
+                        Case{"tracked", "auto"}}) {
+    for (const char* algorithm : {"fabrik", "ccd", "analytic", "lsq"}) {
+      SCOPED_TRACE(std::string(m.model) + " " + m.variant + " " + algorithm);
+      ChainConfig config;
+      config.markerset = "plugin-gait";
+      config.model = m.model;
+      config.variant = m.variant;
+      config.algorithm = algorithm;
+      const LegModelConfig model = setup_for(config, trial).model;
+      CalibrationWindow window;
+      LegTrackerSolver plain(model, trial.labels, trial, window);
+      LegTrackerSolver warmed(model, trial.labels, trial, window);
+      auto expected = frames_for(plain);
+      auto out = frames_for(warmed);
+      auto scratch = frames_for(warmed);
+      std::size_t compared = 0, moved = 0;
+      for (std::size_t f = trial.frame_count / 2; f + 9 < trial.frame_count; ++f) {
+        plain.solve(trial.frame(f), expected);
+        {
+          test::AllocGuard guard;
+          // A frame ahead of this one (what the dry run sees is never the frame to come).
+          warmed.warm(trial.frame(f + 9), scratch);
+        }
+        warmed.solve(trial.frame(f), out);
+        for (std::size_t leg = 0; leg < 2; ++leg) {
+          ASSERT_EQ(out[leg].status, expected[leg].status) << "frame " << f;
+          ASSERT_EQ(out[leg].iterations, expected[leg].iterations) << "frame " << f;
+          for (std::size_t j = 0; j < out[leg].joint_count; ++j) {
+            ASSERT_EQ(out[leg].pos[j], expected[leg].pos[j]) << "frame " << f << " leg " << leg << " joint " << j;
+            const bool both_nan = !out[leg].estimate[j].allFinite() && !expected[leg].estimate[j].allFinite();
+            if (!both_nan) {
+              ASSERT_EQ(out[leg].estimate[j], expected[leg].estimate[j]);
+            }
+          }
+          // The dry run solved another frame: its scratch differs from what was published.
+          moved += (scratch[leg].pos[1] - out[leg].pos[1]).norm() > 1e-4 ? 1 : 0;
+          ++compared;
+        }
+      }
+      EXPECT_GT(compared, 100u);
+      EXPECT_GT(moved, compared / 2);
+    }
+  }
+}
+
+TEST(LiveCalibration, WarmIsANoOpWhileCalibrating) {
+  const Trial trial = walk();
+  LegTrackerSolver solver(plugin_gait_model(trial), trial.labels, live_window(0.5, 100.0));
+  auto out = frames_for(solver);
+  auto scratch = frames_for(solver);
+  for (std::size_t f = 0; f < 10; ++f) {
+    solver.solve(trial.frame(f), out);
+    solver.warm(trial.frame(f + 1), scratch);
+  }
+  EXPECT_EQ(solver.calibration_frames(), 10u);  // the dry runs added nothing to the window
+  EXPECT_FALSE(solver.calibrated());
 }
 
 TEST(LiveCalibration, BufferBoundsAreChecked) {

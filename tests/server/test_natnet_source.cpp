@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "protocol/c3d_file.hpp"
@@ -166,6 +168,28 @@ TEST(NatNetSource, ASetAddedLaterAppendsItsLabelsAndSaysSoOnce) {
   EXPECT_EQ(source.labels(), want);
   EXPECT_GT(frames_before, 0U);
   EXPECT_GE(source.client().stats().model_defs, 2U);
+}
+
+// Live frames: the dry run (set_prewarm) fires between frames, once per frame at most, from the
+// frames' own spacing (100 Hz here: 10 ms, far above five leads of 1 ms).
+TEST(NatNetSource, PrewarmRunsBetweenFramesAtTheirMeasuredSpacing) {
+  NatNetSimOptions o = sim_options();
+  o.rate = 100.0;
+  Loopback loop(one_subject(), o);
+  auto& source = loop.source;
+  ASSERT_TRUE(ready(source));
+  std::string events;
+  int frames = 0;
+  source.set_sink([&](const SourceFrame&) {
+    events += 'f';
+    ++frames;
+  });
+  source.set_prewarm({[&events] { events += 'w'; }, 1000.0});
+  source.start();
+  ASSERT_TRUE(run_until(loop.io, [&] { return frames >= 30; }, std::chrono::seconds(5)));
+  EXPECT_EQ(events.find("ww"), std::string::npos) << events;
+  EXPECT_GE(std::count(events.begin(), events.end(), 'w'), 15) << events;
+  EXPECT_EQ(events.substr(0, 2), "ff") << "no spacing is known before the second frame";
 }
 
 // --subject-vanishes: B's markers are sent at the origin and unlabeled for 0.2 s; the source reads

@@ -109,6 +109,52 @@ TEST_F(PipelineTest, OverBudgetIsPublishedAsDegraded) {
   EXPECT_EQ(metrics.counters.frames_degraded, 1u);
 }
 
+TEST_F(PipelineTest, WarmDryRunsTheLastFrameWithoutPublishingOrCounting) {
+  pipeline.warm();  // before the first frame: nothing to run
+  EXPECT_EQ(solver.warms, 0);
+  EXPECT_EQ(out.warms, 0);
+  std::vector<Marker> m = markers(6, 1.0);
+  pipeline.on_frame(frame_of(m, 3));
+  m = markers(6, 2.0);  // the source reuses its buffer: the dry run must not read it
+  pipeline.warm();
+  EXPECT_EQ(solver.warms, 1);
+  ASSERT_EQ(solver.warmed_markers.size(), 6u);
+  EXPECT_EQ(solver.warmed_markers[0].x, 1.0);
+  EXPECT_EQ(out.warms, 1);
+  EXPECT_EQ(out.warmed_seq, out.frames.back().seq);
+  EXPECT_EQ(out.frames.size(), 1u);
+  EXPECT_EQ(metrics.counters.frames_in, 1u);
+  EXPECT_EQ(metrics.counters.frames_solved, 1u);
+  EXPECT_EQ(metrics.counters.frames_published, 1u);
+  EXPECT_EQ(pipeline.prewarm().lead_us, kDefaultPrewarmUs);
+}
+
+TEST(PipelineWarm, OffWhenPrewarmIsZero) {
+  Metrics metrics;
+  test::CopyingSolver solver{2, 3};
+  test::RecordingPublisher out;
+  PipelineOptions options{1e6};
+  options.prewarm_us = 0.0;
+  Pipeline pipeline{solver, metrics, options};
+  pipeline.add_publisher(out);
+  const std::vector<Marker> m = markers(6, 1.0);
+  pipeline.on_frame(frame_of(m, 1));
+  pipeline.warm();
+  EXPECT_EQ(solver.warms, 0);
+  EXPECT_EQ(out.warms, 0);
+  EXPECT_FALSE(pipeline.prewarm().warm);
+}
+
+TEST(Prewarm, LeadOnlyForFramesFarEnoughApart) {
+  Prewarm p{[] {}, 200.0};
+  EXPECT_EQ(p.lead_for(8333.0), 200.0);  // 120 Hz
+  EXPECT_EQ(p.lead_for(2778.0), 200.0);  // 360 Hz
+  EXPECT_EQ(p.lead_for(1000.0), 200.0);  // 1000 Hz: five leads
+  EXPECT_EQ(p.lead_for(999.0), 0.0);
+  EXPECT_EQ(p.lead_for(0.0), 0.0);       // no period known yet
+  EXPECT_EQ(Prewarm{}.lead_for(8333.0), 0.0);
+}
+
 TEST(FrameStatus, FromChainStatuses) {
   std::vector<ChainFrame> chains(2);
   chains[0].status = chains[1].status = SolveStatus::Converged;

@@ -1,6 +1,8 @@
 #include "server/replay_source.hpp"
 
+#include <algorithm>
 #include <deque>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -137,6 +139,37 @@ TEST(ReplaySource, MaxSpeedWaitsUntilReadyAndSkipsNothing) {
   EXPECT_GE(checks, 3 * 200 - 2) << "every frame was handed over only after a ready check";
   const auto reply = nlohmann::json::parse(*src.control("replay", nlohmann::json::object()));
   EXPECT_EQ(reply["speed"], "max");
+}
+
+TEST(ReplaySource, PrewarmRunsOnceBeforeEachFrameThatIsNotLate) {
+  asio::io_context io;
+  Metrics metrics;
+  std::string events;  // 'w' dry run, 'f' frame
+  ReplaySource src(io, ramp_trial(10, 50.0), {}, [&events](const SourceFrame&) { events += 'f'; }, metrics);
+  src.set_prewarm({[&events] { events += 'w'; }, 2000.0});
+  src.start();
+  io.run_for(std::chrono::seconds(10));  // returns when the replay has ended
+  EXPECT_EQ(src.state(), "ended");
+  ASSERT_EQ(std::count(events.begin(), events.end(), 'f'), 10) << events;
+  EXPECT_EQ(events.front(), 'f') << "the first frame is due at once: no time to warm";
+  EXPECT_EQ(events.find("ww"), std::string::npos) << events;  // at most one dry run per frame
+  EXPECT_EQ(events.back(), 'f') << events;                     // and none after the last
+  EXPECT_GE(std::count(events.begin(), events.end(), 'w'), 5) << events;
+}
+
+TEST(ReplaySource, NoPrewarmForFramesCloseTogetherOrAtMaxSpeed) {
+  for (const ReplayOptions options : {ReplayOptions{1.0, false}, ReplayOptions{kMaxSpeed, false}}) {
+    asio::io_context io;
+    Metrics metrics;
+    int frames = 0, warms = 0;
+    // 1000 Hz: a frame every 1000 us, under five leads of 500 us
+    ReplaySource src(io, ramp_trial(20, 1000.0), options, [&frames](const SourceFrame&) { ++frames; }, metrics);
+    src.set_prewarm({[&warms] { ++warms; }, 500.0});
+    src.start();
+    io.run_for(std::chrono::seconds(10));
+    EXPECT_EQ(frames + static_cast<int>(metrics.counters.frames_dropped), 20);
+    EXPECT_EQ(warms, 0);
+  }
 }
 
 TEST(ReplaySource, MaxSpeedIsAControlAndPauseStopsIt) {

@@ -24,6 +24,8 @@ TEST(ServerConfig, DefaultsServeTheSyntheticTrialOnLoopback) {
   EXPECT_EQ(c.source.kind, "synthetic");
   EXPECT_EQ(c.outputs.listen, "127.0.0.1:8080");
   EXPECT_DOUBLE_EQ(c.budget_us, 1000.0);
+  EXPECT_DOUBLE_EQ(c.prewarm_us, 200.0);
+  EXPECT_DOUBLE_EQ(parse_server_config(R"({"prewarm_us": 0})").prewarm_us, 0.0);
   EXPECT_EQ(c.outputs.ws_queue, 8u);
   EXPECT_EQ(c.outputs.ws_threads, 0u);  // auto: cores - 1
   EXPECT_TRUE(c.outputs.ws_direct);
@@ -107,12 +109,14 @@ TEST(ServerConfig, SpeedMaxParsesAndPrintsAsMax) {
 TEST(ServerConfig, BadInputNamesItsJsonPath) {
   EXPECT_EQ(error_of(R"({"sourse": {}})"),
             "/sourse: unknown key (expected one of: markerset, model, variant, algorithm, chains, "
-            "calibration, solver, source, budget_us, outputs, logging, subjects)");
+            "calibration, solver, source, budget_us, prewarm_us, outputs, logging, subjects)");
   EXPECT_EQ(error_of(R"({"source": {"kind": "webcam"}})"),
             "/source/kind: unknown value \"webcam\" (expected one of: synthetic, replay, natnet)");
   EXPECT_EQ(error_of(R"({"source": {"kind": "replay"}})"),
             "/source/file: the replay source needs a C3D or TRC file");
   EXPECT_EQ(error_of(R"({"budget_us": -3})"), "/budget_us: must be within [1, 10000000], got -3");
+  EXPECT_EQ(error_of(R"({"prewarm_us": -1})"), "/prewarm_us: must be within [0, 100000], got -1");
+  EXPECT_EQ(error_of(R"({"prewarm_us": "on"})"), "/prewarm_us: expected a number");
   EXPECT_EQ(error_of(R"({"outputs": {"listen": "127.0.0.1"}})"),
             "/outputs/listen: \"127.0.0.1\" must be HOST:PORT");
   EXPECT_EQ(error_of(R"({"outputs": {"udp": ["127.0.0.1:99999"]}})"),

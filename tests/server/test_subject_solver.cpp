@@ -137,6 +137,43 @@ TEST(SubjectSolver, TwoSyntheticSubjectsEachSolveAsTheirOwnTrial) {
   expect_each_subject_as_alone(a, b, 40);
 }
 
+// Pipeline::warm's dry run before each frame: every subject's solve stays exactly what it was,
+// and the subjects' states (tracking, absent) are untouched.
+TEST(SubjectSolver, WarmBeforeEachFrameChangesNoSubjectsSolveOrState) {
+  const Trial a = walk(3.0);
+  SynthOptions o;
+  o.seconds = 3.0;
+  o.rate = 100.0;
+  o.seed = 7;
+  o.height_m = 1.6;
+  const Trial b = make_synthetic_trial(o);
+  const SubjectPart parts[] = {{&a, "A", {0.0, 0.0, 0.0}, 0}, {&b, "B", {3.0, 1.0, 0.0}, 40}};
+  const Trial combined = combine_subjects(parts);
+  SubjectSolver plain(combined, leg_solver_factory(exact_config(), nullptr), /*absent_after=*/5);
+  SubjectSolver warmed(combined, leg_solver_factory(exact_config(), nullptr), /*absent_after=*/5);
+  auto expected = frames_for(plain);
+  auto out = frames_for(warmed);
+  auto scratch = frames_for(warmed);
+  std::size_t compared = 0;
+  for (std::size_t f = 0; f + 1 < combined.frame_count; ++f) {
+    plain.solve(combined.frame(f), expected);
+    warmed.warm(combined.frame(f + 1), scratch);
+    warmed.solve(combined.frame(f), out);
+    for (std::size_t c = 0; c < out.size(); ++c) {
+      ASSERT_EQ(out[c].status, expected[c].status) << "frame " << f << " chain " << c;
+      for (std::size_t j = 0; j < out[c].joint_count; ++j) {
+        if (expected[c].status == SolveStatus::InvalidInput) continue;
+        ASSERT_EQ(out[c].pos[j], expected[c].pos[j]) << "frame " << f << " chain " << c;
+        ++compared;
+      }
+    }
+    for (std::size_t s = 0; s < plain.subjects().size(); ++s) {
+      ASSERT_EQ(warmed.subjects()[s].state, plain.subjects()[s].state) << "frame " << f;
+    }
+  }
+  EXPECT_GT(compared, 1000U);
+}
+
 TEST(SubjectSolver, TwoRealTrialsEachSolveAsTheirOwnTrial) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const Trial a = load_trial((data / "c3d/btk/PiG/PiG_Motion-FlatFoot-Full.c3d").string());

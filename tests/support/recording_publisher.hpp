@@ -4,6 +4,7 @@
 // solver that "solves" each chain by copying its markers (so results are predictable).
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "server/frame_solver.hpp"
@@ -14,7 +15,13 @@ namespace legik::test {
 class RecordingPublisher final : public server::FramePublisher {
  public:
   void publish(const server::FrameRecord& frame) override { frames.push_back(frame); }
+  void warm(const server::FrameRecord& frame) noexcept override {
+    ++warms;
+    warmed_seq = frame.seq;
+  }
   std::vector<server::FrameRecord> frames;
+  int warms = 0;
+  std::uint64_t warmed_seq = 0;
 };
 
 //! Chain c uses markers [c * joints, (c + 1) * joints): each joint is placed at its marker; a
@@ -45,8 +52,15 @@ class CopyingSolver final : public server::FrameSolver {
     }
   }
   void reset() noexcept override { ++resets; }
+  void warm(std::span<const Marker> markers, std::vector<server::ChainFrame>& scratch) noexcept override {
+    ++warms;
+    warmed_markers.assign(markers.begin(), markers.end());
+    solve(markers, scratch);
+  }
   std::size_t degrade_chain = 99;
   int resets = 0;
+  int warms = 0;
+  std::vector<Marker> warmed_markers;
 
  private:
   std::size_t joints_;
