@@ -74,7 +74,7 @@ void add_flags(CLI::App& app, Flags& f) {
   app.add_option("--budget-us", f.budget_us, "per-frame budget in microseconds (default 1000)");
   app.add_option("--prewarm-us", f.prewarm_us,
                  "dry-run the last frame this long before the next is due, to warm the caches "
-                 "(default 200; 0 = off)")
+                 "(default 100; 0 = off)")
       ->check(CLI::Range(0.0, 1e5));
   app.add_option("--ws-queue", f.ws_queue, "frames queued per WebSocket client (default 8)");
   app.add_option("--max-clients", f.max_clients, "WebSocket clients at once (default 64)");

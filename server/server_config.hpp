@@ -142,7 +142,7 @@ struct ServerConfig {
   double budget_us = 1000.0;
   //! How long before a frame is due the pipeline runs a dry solve of the last frame to warm the
   //! caches (Pipeline::warm, PipelineOptions::prewarm_us); 0 = never.
-  double prewarm_us = 200.0;
+  double prewarm_us = 100.0;
   OutputsConfig outputs;
   LoggingConfig logging;
 };

@@ -23,10 +23,13 @@ struct SourceFrame {
 
 using FrameSink = std::function<void(const SourceFrame&)>;
 
-//! The default lead of the dry run before a frame (docs/benchmarks.md, session 11).
-inline constexpr double kDefaultPrewarmUs = 200.0;
-//! Sources warm only when frames are at least this many leads apart: at 1000 Hz the caches stay
-//! warm from one frame to the next, and a dry run per frame would double the solve's CPU time.
+//! The default lead of the dry run before a frame (docs/benchmarks.md, session 11: 100 µs gave
+//! the lowest rx -> first send tail at 120 Hz of 50, 100 and 200 µs).
+inline constexpr double kDefaultPrewarmUs = 100.0;
+//! Sources warm only frames at least this far apart (500 Hz and below): at 1000 Hz the caches
+//! stay warm from one frame to the next, and a dry run per frame would double the solve's CPU time.
+inline constexpr double kPrewarmMinPeriodUs = 2000.0;
+//! ... and at least this many leads apart (the dry run must end well before the frame).
 inline constexpr double kPrewarmMinPeriodLeads = 5.0;
 
 //! What a source calls `lead_us` before each frame it expects (Pipeline::warm): a dry run that
@@ -36,7 +39,10 @@ struct Prewarm {
   double lead_us = 0.0;
   //! The lead for frames `period_us` apart, 0 for none (too close together, or no hook).
   [[nodiscard]] double lead_for(double period_us) const noexcept {
-    return warm && lead_us > 0.0 && period_us >= kPrewarmMinPeriodLeads * lead_us ? lead_us : 0.0;
+    return warm && lead_us > 0.0 && period_us >= kPrewarmMinPeriodUs &&
+                   period_us >= kPrewarmMinPeriodLeads * lead_us
+               ? lead_us
+               : 0.0;
   }
 };
 

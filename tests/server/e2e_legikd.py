@@ -217,7 +217,7 @@ def command_line_checks(legikd, scratch):
     out = subprocess.run([legikd, "--print-config", "--budget-us", "250"], capture_output=True, text=True, timeout=30)
     check(out.returncode == 0 and json.loads(out.stdout)["budget_us"] == 250.0, "--print-config shows flags")
     out = subprocess.run([legikd, "--print-config"], capture_output=True, text=True, timeout=30)
-    check(out.returncode == 0 and json.loads(out.stdout)["prewarm_us"] == 200.0, "the dry run before each frame is on by default")
+    check(out.returncode == 0 and json.loads(out.stdout)["prewarm_us"] == 100.0, "the dry run before each frame is on by default")
     out = subprocess.run([legikd, "--print-config", "--prewarm-us", "0"], capture_output=True, text=True, timeout=30)
     check(out.returncode == 0 and json.loads(out.stdout)["prewarm_us"] == 0.0, "--prewarm-us 0 turns it off")
     bad = os.path.join(scratch, "bad.json")

@@ -146,11 +146,14 @@ TEST(PipelineWarm, OffWhenPrewarmIsZero) {
 }
 
 TEST(Prewarm, LeadOnlyForFramesFarEnoughApart) {
-  Prewarm p{[] {}, 200.0};
-  EXPECT_EQ(p.lead_for(8333.0), 200.0);  // 120 Hz
-  EXPECT_EQ(p.lead_for(2778.0), 200.0);  // 360 Hz
-  EXPECT_EQ(p.lead_for(1000.0), 200.0);  // 1000 Hz: five leads
-  EXPECT_EQ(p.lead_for(999.0), 0.0);
+  Prewarm p{[] {}, 100.0};
+  EXPECT_EQ(p.lead_for(8333.0), 100.0);  // 120 Hz
+  EXPECT_EQ(p.lead_for(2778.0), 100.0);  // 360 Hz
+  EXPECT_EQ(p.lead_for(2000.0), 100.0);  // 500 Hz
+  EXPECT_EQ(p.lead_for(1000.0), 0.0);    // 1000 Hz: the caches stay warm
+  Prewarm far{[] {}, 1000.0};
+  EXPECT_EQ(far.lead_for(8333.0), 1000.0);
+  EXPECT_EQ(far.lead_for(4999.0), 0.0);  // under five leads
   EXPECT_EQ(p.lead_for(0.0), 0.0);       // no period known yet
   EXPECT_EQ(Prewarm{}.lead_for(8333.0), 0.0);
 }

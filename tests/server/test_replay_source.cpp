@@ -162,7 +162,7 @@ TEST(ReplaySource, NoPrewarmForFramesCloseTogetherOrAtMaxSpeed) {
     asio::io_context io;
     Metrics metrics;
     int frames = 0, warms = 0;
-    // 1000 Hz: a frame every 1000 us, under five leads of 500 us
+    // 1000 Hz: a frame every 1000 us, under 2 ms (and under five leads of 500 us)
     ReplaySource src(io, ramp_trial(20, 1000.0), options, [&frames](const SourceFrame&) { ++frames; }, metrics);
     src.set_prewarm({[&warms] { ++warms; }, 500.0});
     src.start();

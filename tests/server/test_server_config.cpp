@@ -24,7 +24,7 @@ TEST(ServerConfig, DefaultsServeTheSyntheticTrialOnLoopback) {
   EXPECT_EQ(c.source.kind, "synthetic");
   EXPECT_EQ(c.outputs.listen, "127.0.0.1:8080");
   EXPECT_DOUBLE_EQ(c.budget_us, 1000.0);
-  EXPECT_DOUBLE_EQ(c.prewarm_us, 200.0);
+  EXPECT_DOUBLE_EQ(c.prewarm_us, 100.0);
   EXPECT_DOUBLE_EQ(parse_server_config(R"({"prewarm_us": 0})").prewarm_us, 0.0);
   EXPECT_EQ(c.outputs.ws_queue, 8u);
   EXPECT_EQ(c.outputs.ws_threads, 0u);  // auto: cores - 1
