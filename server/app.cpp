@@ -150,7 +150,7 @@ Trial App::open_source() {
   Trial trial = natnet->stream_trial();
   info_.source = {"natnet", natnet->name(), natnet->rate_hz()};
   natnet->set_sink([this](const SourceFrame& f) { pipeline_->on_frame(f); });
-  if (config_.prewarm_us > 0.0) natnet->set_prewarm({[this] { pipeline_->warm(); }, config_.prewarm_us});
+  if (config_.prewarm_us > 0.0) natnet->set_prewarm({[this](double period_us) { pipeline_->warm(period_us); }, config_.prewarm_us});
   // A new asset (its labels appended) becomes a subject before the first frame that carries it.
   natnet->set_on_labels_changed([this](const std::vector<std::string>& labels) { on_labels_changed(labels); });
   source_ = std::move(natnet);

@@ -244,7 +244,7 @@ void NatNetSource::schedule_warm() {
   warm_timer_.expires_at(now + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double, std::micro>(period_us_ - lead)));
   warm_timer_.async_wait([this](boost::system::error_code ec) {
-    if (!ec && running_) prewarm_.warm();
+    if (!ec && running_) prewarm_.warm(period_us_);
   });
 }
 

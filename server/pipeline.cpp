@@ -52,8 +52,9 @@ void Pipeline::size_chains() {
   warm_chains_ = record_.chains;
 }
 
-void Pipeline::warm() noexcept {
+void Pipeline::warm(double period_us) noexcept {
   if (next_seq_ == 0 || options_.prewarm_us <= 0.0) return;
+  if (!(record_.solve_us <= kPrewarmMaxSolveShare * period_us)) return;
   solver_.warm(warm_markers_, warm_chains_);
   for (FramePublisher* p : publishers_) p->warm(record_);
 }

@@ -47,12 +47,13 @@ class Pipeline {
   //! calls it prewarm_us before its next frame is due, so that the frame meets warm caches: with
   //! frames 8 ms apart (120 Hz) the solve and the serialisation otherwise run from cold caches at
   //! 2-3 times their cost at 1000 Hz (docs/benchmarks.md, session 11). No-op before the first
-  //! frame. Never allocates.
-  void warm() noexcept;
+  //! frame, and when the last frame's solve took more than kPrewarmMaxSolveShare of
+  //! `period_us` (the dry run would cost as much again). Never allocates.
+  void warm(double period_us) noexcept;
   //! The hook a source calls before each frame (empty when prewarm_us is 0).
   [[nodiscard]] Prewarm prewarm() {
     if (!(options_.prewarm_us > 0.0)) return {};
-    return {[this] { warm(); }, options_.prewarm_us};
+    return {[this](double period_us) { warm(period_us); }, options_.prewarm_us};
   }
   //! The solver's chains grew (a subject was added): sizes the frame's chains again and tells
   //! every publisher, before the next frame. Allocates.

@@ -98,7 +98,7 @@ void ReplaySource::on_tick() {
   }
   if (warm_pending_) {
     warm_pending_ = false;
-    prewarm_.warm();
+    prewarm_.warm(1e6 / (trial_.rate * options_.speed));
     timer_.expires_at(due_time(next_));
     return wait();
   }

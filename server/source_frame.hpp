@@ -31,11 +31,16 @@ inline constexpr double kDefaultPrewarmUs = 100.0;
 inline constexpr double kPrewarmMinPeriodUs = 2000.0;
 //! ... and at least this many leads apart (the dry run must end well before the frame).
 inline constexpr double kPrewarmMinPeriodLeads = 5.0;
+//! The dry run costs what the solve costs: it runs only while the last frame's solve took at
+//! most this share of the frame period (a slow machine, a heavy solver or an instrumented build
+//! would otherwise spend its idle time on it: an ASan legikd at 360 Hz went from 41 % to 78 % CPU).
+inline constexpr double kPrewarmMaxSolveShare = 0.05;
 
-//! What a source calls `lead_us` before each frame it expects (Pipeline::warm): a dry run that
-//! brings the solve's code and data into the caches. Empty `warm`: never.
+//! What a source calls `lead_us` before each frame it expects (Pipeline::warm), with the frame
+//! period in µs: a dry run that brings the solve's code and data into the caches. Empty `warm`:
+//! never.
 struct Prewarm {
-  std::function<void()> warm;
+  std::function<void(double period_us)> warm;
   double lead_us = 0.0;
   //! The lead for frames `period_us` apart, 0 for none (too close together, or no hook).
   [[nodiscard]] double lead_for(double period_us) const noexcept {

@@ -184,7 +184,11 @@ TEST(NatNetSource, PrewarmRunsBetweenFramesAtTheirMeasuredSpacing) {
     events += 'f';
     ++frames;
   });
-  source.set_prewarm({[&events] { events += 'w'; }, 1000.0});
+  source.set_prewarm({[&events](double period_us) {
+                        EXPECT_GT(period_us, 5000.0);  // 100 Hz: about 10 ms
+                        events += 'w';
+                      },
+                      1000.0});
   source.start();
   ASSERT_TRUE(run_until(loop.io, [&] { return frames >= 30; }, std::chrono::seconds(5)));
   EXPECT_EQ(events.find("ww"), std::string::npos) << events;

@@ -110,13 +110,13 @@ TEST_F(PipelineTest, OverBudgetIsPublishedAsDegraded) {
 }
 
 TEST_F(PipelineTest, WarmDryRunsTheLastFrameWithoutPublishingOrCounting) {
-  pipeline.warm();  // before the first frame: nothing to run
+  pipeline.warm(1e6);  // before the first frame: nothing to run
   EXPECT_EQ(solver.warms, 0);
   EXPECT_EQ(out.warms, 0);
   std::vector<Marker> m = markers(6, 1.0);
   pipeline.on_frame(frame_of(m, 3));
   m = markers(6, 2.0);  // the source reuses its buffer: the dry run must not read it
-  pipeline.warm();
+  pipeline.warm(1e6);
   EXPECT_EQ(solver.warms, 1);
   ASSERT_EQ(solver.warmed_markers.size(), 6u);
   EXPECT_EQ(solver.warmed_markers[0].x, 1.0);
@@ -129,6 +129,23 @@ TEST_F(PipelineTest, WarmDryRunsTheLastFrameWithoutPublishingOrCounting) {
   EXPECT_EQ(pipeline.prewarm().lead_us, kDefaultPrewarmUs);
 }
 
+TEST(PipelineWarm, NotWhenTheSolveTakesOverItsShareOfThePeriod) {
+  Metrics metrics;
+  test::CopyingSolver solver{2, 3};
+  solver.busy_us = 200.0;  // each solve takes at least 200 us
+  test::RecordingPublisher out;
+  Pipeline pipeline{solver, metrics, PipelineOptions{1e6}};
+  pipeline.add_publisher(out);
+  const std::vector<Marker> m = markers(6, 1.0);
+  pipeline.on_frame(frame_of(m, 1));
+  pipeline.warm(1000.0);  // 1 ms frames: 200 us is over 5 % of them
+  EXPECT_EQ(solver.warms, 0);
+  EXPECT_EQ(out.warms, 0);
+  pipeline.warm(1e6);  // 1 s frames
+  EXPECT_EQ(solver.warms, 1);
+  EXPECT_EQ(out.warms, 1);
+}
+
 TEST(PipelineWarm, OffWhenPrewarmIsZero) {
   Metrics metrics;
   test::CopyingSolver solver{2, 3};
@@ -139,19 +156,19 @@ TEST(PipelineWarm, OffWhenPrewarmIsZero) {
   pipeline.add_publisher(out);
   const std::vector<Marker> m = markers(6, 1.0);
   pipeline.on_frame(frame_of(m, 1));
-  pipeline.warm();
+  pipeline.warm(1e6);
   EXPECT_EQ(solver.warms, 0);
   EXPECT_EQ(out.warms, 0);
   EXPECT_FALSE(pipeline.prewarm().warm);
 }
 
 TEST(Prewarm, LeadOnlyForFramesFarEnoughApart) {
-  Prewarm p{[] {}, 100.0};
+  Prewarm p{[](double) {}, 100.0};
   EXPECT_EQ(p.lead_for(8333.0), 100.0);  // 120 Hz
   EXPECT_EQ(p.lead_for(2778.0), 100.0);  // 360 Hz
   EXPECT_EQ(p.lead_for(2000.0), 100.0);  // 500 Hz
   EXPECT_EQ(p.lead_for(1000.0), 0.0);    // 1000 Hz: the caches stay warm
-  Prewarm far{[] {}, 1000.0};
+  Prewarm far{[](double) {}, 1000.0};
   EXPECT_EQ(far.lead_for(8333.0), 1000.0);
   EXPECT_EQ(far.lead_for(4999.0), 0.0);  // under five leads
   EXPECT_EQ(p.lead_for(0.0), 0.0);       // no period known yet

@@ -146,7 +146,11 @@ TEST(ReplaySource, PrewarmRunsOnceBeforeEachFrameThatIsNotLate) {
   Metrics metrics;
   std::string events;  // 'w' dry run, 'f' frame
   ReplaySource src(io, ramp_trial(10, 50.0), {}, [&events](const SourceFrame&) { events += 'f'; }, metrics);
-  src.set_prewarm({[&events] { events += 'w'; }, 2000.0});
+  src.set_prewarm({[&events](double period_us) {
+                     EXPECT_DOUBLE_EQ(period_us, 20000.0);  // 50 Hz
+                     events += 'w';
+                   },
+                   2000.0});
   src.start();
   io.run_for(std::chrono::seconds(10));  // returns when the replay has ended
   EXPECT_EQ(src.state(), "ended");
@@ -164,7 +168,7 @@ TEST(ReplaySource, NoPrewarmForFramesCloseTogetherOrAtMaxSpeed) {
     int frames = 0, warms = 0;
     // 1000 Hz: a frame every 1000 us, under 2 ms (and under five leads of 500 us)
     ReplaySource src(io, ramp_trial(20, 1000.0), options, [&frames](const SourceFrame&) { ++frames; }, metrics);
-    src.set_prewarm({[&warms] { ++warms; }, 500.0});
+    src.set_prewarm({[&warms](double) { ++warms; }, 500.0});
     src.start();
     io.run_for(std::chrono::seconds(10));
     EXPECT_EQ(frames + static_cast<int>(metrics.counters.frames_dropped), 20);

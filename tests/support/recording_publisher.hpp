@@ -3,6 +3,7 @@
 // Test fakes for the server pipeline: a publisher that keeps what it was given and a frame
 // solver that "solves" each chain by copying its markers (so results are predictable).
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -38,6 +39,11 @@ class CopyingSolver final : public server::FrameSolver {
   }
   const std::vector<server::ChainInfo>& chains() const noexcept override { return chains_; }
   void solve(std::span<const Marker> markers, std::vector<server::ChainFrame>& out) noexcept override {
+    if (busy_us > 0.0) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double, std::micro>(busy_us);
+      while (std::chrono::steady_clock::now() < until) {
+      }
+    }
     for (std::size_t c = 0; c < out.size(); ++c) {
       auto& ch = out[c];
       ch.joint_count = joints_;
@@ -58,6 +64,7 @@ class CopyingSolver final : public server::FrameSolver {
     solve(markers, scratch);
   }
   std::size_t degrade_chain = 99;
+  double busy_us = 0.0;  //!< each solve() takes at least this long
   int resets = 0;
   int warms = 0;
   std::vector<Marker> warmed_markers;
