@@ -197,10 +197,10 @@ void LegTrackerSolver::reset() noexcept { impl_->tracker.reset(); }
 
 void LegTrackerSolver::warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept {
   if (!impl_->tracker.calibrated()) return;
+  // solve() writes the tracker's result in full before it reads it: only the tracker's own
+  // per-frame state needs keeping.
   impl_->tracker.save_state();
-  const FrameResult kept = impl_->result;
   solve(markers, scratch);
-  impl_->result = kept;
   impl_->tracker.restore_state();
 }
 

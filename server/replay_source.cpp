@@ -73,9 +73,8 @@ void ReplaySource::schedule() {
     timer_.expires_at(Clock::time_point::min());
   } else {
     const auto due = due_time(next_);
-    const double period_us = 1e6 / (trial_.rate * options_.speed);
     const auto lead = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double, std::micro>(prewarm_.lead_for(period_us)));
+        std::chrono::duration<double, std::micro>(prewarm_.lead_for(period_us())));
     warm_pending_ = lead.count() > 0 && Clock::now() < due - lead;
     timer_.expires_at(warm_pending_ ? due - lead : due);
   }
@@ -98,7 +97,7 @@ void ReplaySource::on_tick() {
   }
   if (warm_pending_) {
     warm_pending_ = false;
-    prewarm_.warm(1e6 / (trial_.rate * options_.speed));
+    prewarm_.warm(period_us());
     timer_.expires_at(due_time(next_));
     return wait();
   }

@@ -63,6 +63,8 @@ class ReplaySource final : public FrameSource, public SourceControl {
   void on_tick();
   void deliver(std::size_t k);  //!< hands frame k to the sink; advances, loops or ends
   [[nodiscard]] Clock::time_point due_time(std::size_t frame) const;
+  //! Microseconds between two frames at the current speed (not max).
+  [[nodiscard]] double period_us() const noexcept { return 1e6 / (trial_.rate * options_.speed); }
   [[nodiscard]] std::string state_message() const;
 
   asio::steady_timer timer_;

@@ -6,6 +6,17 @@
 namespace legik::server {
 namespace {
 
+//! A subject's markers: the stream's own when the subject is the whole stream (`identity`), else
+//! gathered by `index` into `buffer` (sized at the subject's creation; missing past the stream).
+std::span<const Marker> subject_markers(bool identity, const std::vector<std::size_t>& index,
+                                        std::span<const Marker> stream, std::vector<Marker>& buffer) noexcept {
+  if (identity && stream.size() == index.size()) return stream;
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    buffer[k] = index[k] < stream.size() ? stream[index[k]] : Marker::missing();
+  }
+  return buffer;
+}
+
 bool chain_unsolved(const ChainFrame& c) noexcept {
   return c.status == SolveStatus::InvalidInput && !c.calibrating;
 }
@@ -113,15 +124,7 @@ void SubjectSolver::solve(std::span<const Marker> markers, std::vector<ChainFram
   for (std::size_t i = 0; i < parts_.size(); ++i) {
     Part& p = parts_[i];
     if (!p.solver) continue;
-    if (p.identity && markers.size() == p.stream_index.size()) {
-      p.solver->solve(markers, p.out);
-    } else {
-      for (std::size_t k = 0; k < p.stream_index.size(); ++k) {
-        const std::size_t m = p.stream_index[k];
-        p.markers[k] = m < markers.size() ? markers[m] : Marker::missing();
-      }
-      p.solver->solve(p.markers, p.out);
-    }
+    p.solver->solve(subject_markers(p.identity, p.stream_index, markers, p.markers), p.out);
     const std::size_t n = std::min(p.out.size(), out.size() - std::min(out.size(), first));
     std::copy_n(p.out.begin(), n, out.begin() + static_cast<std::ptrdiff_t>(first));
     first += p.out.size();
@@ -138,16 +141,7 @@ void SubjectSolver::solve(std::span<const Marker> markers, std::vector<ChainFram
 void SubjectSolver::warm(std::span<const Marker> markers, std::vector<ChainFrame>& scratch) noexcept {
   (void)scratch;
   for (Part& p : parts_) {
-    if (!p.solver) continue;
-    if (p.identity && markers.size() == p.stream_index.size()) {
-      p.solver->warm(markers, p.warm_out);
-      continue;
-    }
-    for (std::size_t k = 0; k < p.stream_index.size(); ++k) {
-      const std::size_t m = p.stream_index[k];
-      p.warm_markers[k] = m < markers.size() ? markers[m] : Marker::missing();
-    }
-    p.solver->warm(p.warm_markers, p.warm_out);
+    if (p.solver) p.solver->warm(subject_markers(p.identity, p.stream_index, markers, p.warm_markers), p.warm_out);
   }
 }
 

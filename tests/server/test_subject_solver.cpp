@@ -125,15 +125,20 @@ TEST(SubjectSolver, AnUnprefixedStreamIsOneUnnamedSubjectSolvedAsBefore) {
   EXPECT_EQ(s.subjects()[0].state, SubjectState::Tracking);
 }
 
-TEST(SubjectSolver, TwoSyntheticSubjectsEachSolveAsTheirOwnTrial) {
-  const Trial a = walk(3.0);
+//! A second, shorter walker (1.6 m, seed 7) for the two-subject streams.
+Trial second_walker(double noise_mm) {
   SynthOptions o;
   o.seconds = 3.0;
   o.rate = 100.0;
   o.seed = 7;
-  o.noise_mm = 2.0;
+  o.noise_mm = noise_mm;
   o.height_m = 1.6;
-  const Trial b = make_synthetic_trial(o);
+  return make_synthetic_trial(o);
+}
+
+TEST(SubjectSolver, TwoSyntheticSubjectsEachSolveAsTheirOwnTrial) {
+  const Trial a = walk(3.0);
+  const Trial b = second_walker(2.0);
   expect_each_subject_as_alone(a, b, 40);
 }
 
@@ -141,12 +146,7 @@ TEST(SubjectSolver, TwoSyntheticSubjectsEachSolveAsTheirOwnTrial) {
 // and the subjects' states (tracking, absent) are untouched.
 TEST(SubjectSolver, WarmBeforeEachFrameChangesNoSubjectsSolveOrState) {
   const Trial a = walk(3.0);
-  SynthOptions o;
-  o.seconds = 3.0;
-  o.rate = 100.0;
-  o.seed = 7;
-  o.height_m = 1.6;
-  const Trial b = make_synthetic_trial(o);
+  const Trial b = second_walker(SynthOptions{}.noise_mm);
   const SubjectPart parts[] = {{&a, "A", {0.0, 0.0, 0.0}, 0}, {&b, "B", {3.0, 1.0, 0.0}, 40}};
   const Trial combined = combine_subjects(parts);
   SubjectSolver plain(combined, leg_solver_factory(exact_config(), nullptr), /*absent_after=*/5);
