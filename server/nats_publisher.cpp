@@ -49,13 +49,18 @@ struct NatsPublisher::Connection {
   std::atomic<bool> closing{false};  //!< our own close: not a transition to log
 
   // libnats delivers a connection's callbacks on its own thread, after natsConnection_Close has
-  // returned; the closed callback comes last, once per connection. release() waits for it, so
-  // that no callback runs on a Connection (or its owner) that has been destroyed.
+  // returned; the closed callback comes last, once per connection. The hello subscription's
+  // messages come on the subscription's own delivery thread, which may be inside
+  // on_hello_request while the subscription is destroyed; its completion callback runs once
+  // that thread has returned from the last one. release() waits for both, so that no callback
+  // runs on a Connection (or its owner) that has been destroyed.
   static constexpr auto kCloseWait = std::chrono::seconds(2);
   std::mutex closed_mutex;
   std::condition_variable closed_cv;
   std::uint64_t closed_seen = 0;  //!< closed callbacks delivered (guarded by closed_mutex)
   std::uint64_t released = 0;     //!< connections closed or replaced (each one closed callback)
+  std::uint64_t subs_done = 0;    //!< hello subscriptions whose last callback has returned
+  std::uint64_t subs_opened = 0;  //!< hello subscriptions with a completion callback set
 
   ~Connection() {
     closing = true;
@@ -75,7 +80,8 @@ struct NatsPublisher::Connection {
     }
     nc = nullptr;
     std::unique_lock lock(closed_mutex);
-    return closed_cv.wait_for(lock, kCloseWait, [this] { return closed_seen >= released; });
+    return closed_cv.wait_for(lock, kCloseWait,
+                              [this] { return closed_seen >= released && subs_done >= subs_opened; });
   }
 
   //! Connects (or starts libnats' retries: NATS_NOT_YET_CONNECTED) and subscribes to the hello
@@ -85,7 +91,12 @@ struct NatsPublisher::Connection {
     if (s == NATS_OK) on_connected(nc, this);
     if (s != NATS_OK && s != NATS_NOT_YET_CONNECTED) return s;
     const natsStatus sub = natsConnection_Subscribe(&hello_sub, nc, hello_subject.c_str(), &on_hello_request, this);
-    return sub == NATS_OK ? s : sub;
+    if (sub != NATS_OK) return sub;
+    if (natsSubscription_SetOnCompleteCB(hello_sub, &on_hello_done, this) == NATS_OK) {
+      std::lock_guard lock(closed_mutex);
+      ++subs_opened;
+    }
+    return s;
   }
 
   //! libnats (3.4.1, Debian's) closes a connection for good when the server accepted the TCP
@@ -117,6 +128,14 @@ struct NatsPublisher::Connection {
     {
       std::lock_guard lock(c->closed_mutex);
       ++c->closed_seen;
+    }
+    c->closed_cv.notify_all();
+  }
+  static void on_hello_done(void* self) {
+    auto* c = static_cast<Connection*>(self);
+    {
+      std::lock_guard lock(c->closed_mutex);
+      ++c->subs_done;
     }
     c->closed_cv.notify_all();
   }

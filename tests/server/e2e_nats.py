@@ -252,6 +252,48 @@ def broker_restart(legikd, scratch, broker_port, broker):
     return broker
 
 
+def hello_requests_at_shutdown(legikd, scratch, broker_port):
+    """SIGTERM while hello requests keep coming: legikd answers them until it goes, exits 0, and
+    no request callback runs on a freed publisher (the ASan build reports one if it does)."""
+    client = connect_client(broker_port)
+    config = write_config(scratch, "shutdown.json", {"url": f"nats://127.0.0.1:{broker_port}",
+                                                     "subject_prefix": PREFIX},
+                          {"rate_hz": 120, "seconds": 10}, True)
+    log_path = os.path.join(scratch, "shutdown.log")
+    proc, port = start([legikd, "--config", config], stderr=open(log_path, "w"))
+    stop = threading.Event()
+
+    def flood():  # bounded: at most 20000 requests, stops with the event
+        for _ in range(200):
+            if stop.is_set():
+                return
+            try:
+                client.send(f"PUB {PREFIX}.hello _INBOX.e2e 0\r\n\r\n".encode() * 100)
+            except OSError:
+                return
+            time.sleep(0.002)
+
+    sender = threading.Thread(target=flood, daemon=True)
+    try:
+        check(len(client.wait_for(f"{PREFIX}.frame", 10, 5)) >= 10, "shutdown: frames on NATS before the requests")
+        sender.start()
+        answered = client.wait_for("_INBOX.e2e", 50, 5)
+        check(len(answered) >= 50, f"shutdown: hello requests answered while they flood in ({len(answered)})")
+        proc.terminate()
+        code = proc.wait(10)
+        check(code == 0, f"shutdown: legikd exits 0 on SIGTERM with hello requests in flight (exit {code})")
+    finally:
+        stop.set()
+        sender.join(5)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+        client.close()
+    log = open(log_path).read()
+    check("ERROR: AddressSanitizer" not in log and "did not report the connection closed" not in log,
+          "shutdown: no request callback after the publisher is gone, the close waited for it")
+
+
 def no_broker_at_start(legikd, scratch):
     """No broker: legikd starts and serves; it connects when the broker appears."""
     broker_port = free_port()
@@ -446,6 +488,7 @@ def main():
     broker = start_broker(broker_port, scratch)
     try:
         bounded_replay(legikd, scratch, broker_port)
+        hello_requests_at_shutdown(legikd, scratch, broker_port)
         broker = broker_restart(legikd, scratch, broker_port, broker)
     finally:
         broker.kill()
