@@ -1,8 +1,12 @@
 #include "server/result_json.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 #include <limits>
+#include <span>
 
 #include <fmt/compile.h>
 #include <nlohmann/json.hpp>
@@ -21,12 +25,22 @@ std::string_view chain_status(SolveStatus s) noexcept {
 
 void append(fmt::memory_buffer& out, std::string_view s) { out.append(s.data(), s.data() + s.size()); }
 
+//! [a,b,...], each as append_json_micro.
+void append_micro_array(fmt::memory_buffer& out, std::span<const double> values) {
+  out.push_back('[');
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i != 0) out.push_back(',');
+    append_json_micro(out, values[i]);
+  }
+  out.push_back(']');
+}
+
 void append_vec(fmt::memory_buffer& out, const Vec3& v) {
   if (!v.allFinite()) {
     append(out, "null");
     return;
   }
-  fmt::format_to(fmt::appender(out), FMT_COMPILE("[{},{},{}]"), v.x(), v.y(), v.z());
+  append_micro_array(out, {v.data(), 3});
 }
 
 void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t j,
@@ -51,14 +65,14 @@ void append_joint(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
   if (sub.has(JointField::ErrM)) {
     append(out, ",\"err_m\":");
     const Vec3& estimate = chain.estimate[j].allFinite() ? chain.estimate[j] : chain.pos[j];
-    append_json_number(out, solved && seen ? (estimate - measured).norm()
-                                           : std::numeric_limits<double>::quiet_NaN());
+    append_json_micro(out, solved && seen ? (estimate - measured).norm()
+                                          : std::numeric_limits<double>::quiet_NaN());
   }
   if (sub.has(JointField::QuatXyzw)) {
     append(out, ",\"quat_xyzw\":");
     const Quat& q = chain.quat[j];
     if (solved && q.coeffs().allFinite()) {
-      fmt::format_to(fmt::appender(out), FMT_COMPILE("[{},{},{},{}]"), q.x(), q.y(), q.z(), q.w());
+      append_micro_array(out, {q.coeffs().data(), 4});  // Eigen stores x, y, z, w
     } else {
       append(out, "null");
     }
@@ -104,6 +118,14 @@ void append_chain(fmt::memory_buffer& out, const ChainFrame& chain, std::size_t 
 
 void append_json_string(fmt::memory_buffer& out, std::string_view s) {
   out.push_back('"');
+  const bool plain = std::all_of(s.begin(), s.end(), [](char ch) {
+    return ch != '"' && ch != '\\' && static_cast<unsigned char>(ch) >= 0x20;
+  });
+  if (plain) {  // names, labels: one copy
+    append(out, s);
+    out.push_back('"');
+    return;
+  }
   for (const char ch : s) {
     const auto u = static_cast<unsigned char>(ch);
     if (ch == '"' || ch == '\\') {
@@ -126,6 +148,56 @@ void append_json_number(fmt::memory_buffer& out, double v) {
   fmt::format_to(fmt::appender(out), FMT_COMPILE("{}"), v);
 }
 
+void append_json_micro(fmt::memory_buffer& out, double v) {
+  if (!std::isfinite(v)) {
+    append(out, "null");
+    return;
+  }
+  constexpr std::int64_t kScale = 1'000'000;
+  const double scaled = v * static_cast<double>(kScale);
+  if (!(std::fabs(scaled) < 9e15)) {  // beyond what an int64 holds exactly: as it is
+    append_json_number(out, v);
+    return;
+  }
+  // Rounded half away from zero, as std::round (without its libm call).
+  auto n = static_cast<std::int64_t>(scaled + (scaled < 0.0 ? -0.5 : 0.5));
+  // Written in place: sign, at most 10 whole digits (|v| < 9e9), point, 6 decimals.
+  const std::size_t at = out.size();
+  out.resize(at + 18);
+  char* p = out.data() + at;
+  if (n < 0) {
+    *p++ = '-';
+    n = -n;
+  } else if (n == 0) {  // also what rounds to zero from below: "0", not "-0"
+    *p++ = '0';
+    out.resize(at + 1);
+    return;
+  }
+  auto whole = static_cast<std::uint64_t>(n / kScale);
+  auto fraction = static_cast<std::uint64_t>(n % kScale);
+  std::array<char, 10> digits{};
+  std::size_t count = 0;
+  do {
+    digits[count++] = static_cast<char>('0' + whole % 10);
+    whole /= 10;
+  } while (whole != 0);
+  while (count > 0) *p++ = digits[--count];
+  if (fraction != 0) {
+    int len = 6;
+    while (fraction % 10 == 0) {  // fraction != 0: a non-zero digit stops it
+      fraction /= 10;
+      --len;
+    }
+    *p = '.';
+    for (int i = len; i > 0; --i) {
+      p[i] = static_cast<char>('0' + fraction % 10);
+      fraction /= 10;
+    }
+    p += len + 1;
+  }
+  out.resize(static_cast<std::size_t>(p - out.data()));
+}
+
 std::string_view FrameWriter::write(const FrameRecord& frame, const StreamInfo& info,
                                     const Subscription& sub) {
   buf_.clear();
@@ -135,9 +207,9 @@ std::string_view FrameWriter::write(const FrameRecord& frame, const StreamInfo& 
                              "\"lat_us\":{{\"solve\":"),
                  frame.seq, frame.source_frame, to_string(frame.status), frame.t.capture_ns,
                  frame.t.rx_ns, frame.t.solved_ns, frame.t.pub_ns);
-  append_json_number(buf_, frame.solve_us);
+  append_json_micro(buf_, frame.solve_us);
   append(buf_, ",\"total\":");
-  append_json_number(buf_, frame.total_us);
+  append_json_micro(buf_, frame.total_us);
   append(buf_, "},\"chains\":[");
   bool first = true;
   const std::size_t n = std::min(frame.chains.size(), info.chains.size());

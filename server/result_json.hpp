@@ -32,6 +32,12 @@ class FrameWriter {
 void append_json_string(fmt::memory_buffer& out, std::string_view s);
 //! Appends a finite number in its shortest round-trip form, or null for NaN/inf.
 void append_json_number(fmt::memory_buffer& out, double v);
+//! Appends a finite number rounded to 6 decimals (1 µm for metres), trailing zeros dropped
+//! ("0.123457", "-1.5", "2", never "-0"), or null for NaN/inf; magnitudes of 9e9 and more as
+//! append_json_number does. The frame's positions, errors and quaternions: a frame costs half
+//! of what the shortest form costs (bench_frame_json), and 1 µm is far below any marker's
+//! accuracy.
+void append_json_micro(fmt::memory_buffer& out, double v);
 
 //! `hello`: schema, server, session, source, up, units, chains.
 [[nodiscard]] std::string hello_message(const StreamInfo& info, std::string_view server);

@@ -66,3 +66,5 @@ target_link_libraries(bench_nats PRIVATE CLI11::CLI11 fmt::fmt Threads::Threads)
 target_compile_definitions(bench_nats PRIVATE LEGIK_LEGIKD_PATH="$<TARGET_FILE:legikd>")
 add_dependencies(bench_nats legikd)
 legik_target(bench_nats)
+# The frame message's JSON serialisation (server/result_json.cpp), on the path to the first send.
+legik_add_bench(bench_frame_json SOURCES bench_frame_json.cpp LIBS legik::server)

@@ -135,7 +135,7 @@ TEST(SegmentOrientation, SentOnlyToClientsThatListTheField) {
   const json j = json::parse(w.write(f, info, *sub));
   const json& joints = j["chains"][0]["joints"];
   EXPECT_EQ(joints[0]["quat_xyzw"], json::array({0.0, 0.0, 0.0, 1.0}));
-  EXPECT_NEAR(joints[1]["quat_xyzw"][0].get<double>(), std::sin(M_PI / 8.0), 1e-12);
+  EXPECT_NEAR(joints[1]["quat_xyzw"][0].get<double>(), std::sin(M_PI / 8.0), 5e-7);  // 6 decimals
   EXPECT_TRUE(joints[3]["quat_xyzw"].is_null());      // the tip
   EXPECT_FALSE(joints[0].contains("measured"));
   EXPECT_EQ(json::parse(subscribed_message(*sub, info))["fields"], json::array({"pos", "quat_xyzw"}));

@@ -1,5 +1,8 @@
 #include "server/result_json.hpp"
 
+#include <limits>
+#include <string>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -70,15 +73,53 @@ TEST(ResultJson, ErrorIsMeasuredFromTheModelsMarkerEstimateWhenItHasOne) {
   EXPECT_NEAR(j["chains"][1]["joints"][1]["err_m"].get<double>(), 0.01, 1e-12);
 }
 
-TEST(ResultJson, PositionsRoundTripExactly) {
+TEST(ResultJson, PositionsAreGivenToTheMicrometre) {
   const StreamInfo info = test::two_chain_stream();
   FrameRecord f = test::sample_frame(1);
   f.chains[0].pos[1] = Vec3(0.1 + 0.2, 1.0 / 3.0, -123.456789012345678);
-  const json j = frame_json(f, info, default_subscription(info));
+  f.chains[0].pos[2] = Vec3(-0.0000004, 2.5, 1e10);  // rounds to 0 from below; beyond 9e9
+  FrameWriter w;
+  const std::string text(w.write(f, info, default_subscription(info)));
+  EXPECT_NE(text.find("\"pos\":[0.3,0.333333,-123.456789]"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"pos\":[0,2.5,10000000000]"), std::string::npos) << text;
+  const json j = json::parse(text);
   const json& pos = j["chains"][0]["joints"][1]["pos"];
-  EXPECT_EQ(pos[0].get<double>(), 0.1 + 0.2);
-  EXPECT_EQ(pos[1].get<double>(), 1.0 / 3.0);
-  EXPECT_EQ(pos[2].get<double>(), -123.456789012345678);
+  EXPECT_NEAR(pos[0].get<double>(), 0.1 + 0.2, 5e-7);
+  EXPECT_NEAR(pos[1].get<double>(), 1.0 / 3.0, 5e-7);
+  EXPECT_NEAR(pos[2].get<double>(), -123.456789012345678, 5e-7);
+  EXPECT_EQ(j["chains"][0]["joints"][2]["pos"][2].get<double>(), 1e10);
+}
+
+TEST(ResultJson, MicroNumbersRoundHalfAwayFromZeroAndDropTrailingZeros) {
+  const auto micro = [](double v) {
+    fmt::memory_buffer out;
+    append_json_micro(out, v);
+    return fmt::to_string(out);
+  };
+  EXPECT_EQ(micro(0.0), "0");
+  EXPECT_EQ(micro(-0.0), "0");
+  EXPECT_EQ(micro(1.0), "1");
+  EXPECT_EQ(micro(-1.5), "-1.5");
+  EXPECT_EQ(micro(0.007), "0.007");
+  EXPECT_EQ(micro(0.0000015), "0.000002");
+  EXPECT_EQ(micro(-0.0000015), "-0.000002");
+  EXPECT_EQ(micro(0.00000049), "0");
+  EXPECT_EQ(micro(-0.00000049), "0");
+  EXPECT_EQ(micro(0.9999996), "1");
+  EXPECT_EQ(micro(-2.0000004), "-2");
+  EXPECT_EQ(micro(1234.5678905), "1234.567891");
+  EXPECT_EQ(micro(8999999999.25), "8999999999.25");
+  EXPECT_EQ(micro(std::numeric_limits<double>::quiet_NaN()), "null");
+  EXPECT_EQ(micro(-std::numeric_limits<double>::infinity()), "null");
+  // Every value on a grid of 1 mm steps from -3 m to 3 m, and some in between, reads back within
+  // half a micrometre.
+  for (int i = -3000; i <= 3000; ++i) {
+    for (const double v : {i * 1e-3, i * 1e-3 + 1.0 / 3.0e4, i * 1e-3 - 7.77e-7}) {
+      const std::string text = micro(v);
+      EXPECT_NEAR(std::stod(text), v, 5e-7 + 1e-12) << text;
+      EXPECT_LE(text.size(), 10u) << text;
+    }
+  }
 }
 
 TEST(ResultJson, UnseenMarkerIsNullAndMissingChainHasNullJoints) {
