@@ -6,9 +6,50 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 
 namespace legik {
+namespace {
+
+//! The Kabsch rotation (local -> world) of h = sum (local_i - lc)(world_i - wc)^T from the closed-form
+//! eigenvectors of h^T h (Eigen's computeDirect) rather than an iterative SVD: with h = U S V^T,
+//! h^T h = V S^2 V^T and h v_i = s_i u_i, so the two largest singular pairs give u1, u2, v1, v2;
+//! u3 = u1 x u2 and v3 = v1 x v2 make both proper, and V U^T is then the best proper rotation
+//! (the signed SVD: no reflection case to handle). The rank-2 h of three markers is no special
+//! case. Squaring h squares its condition, so false when s2 < 1e-3 s1 (nearly collinear
+//! markers): the SVD decides those.
+bool kabsch_direct(const Mat3& h, Mat3& rotation) noexcept {
+  Eigen::SelfAdjointEigenSolver<Mat3> eig;
+  eig.computeDirect(h.transpose() * h);
+  const Vec3& lambda = eig.eigenvalues();  // ascending
+  if (!(lambda(1) > 1e-6 * lambda(2))) return false;
+  const Vec3 v1 = eig.eigenvectors().col(2).normalized();
+  const Vec3 v2 = (eig.eigenvectors().col(1) - v1.dot(eig.eigenvectors().col(1)) * v1).normalized();
+  const Vec3 u1 = (h * v1).normalized();
+  const Vec3 hv2 = h * v2;
+  const Vec3 u2 = (hv2 - u1.dot(hv2) * u1).normalized();
+  Mat3 v;
+  v << v1, v2, v1.cross(v2);
+  Mat3 u;
+  u << u1, u2, u1.cross(u2);
+  Mat3 r = v * u.transpose();
+  // computeDirect's eigenvectors are good to about 1e-5 on some clusters; one Newton step on
+  // tr(R h) (what Kabsch maximises) about r squares that error: with k = r h, R = exp([w]x) r,
+  // tr(R h) ~ tr(k) + g.w - w^T (tr(k) I - sym(k)) w / 2, g the axial vector of k - k^T.
+  const Mat3 k = r * h;
+  const Vec3 g(k(1, 2) - k(2, 1), k(2, 0) - k(0, 2), k(0, 1) - k(1, 0));
+  const Mat3 hess = k.trace() * Mat3::Identity() - 0.5 * (k + k.transpose());
+  const Vec3 w = hess.inverse() * g;  // symmetric positive definite here: closed-form 3x3
+  const double angle = w.norm();
+  if (angle > 0.0) r = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() * r;
+  if (!r.allFinite()) return false;
+  rotation = r;
+  return true;
+}
+
+}  // namespace
 
 bool fit_rigid(const RigidTemplate& tmpl, const JointArray<Vec3>& world, RigidPose& pose) noexcept {
   Vec3 lc = Vec3::Zero();
@@ -27,6 +68,10 @@ bool fit_rigid(const RigidTemplate& tmpl, const JointArray<Vec3>& world, RigidPo
   for (std::size_t i = 0; i < tmpl.count; ++i) {
     if (!all_finite(world[i])) continue;
     h += (tmpl.local[i] - lc) * (world[i] - wc).transpose();
+  }
+  if (kabsch_direct(h, pose.rotation)) {
+    pose.translation = wc - pose.rotation * lc;
+    return true;
   }
   const Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Vec3 s = svd.singularValues();

@@ -1,10 +1,13 @@
 #include "solver/rigid_fit.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <vector>
 
+#include <Eigen/SVD>
 #include <gtest/gtest.h>
 
 #include "solver/pose_prior.hpp"
@@ -32,6 +35,52 @@ TEST(RigidFit, KabschRecoversAKnownTransform) {
   EXPECT_LT((pose.rotation - r).norm(), 1e-9);
   world[2] = Vec3::Constant(std::nan(""));
   EXPECT_FALSE(fit_rigid(t, world, pose));
+}
+
+// The textbook Kabsch (JacobiSVD with the reflection guard), what fit_rigid computed before its
+// closed-form path: the reference it must agree with.
+Mat3 kabsch_svd(const RigidTemplate& t, const JointArray<Vec3>& world) {
+  Vec3 lc = Vec3::Zero();
+  Vec3 wc = Vec3::Zero();
+  for (std::size_t i = 0; i < t.count; ++i) {
+    lc += t.local[i];
+    wc += world[i];
+  }
+  lc /= static_cast<double>(t.count);
+  wc /= static_cast<double>(t.count);
+  Mat3 h = Mat3::Zero();
+  for (std::size_t i = 0; i < t.count; ++i) h += (t.local[i] - lc) * (world[i] - wc).transpose();
+  const Eigen::JacobiSVD<Mat3> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 d = Mat3::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return svd.matrixV() * d * svd.matrixU().transpose();
+}
+
+TEST(RigidFit, AgreesWithTheSvdOnNoisyClustersOfThreeToSixMarkers) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  double worst = 0.0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    RigidTemplate t;
+    t.count = 3 + static_cast<std::size_t>(trial % 4);
+    const double flat = trial % 3 == 0 ? 0.0 : 1.0;            // coplanar clusters too
+    const double thin = trial % 7 == 0 ? 0.01 : 1.0;           // long, narrow ones (s2 << s1)
+    for (std::size_t i = 0; i < t.count; ++i) t.local[i] = 0.1 * Vec3(u(rng), thin * u(rng), flat * u(rng));
+    const Mat3 r = Eigen::AngleAxisd(3.0 * u(rng), Vec3(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+    const double sigma = trial % 5 == 0 ? 0.02 : 0.001;         // 1 mm, and 2 cm of skin motion
+    JointArray<Vec3> world;
+    for (std::size_t i = 0; i < t.count; ++i) {
+      world[i] = r * t.local[i] + Vec3(0.5, 1.0, -0.2) + sigma * Vec3(noise(rng), noise(rng), noise(rng));
+    }
+    RigidPose pose;
+    ASSERT_TRUE(fit_rigid(t, world, pose)) << trial;
+    const Mat3 want = kabsch_svd(t, world);
+    worst = std::max(worst, (pose.rotation - want).norm());
+    EXPECT_LT((pose.rotation - want).norm(), 1e-9) << "trial " << trial << ", " << t.count << " markers";
+    EXPECT_NEAR(pose.rotation.determinant(), 1.0, 1e-12) << trial;
+  }
+  std::printf("worst |R - R_svd| %.3g\n", worst);
 }
 
 TEST(RigidFit, SphereFitFindsTheCentreOfAnArcUpToThePrior) {
