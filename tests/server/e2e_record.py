@@ -4,8 +4,9 @@
 * determinism: a file replayed at `--speed max` while two CPU hogs keep both cores busy: every
   source frame reaches a reading WebSocket client (Debian's python3-websockets) exactly once, none
   is dropped, and the published joints equal what `legik solve` writes for the same file and
-  options (joint by joint, frame by frame, after the same float32 rounding the C3D output applies),
-  for the default solve and for the slowest ones (lsq; the thesis constrained variant);
+  options (joint by joint, frame by frame, to the stream's 1 µm against the C3D's float32; the
+  recording, also float32, bit for bit), for the default solve and for the slowest ones (lsq; the
+  thesis constrained variant);
 * SIGTERM during recording: the C3D reads back (legik inspect --json and the independent reader in
   c3d_check.py) with the stream's labels plus the solved joints and every published frame;
 * SIGKILL after > 2 s: the file reads back up to the last flush, header and parameters consistent;
@@ -21,7 +22,6 @@ import os
 import resource
 import select
 import signal
-import struct
 import subprocess
 import sys
 import time
@@ -39,8 +39,11 @@ import c3d_check  # noqa: E402
 
 
 
-def f32(x):
-    return struct.unpack("<f", struct.pack("<f", x))[0]
+def same_at_stream_precision(want, got_m, scale):
+    """The stream's metres (6 decimals, docs/stream-protocol.md) against the C3D's float32 in its
+    own units: equal to half a micrometre, plus the float32 rounding of the C3D value."""
+    return all(abs(g * scale - w) <= 0.5e-6 * scale * (1 + 1e-9) + abs(w) * 2.0 ** -23
+               for g, w in zip(got_m, want))
 
 
 def start_legikd(legikd, log, args, preexec=None):
@@ -177,13 +180,13 @@ def determinism(legikd, legik, scratch, trial, name, options):
         names = [j for c in f["chains"] for j in c["joints"]]
         for label, joint in zip(labels, names):
             want = ref[label][k]
-            got = None if joint["pos"] is None else [f32(v * scale) for v in joint["pos"]]
+            got = joint["pos"]
             compared += 1
-            if (want is None) != (got is None) or (got is not None and list(want) != got):
+            if (want is None) != (got is None) or (got is not None and not same_at_stream_precision(want, got, scale)):
                 mismatches.append((k, label, want, got))
     check(compared == count * len(labels) and len(labels) >= 6,
           f"{name}: {compared} joint positions compared ({len(labels)} joints x {count} frames)")
-    check(not mismatches, f"{name}: published joints == legik solve output ({len(mismatches)} differ, "
+    check(not mismatches, f"{name}: published joints == legik solve output to the stream's 1 µm ({len(mismatches)} differ, "
                           f"first {mismatches[:3]})")
     check_recording(legik, rec, info["labels"], labels, int(m["legik_frames_published_total"]), name)
     # The recording's last pass holds the same joints (metres, float32).
