@@ -6,10 +6,12 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -286,6 +288,51 @@ ResidualKernel fit_residual_kernel(std::span<const BendSample> samples,
   m.packed.topLeftCorner(kKernelFeatures, n) = m.centres.cast<float>();
   m.packed.bottomLeftCorner(3, n) = m.weights.cast<float>();
   return m;
+}
+
+double AnkleHinge::bend_angle(const Mat3& foot, const Vec3& u, double dist, double along,
+                              double radial, const Vec3& ref) const noexcept {
+  if (empty()) return 0.0;
+  const Vec3 n = foot * normal;
+  const Vec3 q = -dist * (foot.transpose() * u);  // the hip from the ankle, foot frame
+  const double c = offset(0) + offset.tail<3>().dot(q);
+  // Knee = hip + along u + radial (cos phi ref + sin phi u x ref); on the plane:
+  // n . (knee - ankle) = (along - dist) n . u + radial (n1 cos phi + n2 sin phi) = c.
+  const double n1 = n.dot(ref);
+  const double n2 = n.dot(u.cross(ref));
+  const double m = std::hypot(n1, n2);
+  if (!(m > 1e-6) || !(radial > 1e-6)) return 0.0;
+  const double ratio = (c - (along - dist) * n.dot(u)) / (radial * m);
+  const double psi = std::atan2(n2, n1);
+  const double delta = std::acos(std::clamp(ratio, -1.0, 1.0));
+  const double a = std::remainder(psi + delta, 2.0 * std::numbers::pi);
+  const double b = std::remainder(psi - delta, 2.0 * std::numbers::pi);
+  return std::abs(a) < std::abs(b) ? a : b;
+}
+
+AnkleHinge fit_ankle_hinge(std::span<const Vec3> knee, std::span<const Vec3> hip, double ridge) {
+  if (knee.size() != hip.size()) {
+    throw std::invalid_argument("ankle hinge: " + std::to_string(knee.size()) +
+                                " knee samples but " + std::to_string(hip.size()) + " hip samples");
+  }
+  AnkleHinge h;
+  if (knee.size() < 10) return h;
+  Mat3 scatter = Mat3::Zero();
+  for (const Vec3& p : knee) scatter += p * p.transpose();
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(scatter);
+  h.normal = eig.eigenvectors().col(0).normalized();
+  Eigen::Matrix4d ata = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d atb = Eigen::Vector4d::Zero();
+  for (std::size_t i = 0; i < knee.size(); ++i) {
+    Eigen::Vector4d x;
+    x << 1.0, hip[i];
+    ata += x * x.transpose();
+    atb += x * h.normal.dot(knee[i]);
+  }
+  ata.diagonal().tail<3>().array() += ridge * static_cast<double>(knee.size());
+  ata(0, 0) += 1e-12;
+  h.offset = ata.ldlt().solve(atb);
+  return h;
 }
 
 Vec2 apex_offset(const Chain& chain, const Vec3& hip, const Vec3& u, double dist,

@@ -118,6 +118,33 @@ struct ResidualKernel {
   return fit_residual_kernel(samples, residuals, width, Vec3::Constant(ridge));
 }
 
+//! The ankle as a hinge seen from the foot: with p the knee marker's offset from the ankle centre
+//! and q the hip centre's (both in the foot body's frame), p stays near the plane normal . p =
+//! c(q) through the ankle, c an affine function of q (the leg's plane tilting over the foot with
+//! inversion, tibial rotation and skin). With the knee marker's circle about the hip-ankle line
+//! (its distances from the hip and along the line known), the plane fixes the bend direction
+//! geometrically, without the window's pelvis- or foot-frame bend laws (docs/accuracy.md,
+//! "Tracked model (session 12)").
+struct AnkleHinge {
+  Vec3 normal = Vec3::Zero();                        //!< unit, foot frame; zero: no hinge
+  Eigen::Vector4d offset = Eigen::Vector4d::Zero();  //!< c(q) = offset . (1, q), metres
+
+  [[nodiscard]] bool empty() const noexcept { return normal.isZero(); }
+  //! The angle (radians, about unit u = hip -> ankle, world) from unit `ref` (perpendicular to
+  //! u) of the point at `along` along u from the hip and `radial` from the line that lies on the
+  //! hinge plane: of the two such points the nearer to `ref`, the closest approach when the plane
+  //! misses the circle. `foot`: the foot body's rotation; `dist`: the hip-ankle distance. Zero
+  //! when empty() or the plane is parallel to the circle's axis.
+  [[nodiscard]] double bend_angle(const Mat3& foot, const Vec3& u, double dist, double along,
+                                  double radial, const Vec3& ref) const noexcept;
+};
+//! The plane through the origin nearest `knee` (the normal: least eigenvector of their scatter),
+//! then the offset by ridge least squares of normal . knee[i] on (1, hip[i]) (penalty `ridge`
+//! per sample on the hip weights). Empty with fewer than 10 samples. Throws
+//! std::invalid_argument when the sizes differ.
+[[nodiscard]] AnkleHinge fit_ankle_hinge(std::span<const Vec3> knee, std::span<const Vec3> hip,
+                                         double ridge);
+
 //! The offset (along u, away from u) of `point` from the apex of the triangle with sides l1, l2
 //! (the chain's lengths) on the base hip -> hip + dist * u (u unit; dist > 0).
 [[nodiscard]] Vec2 apex_offset(const Chain& chain, const Vec3& hip, const Vec3& u, double dist,

@@ -88,6 +88,10 @@ struct TrackedOptions {
   //! hip-ankle direction and the flexion measure corrects the pole and the knee marker
   //! (docs/accuracy.md, "Tracked model (session 10)").
   bool residual_kernel = true;
+  //! The ankle taken as a hinge in the foot frame (the knee marker near a plane of the foot
+  //! body, tilted with the hip's position over the foot) gives a geometric bend direction that is
+  //! blended into the learned one (docs/accuracy.md, "Tracked model (session 12)").
+  bool ankle_hinge = true;
 };
 
 //! When the cluster model trusts SCoRE over its fallback, by FunctionalJoint::excitation_ball

@@ -56,6 +56,10 @@ constexpr double kStaticFlexRatio = 0.25;
 constexpr double kKernelWidth = 0.63;
 constexpr double kKernelRidge = 1.0;
 constexpr double kKernelAngleRidge = 0.3;
+//! The ankle hinge (TrackedOptions::ankle_hinge): the ridge of its plane's offset on the hip's
+//! position over the foot (metres), and the share of the hinge's bend angle in the pole.
+constexpr double kHingeRidge = 1e-4;
+constexpr double kHingeWeight = 0.25;
 
 //! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
 Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
@@ -185,6 +189,8 @@ class TrackedModel final : public LegModelImpl {
     OffsetRegression marker_offset;
     //! The kernel correction of the window's residuals of (bend angle, offset along, away).
     ResidualKernel residual;
+    //! The ankle as a hinge in the foot frame (empty unless TrackedOptions::ankle_hinge).
+    AnkleHinge hinge;
     Mat3 chain_frame_local = Mat3::Identity();  //!< chain frame in the pelvis template frame
     //! Largest hip-ankle distance solved at: the knee marker (on the lateral epicondyle) stays
     //! off the hip-ankle line by its extended-pose distance instead of the leg going straight.
@@ -210,6 +216,9 @@ class TrackedModel final : public LegModelImpl {
   struct LegSamples {
     std::vector<BendSample> bend;
     std::vector<Vec2> offsets;
+    //! The knee marker's and the hip centre's offsets from the ankle centre, foot frame.
+    std::vector<Vec3> knee_from_ankle;
+    std::vector<Vec3> hip_from_ankle;
   };
   //! Lengths, hip and ankle centres, chain frame and reach of one leg; returns its samples.
   LegSamples calibrate_leg(const Trial& trial, const ResolvedMarkerSet& r, const WindowFrames& window,
@@ -222,6 +231,11 @@ class TrackedModel final : public LegModelImpl {
   //! kernel's angle; `correction` gets the kernel's (angle, along, away) (zero without one).
   Vec3 pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,
                       Vec3& correction) const noexcept;
+  //! `pole` (perpendicular to unit u) turned about u toward the ankle hinge's bend direction by
+  //! kHingeWeight of their angle; `dist` the hip-ankle distance (capped at the reach), `offset`
+  //! the knee marker's (along, away) offset from the chain's apex. `pole` itself without a hinge.
+  Vec3 hinge_turn(const Leg& leg, const Mat3& foot, const Vec3& u, double dist, const Vec2& offset,
+                  const Vec3& pole) const noexcept;
   //! The pole of the laws and the regression alone (body rotations, unit u, clamped flexion).
   Vec3 pole_from(const Leg& leg, const Mat3& pelvis, const Mat3& foot, const Vec3& u,
                  double flex) const noexcept;
@@ -333,6 +347,8 @@ TrackedModel::LegSamples TrackedModel::calibrate_leg(const Trial& trial, const R
     const Vec3 axis = ankle_point(leg, foot_poses[i], ankles[i]) - h;
     const double dist = axis.norm();
     out.offsets.push_back(apex_offset(leg.chain, h, axis / dist, std::min(dist, leg.reach), knees[i]));
+    out.knee_from_ankle.push_back(knee_in_foot[i] - leg.ankle_local);
+    out.hip_from_ankle.push_back(foot_poses[i].to_local(h) - leg.ankle_local);
   }
   return out;
 }
@@ -366,6 +382,10 @@ void TrackedModel::fit_bend(Leg& leg, const LegSamples& own, const LegSamples& o
     }
   }
   std::tie(leg.flex_min, leg.flex_max) = flex_range(all.bend);
+  // The hinge is the leg's own foot geometry: fitted to its own samples only.
+  leg.hinge = config_.tracked.ankle_hinge
+                  ? fit_ankle_hinge(own.knee_from_ankle, own.hip_from_ankle, kHingeRidge)
+                  : AnkleHinge{};
   leg.bend_foot = fit_bend_law(all.bend, true);
   leg.bend_pelvis = fit_bend_law(all.bend, false);
   leg.bend_regression = fit_bend_regression(all.bend, kBendRidge);
@@ -378,9 +398,13 @@ void TrackedModel::fit_bend(Leg& leg, const LegSamples& own, const LegSamples& o
   residuals.reserve(all.bend.size());
   for (std::size_t i = 0; i < all.bend.size(); ++i) {
     const BendSample& s = all.bend[i];
-    const Vec3 pole = perpendicular_unit(pole_from(leg, s.pelvis, s.foot, s.axis, s.flex), s.axis);
+    Vec3 pole = perpendicular_unit(pole_from(leg, s.pelvis, s.foot, s.axis, s.flex), s.axis);
+    const Vec2 fitted = leg.marker_offset.predict(s.pelvis, s.foot, s.axis, s.flex);
+    // The sample's hip-ankle distance from its (unclamped) flexion measure, capped as solve() is.
+    const double l = leg.chain.lengths[0] + leg.chain.lengths[1];
+    pole = hinge_turn(leg, s.foot, s.axis, std::min(l - s.flex * s.flex, leg.reach), fitted, pole);
     const double angle = std::atan2(s.axis.dot(pole.cross(s.direction)), pole.dot(s.direction));
-    const Vec2 off = all.offsets[i] - leg.marker_offset.predict(s.pelvis, s.foot, s.axis, s.flex);
+    const Vec2 off = all.offsets[i] - fitted;
     residuals.emplace_back(angle, off.x(), off.y());
   }
   leg.residual = fit_residual_kernel(all.bend, residuals, kKernelWidth,
@@ -409,11 +433,27 @@ Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis, const
   // stance leg straighter than any calibration frame, a deeper bend) their quadratic / affine
   // terms extrapolate and the bend direction can swing by 90-180 degrees (docs/accuracy.md).
   const double flex = std::clamp(flexion_measure(leg.chain, dist), leg.flex_min, leg.flex_max);
-  const Vec3 pole = pole_from(leg, pelvis.rotation, foot.rotation, u, flex);
+  Vec3 pole = pole_from(leg, pelvis.rotation, foot.rotation, u, flex);
   correction = leg.residual.predict(pelvis.rotation, u, flex);
+  if (!leg.hinge.empty()) {
+    // The hinge's turn comes before the kernel's, which was fitted to what the two leave.
+    const double reached = leg.reach > 0.0 ? std::min(dist, leg.reach) : dist;
+    const Vec2 offset = leg.marker_offset.predict(pelvis.rotation, foot.rotation, u, flex);
+    pole = hinge_turn(leg, foot.rotation, u, reached, offset, perpendicular_unit(pole, u));
+  }
   if (correction.x() == 0.0) return pole;
   const Vec3 perp = pole - pole.dot(u) * u;
   return std::cos(correction.x()) * perp + std::sin(correction.x()) * u.cross(perp);
+}
+
+Vec3 TrackedModel::hinge_turn(const Leg& leg, const Mat3& foot, const Vec3& u, double dist,
+                              const Vec2& offset, const Vec3& pole) const noexcept {
+  if (leg.hinge.empty() || !(dist > 1e-9)) return pole;
+  // The apex's offset from the hip itself: -(along, radial).
+  const Vec2 apex = apex_offset(leg.chain, Vec3::Zero(), u, dist, Vec3::Zero());
+  const double phi = kHingeWeight * leg.hinge.bend_angle(foot, u, dist, offset.x() - apex.x(),
+                                                         offset.y() - apex.y(), pole);
+  return std::cos(phi) * pole + std::sin(phi) * u.cross(pole);
 }
 
 Vec3 TrackedModel::pole_from(const Leg& leg, const Mat3& pelvis, const Mat3& foot, const Vec3& u,

@@ -1,9 +1,10 @@
 // The tracked model's knee-bend helpers: extended reach, quantile, the bend laws and regression,
-// the offset regression and the residual kernel.
+// the offset regression, the residual kernel and the ankle hinge.
 #include "solver/knee_bend.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <span>
 #include <stdexcept>
@@ -248,6 +249,103 @@ TEST(KneeBend, AngleLawFollowsAFlexionDependentTurn) {
   for (const BendSample& s : samples) {
     EXPECT_LT((law.predict(s.foot, s.axis, s.flex) - s.direction).norm(), 1e-3);
   }
+}
+
+//! A synthetic ankle hinge: in the foot frame the shank swings in the plane through the ankle
+//! normal to `axis`, the thigh in a plane tilted off it by up to `tilt` (the hip off that plane).
+struct HingeLeg {
+  std::vector<Mat3> foot;
+  std::vector<Vec3> knee;  //!< foot frame, from the ankle centre
+  std::vector<Vec3> hip;   //!< foot frame, from the ankle centre
+};
+HingeLeg hinge_leg(const Vec3& axis, double tilt, std::mt19937& rng) {
+  std::uniform_real_distribution<double> shank(0.1, 0.6), knee_bend(0.05, 1.2), off(-tilt, tilt);
+  const Vec3 b = axis.unitOrthogonal();
+  const Vec3 c = axis.cross(b);
+  HingeLeg leg;
+  for (int i = 0; i < 200; ++i) {
+    const double t = shank(rng);
+    const Vec3 knee = 0.4 * (std::cos(t) * b + std::sin(t) * c);
+    const double th = t + knee_bend(rng);
+    leg.knee.push_back(knee);
+    leg.hip.push_back(knee + 0.42 * (std::cos(th) * b + std::sin(th) * c) + off(rng) * axis);
+    leg.foot.push_back(random_rotation(rng));
+  }
+  return leg;
+}
+
+//! In the world: each sample's knee about its hip-ankle line, seen from a reference turned off
+//! the true bend direction (either way), is recovered from `hinge`'s plane alone.
+void expect_bend_recovered(const AnkleHinge& hinge, const HingeLeg& leg) {
+  const Vec3 ankle(0.3, -0.1, 0.08);
+  for (std::size_t i = 0; i < leg.knee.size(); ++i) {
+    const Vec3 hip = ankle + leg.foot[i] * leg.hip[i];
+    const Vec3 knee = ankle + leg.foot[i] * leg.knee[i];
+    const double dist = (ankle - hip).norm();
+    const Vec3 u = (ankle - hip) / dist;
+    const double along = (knee - hip).dot(u);
+    const Vec3 perp = (knee - hip) - along * u;
+    const Vec3 truth = perp.normalized();
+    for (double turn : {-0.1, 0.1}) {
+      const Vec3 ref = std::cos(turn) * truth + std::sin(turn) * u.cross(truth);
+      const double phi = hinge.bend_angle(leg.foot[i], u, dist, along, perp.norm(), ref);
+      EXPECT_NEAR(phi, -turn, 1e-8) << i;
+    }
+  }
+}
+
+TEST(KneeBend, AnkleHingeFitRecoversThePlaneAndTheBendDirection) {
+  std::mt19937 rng(12);
+  const Vec3 axis = Vec3(0.1, 1.0, 0.05).normalized();
+  const HingeLeg leg = hinge_leg(axis, 0.05, rng);
+  const AnkleHinge hinge = fit_ankle_hinge(leg.knee, leg.hip, 1e-9);
+  ASSERT_FALSE(hinge.empty());
+  EXPECT_NEAR(std::abs(hinge.normal.dot(axis)), 1.0, 1e-12);
+  EXPECT_LT(hinge.offset.norm(), 1e-9);  // the plane passes through the ankle, whatever the hip
+  expect_bend_recovered(hinge, leg);
+}
+
+TEST(KneeBend, AnkleHingeOffsetFollowsTheHipAndMissesGiveTheClosestApproach) {
+  std::mt19937 rng(5);
+  const Vec3 axis = Vec3(0.0, 1.0, 0.1).normalized();
+  HingeLeg leg = hinge_leg(axis, 0.05, rng);
+  // Each sample gets a twin turned by 180 degrees about the axis (so the plane's normal is not
+  // pulled off the axis), then the knee leaves the plane by 4 mm plus a quarter of the hip's
+  // distance from it (the leg tilting over the foot).
+  const std::size_t n = leg.knee.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Mat3 turn = Eigen::AngleAxisd(std::numbers::pi, axis).toRotationMatrix();
+    leg.knee.push_back(turn * leg.knee[i]);
+    leg.hip.push_back(turn * leg.hip[i]);
+    leg.foot.push_back(leg.foot[i]);
+  }
+  for (std::size_t i = 0; i < leg.knee.size(); ++i) {
+    leg.knee[i] += (0.004 + 0.25 * leg.hip[i].dot(axis)) * axis;
+  }
+  const AnkleHinge hinge = fit_ankle_hinge(leg.knee, leg.hip, 1e-12);
+  const double sign = hinge.normal.dot(axis);  // the plane is the same with either normal
+  ASSERT_NEAR(std::abs(sign), 1.0, 1e-9);
+  EXPECT_NEAR(sign * hinge.offset(0), 0.004, 1e-9);
+  EXPECT_LT((sign * hinge.offset.tail<3>() - 0.25 * axis).norm(), 1e-8);
+  expect_bend_recovered(hinge, leg);
+  // Held at the constant, the plane misses the knees by about the tilt (a 4 mm ridge still
+  // recovers most of it: the ridge is per sample on metre-scale hip coordinates).
+  const AnkleHinge flat = fit_ankle_hinge(leg.knee, leg.hip, 1e6);
+  EXPECT_LT(flat.offset.tail<3>().norm(), 1e-6);
+  EXPECT_GT(std::abs(fit_ankle_hinge(leg.knee, leg.hip, 1e-4).offset.tail<3>().dot(axis)), 0.2);
+  // A plane that misses the knee's circle: the point of the circle nearest it.
+  AnkleHinge far;
+  far.normal = Vec3::UnitX();
+  far.offset(0) = 1.0;
+  const Vec3 u = -Vec3::UnitZ();
+  const Vec3 ref = Vec3(0.0, 1.0, 0.0);
+  const double phi = far.bend_angle(Mat3::Identity(), u, 0.8, 0.4, 0.05, ref);
+  const Vec3 dir = std::cos(phi) * ref + std::sin(phi) * u.cross(ref);
+  EXPECT_NEAR(dir.x(), 1.0, 1e-12);
+  EXPECT_EQ(AnkleHinge{}.bend_angle(Mat3::Identity(), u, 0.8, 0.4, 0.05, ref), 0.0);
+  const std::span<const Vec3> knee(leg.knee), hip(leg.hip);
+  EXPECT_THROW((void)fit_ankle_hinge(knee, hip.first(3), 1e-4), std::invalid_argument);
+  EXPECT_TRUE(fit_ankle_hinge(knee.first(9), hip.first(9), 1e-4).empty());
 }
 
 }  // namespace

@@ -4,7 +4,9 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -128,6 +130,17 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
   }
 }
 
+//! The tracked model's FABRIK knee-marker mean and max (m) of session 11, before the ankle hinge
+//! (docs/accuracy.md, "Tracked model (session 11)").
+const std::map<std::string, std::pair<double, double>> kTrackedSession11 = {
+    {"btk/PiG/PiG_Motion-FlatFoot-Full.c3d", {0.0093, 0.0331}},
+    {"btk/PiG/PiG_Motion3_FF.c3d", {0.0081, 0.0284}},
+    {"osim/walking2.c3d", {0.0098, 0.0415}},
+    {"pycgm/Movement_trial.c3d", {0.0117, 0.0452}},
+    {"bzoo/HC002D06.c3d", {0.0115, 0.0299}},
+    {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", {0.0066, 0.0185}},
+};
+
 TEST_P(RealTrials, TrackedModelKneeMarker) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const Trial trial = test::load_c3d_trial(data / "c3d" / GetParam());
@@ -145,15 +158,25 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
     // Measured with the residual kernel and the hip pinned to the window's excitation (session
     // 10, round 2): 0.67-1.17 cm mean, 1.78-4.58 cm max (pycgm/Movement_trial 1.17 / 4.58 cm the
     // largest; docs/accuracy.md); session 11, the kernel's angle ridge 0.3: 0.66-1.17 cm mean
-    // (ccd on HC002D06 1.17), 1.85-4.52 cm max (Movement_trial). Guarded at the measured level,
-    // tightened from 1.25 cm / 4.8 cm (and from the first targets of 2 / 5 cm).
+    // (ccd on HC002D06 1.17), 1.85-4.52 cm max (Movement_trial); session 12, the ankle hinge:
+    // 0.65-1.17 cm mean (Movement_trial), 1.97-3.70 cm max (osim/walking2; ccd on HC002D06
+    // 3.66). Guarded at the measured level, tightened from 1.20 cm / 4.6 cm (and from the issue's
+    // first targets of 2 / 5 cm); the max guard is inside the 4 cm target.
     EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0120) << what;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.046) << what;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.039) << what;
     if (alg == "fabrik") {
       // The kernel is what moves it: without it 0.83-1.51 cm mean on these trials.
-      config.tracked.residual_kernel = false;
-      const TrialRun affine = run_trial(trial, config);
+      LegModelConfig affine_config = config;
+      affine_config.tracked.residual_kernel = false;
+      const TrialRun affine = run_trial(trial, affine_config);
       EXPECT_LT(run.metrics.mean_error("knee_marker"), affine.metrics.mean_error("knee_marker")) << what;
+      // Without the ankle hinge: session 11's figures, to the printed digit.
+      config.tracked.ankle_hinge = false;
+      const TrialRun no_hinge = run_trial(trial, config);
+      const auto old = kTrackedSession11.find(GetParam());
+      ASSERT_NE(old, kTrackedSession11.end()) << what;
+      EXPECT_NEAR(no_hinge.metrics.mean_error("knee_marker"), old->second.first, 5e-5) << what;
+      EXPECT_NEAR(no_hinge.metrics.max_error("knee_marker"), old->second.second, 5e-5) << what;
     }
   }
 }
@@ -175,9 +198,10 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     EXPECT_GT(run.metrics.frames_evaluated, 50u) << file;
     // Measured with the residual kernel (session 10): 0.71-1.14 cm mean, 2.93-4.81 cm max
     // (codamotion_gaitwands_19970212 4.81 cm; 5.11 cm before it); session 11 (angle ridge 0.3):
-    // 0.70-1.14 cm, 2.73-4.79 cm. Guards at the measured level, tightened from 2.0 cm / 5.2 cm.
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0120) << file;
-    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.049) << file;
+    // 0.70-1.14 cm, 2.73-4.79 cm; session 12 (the ankle hinge): 0.68-1.10 cm, 2.11-4.62 cm.
+    // Guards at the measured level, tightened from 2.0 cm / 5.2 cm.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0115) << file;
+    EXPECT_LE(run.metrics.max_error("knee_marker"), 0.047) << file;
   }
 }
 
@@ -230,9 +254,10 @@ TEST(TrackedStaticLeg, LearnsTheBendFromTheOtherLegOnAnalogfpscale04) {
   EXPECT_GT(run.metrics.frames_evaluated, 200u);
   // 1.78 / 4.31 cm since the hip centre is pinned to the window's excitation (session 10, round
   // 2: this leg hardly swept the knee marker, so its hip follows the regression); was 0.021 / 0.05.
-  // 1.80 / 4.32 cm with the kernel's angle ridge 0.3 (session 11; 1.78 / 4.29 before).
-  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.019);
-  EXPECT_LE(run.metrics.max_error("knee_marker"), 0.046);
+  // 1.80 / 4.32 cm with the kernel's angle ridge 0.3 (session 11; 1.78 / 4.29 before); 1.62 /
+  // 4.30 cm with the ankle hinge (session 12).
+  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.017);
+  EXPECT_LE(run.metrics.max_error("knee_marker"), 0.045);
   config.tracked.mirror_static_leg = false;
   const TrialRun off = run_trial(trial, config);
   EXPECT_GT(off.metrics.max_error("knee_marker"), 0.10);  // the rule is what moves it (14.8 cm)
