@@ -31,6 +31,11 @@ struct LegResult {
   int iterations = 0;
   double residual = 0.0;         //!< metres: |tip - target| of the chain solve
   double solve_us = 0.0;         //!< this leg's IK solve alone
+  //! Models whose segment lengths change per frame (the thesis prior's per-frame lengths): the
+  //! lengths (joint i -> i+1, metres) the solve kept this frame, in the first length_count
+  //! entries; 0 = the layout's calibrated lengths.
+  std::size_t length_count = 0;
+  JointArray<double> lengths{};
 };
 
 //! Both legs for one frame. solve_us covers the whole per-frame call (fits, prior, both solves).

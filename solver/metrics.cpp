@@ -100,6 +100,14 @@ double TrialMetrics::max_segment_deviation() const noexcept {
   return m;
 }
 
+double TrialMetrics::max_model_length_change() const noexcept {
+  double m = 0.0;
+  for (const SegmentMetrics& s : segments) {
+    m = std::max({m, s.calibrated_length - s.min_model_length, s.max_model_length - s.calibrated_length});
+  }
+  return m;
+}
+
 TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
                                    std::span<const FrameResult> frames,
                                    std::size_t first_evaluated_frame) {
@@ -114,7 +122,8 @@ TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
     for (std::size_t j = 0; j + 1 < layout.joint_names.size(); ++j) {
       m.segments.push_back({std::string(to_string(side)) + "." + layout.joint_names[j] + "-" +
                                 layout.joint_names[j + 1],
-                            layout.segment_lengths.at(j), 0.0});
+                            layout.segment_lengths.at(j), 0.0, layout.segment_lengths.at(j),
+                            layout.segment_lengths.at(j)});
     }
   }
   for (std::size_t f = m.first_evaluated_frame; f < frames.size(); ++f) {
@@ -133,10 +142,12 @@ TrialMetrics compute_trial_metrics(const std::array<LegLayout, 2>& layouts,
       iterations.push_back(leg.iterations);
       leg_us.push_back(leg.solve_us);
       for (std::size_t j = 0; j + 1 < leg.joint_count && j < layout.segment_lengths.size(); ++j) {
-        const double dev =
-            std::abs((leg.joints[j + 1] - leg.joints[j]).norm() - layout.segment_lengths[j]);
+        const double model = j < leg.length_count ? leg.lengths[j] : layout.segment_lengths[j];
+        const double dev = std::abs((leg.joints[j + 1] - leg.joints[j]).norm() - model);
         SegmentMetrics& s = m.segments[segment + j];
         s.max_abs_deviation = std::max(s.max_abs_deviation, std::isfinite(dev) ? dev : INFINITY);
+        s.min_model_length = std::min(s.min_model_length, model);
+        s.max_model_length = std::max(s.max_model_length, model);
       }
       segment += layout.segment_lengths.size();
       for (std::size_t p = 0; p < leg.point_count && p < layout.point_names.size(); ++p) {

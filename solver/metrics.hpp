@@ -38,11 +38,15 @@ struct PointMetrics {
   ErrorStats abs_z;
 };
 
-//! Length of one solved segment against its calibrated length over the evaluated frames.
+//! Length of one solved segment against the length the model gave it over the evaluated frames:
+//! the calibrated length, or the frame's own where the model sets lengths per frame
+//! (LegResult::length_count).
 struct SegmentMetrics {
   std::string name;                //!< "<side>.<joint>-<joint>"
   double calibrated_length = 0.0;  //!< metres
-  double max_abs_deviation = 0.0;  //!< metres: max |L - L_cal| over every solved frame
+  double max_abs_deviation = 0.0;  //!< metres: max |L - L_model| over every solved frame
+  double min_model_length = 0.0;   //!< metres: the shortest L_model of a solved frame (L_cal if none)
+  double max_model_length = 0.0;   //!< metres: the longest
 };
 
 //! Metrics over a trial. Every figure covers frames [first_evaluated_frame, frame_count) only,
@@ -70,6 +74,8 @@ struct TrialMetrics {
   [[nodiscard]] double p95_error(const std::string& point) const noexcept;
   //! Largest segment deviation of all segments, metres.
   [[nodiscard]] double max_segment_deviation() const noexcept;
+  //! Largest |L_model - L_cal| of all segments, metres (0 for fixed-length models).
+  [[nodiscard]] double max_model_length_change() const noexcept;
 };
 
 //! Metrics of `frames` (one per trial frame) for a model with these per-leg layouts; frames

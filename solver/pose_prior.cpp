@@ -21,11 +21,14 @@ std::string_view to_string(PriorMethod m) noexcept {
 }
 
 void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray<Vec3>>& poses,
-                      std::size_t joint_count, const PosePriorOptions& options) {
-  if (keys.empty() || keys.size() != poses.size()) {
+                      std::size_t joint_count, const PosePriorOptions& options,
+                      const std::vector<JointArray<double>>& lengths) {
+  if (keys.empty() || keys.size() != poses.size() ||
+      (!lengths.empty() && lengths.size() != keys.size())) {
     throw std::invalid_argument("pose prior: needs matching, non-empty keys and poses (got " +
                                 std::to_string(keys.size()) + " keys, " +
-                                std::to_string(poses.size()) + " poses)");
+                                std::to_string(poses.size()) + " poses, " +
+                                std::to_string(lengths.size()) + " length sets)");
   }
   if (options.neighbours < 1 || options.neighbours > kMaxNeighbours) {
     throw std::invalid_argument("pose prior: neighbours must be 1.." +
@@ -35,19 +38,34 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
   joint_count_ = joint_count;
   keys_.clear();
   poses_.clear();
+  lengths_.clear();
+  has_lengths_ = !lengths.empty();
   linear_ready_ = false;
+  const std::size_t segments = joint_count > 0 ? joint_count - 1 : 0;
   const std::size_t keep = std::max<std::size_t>(1, std::min(options.max_samples, keys.size()));
   for (std::size_t i = 0; i < keep; ++i) {
     const std::size_t src = i * keys.size() / keep;
     keys_.push_back(keys[src]);
     poses_.push_back(poses[src]);
+    if (has_lengths_) lengths_.push_back(lengths[src]);
+  }
+  if (has_lengths_) {
+    for (std::size_t j = 0; j < segments; ++j) {
+      length_min_[j] = lengths.front()[j];
+      length_max_[j] = lengths.front()[j];
+      for (const JointArray<double>& l : lengths) {
+        length_min_[j] = std::min(length_min_[j], l[j]);
+        length_max_[j] = std::max(length_max_[j], l[j]);
+      }
+    }
   }
   const bool knn_slope = options.method == PriorMethod::Knn && options.knn_slope != 0.0;
   if (options.method != PriorMethod::Linear && !knn_slope) return;
   // Ridge-regularised normal equations over all samples (not only the thinned ones).
   Eigen::Matrix<double, 7, 7> ata = Eigen::Matrix<double, 7, 7>::Zero();
-  std::array<Eigen::Matrix<double, 7, 1>, 3 * kMaxChainJoints> atb{};
+  std::array<Eigen::Matrix<double, 7, 1>, 4 * kMaxChainJoints> atb{};
   for (auto& b : atb) b.setZero();
+  constexpr std::size_t kLengthRow = 3 * kMaxChainJoints;
   for (std::size_t i = 0; i < keys.size(); ++i) {
     Eigen::Matrix<double, 7, 1> a;
     a << keys[i], 1.0;
@@ -55,22 +73,44 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
     for (std::size_t j = 0; j < joint_count; ++j) {
       for (int k = 0; k < 3; ++k) atb[3 * j + static_cast<std::size_t>(k)] += a * poses[i][j](k);
     }
+    if (has_lengths_) {
+      for (std::size_t j = 0; j < segments; ++j) atb[kLengthRow + j] += a * lengths[i][j];
+    }
   }
   ata.diagonal().head<6>().array() += 1e-6 * static_cast<double>(keys.size());
   const auto solver = ata.ldlt();
   for (std::size_t j = 0; j < 3 * joint_count; ++j) coef_[j] = solver.solve(atb[j]);
+  if (has_lengths_) {
+    for (std::size_t j = 0; j < segments; ++j) coef_[kLengthRow + j] = solver.solve(atb[kLengthRow + j]);
+  }
   linear_ready_ = true;
 }
 
 void PosePrior::lookup(const Key& key, JointArray<Vec3>& pose) const noexcept {
   if (options_.method == PriorMethod::Linear) {
-    lookup_linear(key, pose);
+    lookup_linear(key, pose, nullptr);
   } else {
-    lookup_knn(key, pose);
+    lookup_knn(key, pose, nullptr);
   }
 }
 
-void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcept {
+void PosePrior::lookup(const Key& key, JointArray<Vec3>& pose, JointArray<double>& lengths) const noexcept {
+  JointArray<double>* out = has_lengths_ ? &lengths : nullptr;
+  if (options_.method == PriorMethod::Linear) {
+    lookup_linear(key, pose, out);
+  } else {
+    lookup_knn(key, pose, out);
+  }
+  if (out) clamp_lengths(lengths);
+}
+
+void PosePrior::clamp_lengths(JointArray<double>& lengths) const noexcept {
+  for (std::size_t j = 0; j + 1 < joint_count_; ++j) {
+    lengths[j] = std::clamp(lengths[j], length_min_[j], length_max_[j]);
+  }
+}
+
+void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose, JointArray<double>* lengths) const noexcept {
   std::array<double, kMaxNeighbours> best_d{};
   std::array<std::size_t, kMaxNeighbours> best_i{};
   const std::size_t k = std::min(options_.neighbours, keys_.size());
@@ -87,7 +127,9 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcep
     best_d[pos] = d;
     best_i[pos] = i;
   }
+  const std::size_t segments = joint_count_ > 0 ? joint_count_ - 1 : 0;
   for (std::size_t j = 0; j < joint_count_; ++j) pose[j].setZero();
+  if (lengths) std::fill_n(lengths->begin(), segments, 0.0);
   double wsum = 0.0;
   Key mean_key = Key::Zero();
   for (std::size_t n = 0; n < filled; ++n) {
@@ -95,9 +137,15 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcep
     wsum += w;
     mean_key += w * keys_[best_i[n]];
     for (std::size_t j = 0; j < joint_count_; ++j) pose[j] += w * poses_[best_i[n]][j];
+    if (lengths) {
+      for (std::size_t j = 0; j < segments; ++j) (*lengths)[j] += w * lengths_[best_i[n]][j];
+    }
   }
   if (!(wsum > 0.0)) return;
   for (std::size_t j = 0; j < joint_count_; ++j) pose[j] /= wsum;
+  if (lengths) {
+    for (std::size_t j = 0; j < segments; ++j) (*lengths)[j] /= wsum;
+  }
   if (!linear_ready_) return;
   // First-order interpolation: the affine map's slope carries the mean pose from the
   // neighbours' mean key part of the way to the query.
@@ -106,13 +154,19 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcep
   for (std::size_t j = 0; j < joint_count_; ++j) {
     for (int c = 0; c < 3; ++c) pose[j](c) += coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
   }
+  if (lengths) {
+    for (std::size_t j = 0; j < segments; ++j) (*lengths)[j] += coef_[3 * kMaxChainJoints + j].dot(a);
+  }
 }
 
-void PosePrior::lookup_linear(const Key& key, JointArray<Vec3>& pose) const noexcept {
+void PosePrior::lookup_linear(const Key& key, JointArray<Vec3>& pose, JointArray<double>* lengths) const noexcept {
   Eigen::Matrix<double, 7, 1> a;
   a << key, 1.0;
   for (std::size_t j = 0; j < joint_count_; ++j) {
     for (int c = 0; c < 3; ++c) pose[j](c) = coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
+  }
+  if (lengths) {
+    for (std::size_t j = 0; j + 1 < joint_count_; ++j) (*lengths)[j] = coef_[3 * kMaxChainJoints + j].dot(a);
   }
 }
 

@@ -38,6 +38,13 @@ struct PosePriorOptions {
   //! Thesis prior variant: the seed is built from the prior pose's segment directions with the
   //! calibrated lengths (the mean of several poses has shorter segments), before the toe turn.
   bool exact_length_seed = true;
+  //! Thesis prior variant: the chain's segment lengths are set per frame to the neighbours'
+  //! weighted mean of the window samples' own lengths (with the same slope term, clamped to the
+  //! window's range of each length) instead of the calibrated ones: the chain's points are
+  //! markers, not joints, so their distances change with the pose (knee marker -> heel marker with
+  //! the ankle's flexion). The solver keeps the frame's lengths exactly (docs/accuracy.md,
+  //! "Thesis prior (session 12)").
+  bool frame_lengths = true;
 };
 
 //! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's
@@ -49,11 +56,16 @@ class PosePrior {
   static constexpr std::size_t kMaxNeighbours = 16;
 
   //! keys[i] -> poses[i] (pose = joint positions relative to the origin, pelvis frame, first
-  //! `joint_count` entries used). Throws std::invalid_argument on empty or mismatched input.
+  //! `joint_count` entries used) and, when `lengths` is not empty, -> lengths[i] (the sample's
+  //! segment lengths, joint j -> j+1, metres; first joint_count - 1 used). Throws
+  //! std::invalid_argument on empty or mismatched input.
   void build(const std::vector<Key>& keys, const std::vector<JointArray<Vec3>>& poses,
-             std::size_t joint_count, const PosePriorOptions& options);
+             std::size_t joint_count, const PosePriorOptions& options,
+             const std::vector<JointArray<double>>& lengths = {});
   [[nodiscard]] bool empty() const noexcept { return keys_.empty() && !linear_ready_; }
   [[nodiscard]] std::size_t sample_count() const noexcept { return keys_.size(); }
+  //! True when built with the samples' segment lengths (lookup can predict them).
+  [[nodiscard]] bool has_lengths() const noexcept { return has_lengths_; }
   //! The key of a toe at `toe` (relative to origin, pelvis frame) moving at `velocity`.
   [[nodiscard]] Key make_key(const Vec3& toe, const Vec3& velocity) const noexcept {
     return make_key(toe, velocity, options_.velocity_weight_s);
@@ -66,18 +78,29 @@ class PosePrior {
   }
   //! Writes the predicted pose (relative to the origin, pelvis frame) into `pose`.
   void lookup(const Key& key, JointArray<Vec3>& pose) const noexcept;
+  //! The same, and the predicted segment lengths (interpolated like the pose, clamped to the
+  //! samples' range of each length) into the first joint_count - 1 entries of `lengths`; these
+  //! are left as they are when built without lengths.
+  void lookup(const Key& key, JointArray<Vec3>& pose, JointArray<double>& lengths) const noexcept;
 
  private:
-  void lookup_knn(const Key& key, JointArray<Vec3>& pose) const noexcept;
-  void lookup_linear(const Key& key, JointArray<Vec3>& pose) const noexcept;
+  void lookup_knn(const Key& key, JointArray<Vec3>& pose, JointArray<double>* lengths) const noexcept;
+  void lookup_linear(const Key& key, JointArray<Vec3>& pose, JointArray<double>* lengths) const noexcept;
+  //! Clamps each predicted length to the samples' range.
+  void clamp_lengths(JointArray<double>& lengths) const noexcept;
 
   PosePriorOptions options_;
   std::size_t joint_count_ = 0;
   std::vector<Key> keys_;
   std::vector<JointArray<Vec3>> poses_;
+  std::vector<JointArray<double>> lengths_;
+  bool has_lengths_ = false;
+  JointArray<double> length_min_{};
+  JointArray<double> length_max_{};
   bool linear_ready_ = false;
-  //! Affine map: pose coordinate j = coef_[j] · [key, 1].
-  std::array<Eigen::Matrix<double, 7, 1>, 3 * kMaxChainJoints> coef_{};
+  //! Affine map: pose coordinate j = coef_[j] · [key, 1]; segment length j = coef_[3 *
+  //! kMaxChainJoints + j] · [key, 1].
+  std::array<Eigen::Matrix<double, 7, 1>, 4 * kMaxChainJoints> coef_{};
 };
 
 }  // namespace legik

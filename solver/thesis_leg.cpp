@@ -92,10 +92,14 @@ class ThesisModel final : public LegModelImpl {
                                                    leg.chain.lengths.begin() +
                                                        static_cast<std::ptrdiff_t>(n - 1));
     }
+    frame_lengths_ = false;
     if (config_.variant != ThesisVariant::Prior) return;
+    frame_lengths_ = config_.prior.frame_lengths;
     for (LegSide side : kLegSides) {
       std::vector<PosePrior::Key> keys = samples[leg_index(side)].keys;
       std::vector<JointArray<Vec3>> poses = samples[leg_index(side)].poses;
+      std::vector<JointArray<double>> lengths;
+      if (frame_lengths_) lengths = samples[leg_index(side)].pose_lengths;
       if (config_.prior.mirror_other_leg) {
         // The other leg walks the same pattern half a cycle later: mirrored about the pelvis's
         // sagittal plane it doubles the poses the window shows.
@@ -108,9 +112,18 @@ class ThesisModel final : public LegModelImpl {
           for (std::size_t j = 0; j < n; ++j) pose[j].x() = -pose[j].x();
           keys.push_back(k);
           poses.push_back(pose);
+          if (frame_lengths_) {
+            // The other leg's lengths differ from this one's: its change from its own
+            // calibrated length carries over.
+            JointArray<double> l = other.pose_lengths[i];
+            const Chain& own = legs_[leg_index(side)].chain;
+            const Chain& theirs = legs_[1 - leg_index(side)].chain;
+            for (std::size_t j = 0; j + 1 < n; ++j) l[j] += own.lengths[j] - theirs.lengths[j];
+            lengths.push_back(l);
+          }
         }
       }
-      legs_[leg_index(side)].prior.build(keys, poses, n, config_.prior);
+      legs_[leg_index(side)].prior.build(keys, poses, n, config_.prior, lengths);
       prior_samples_ = legs_[leg_index(side)].prior.sample_count();
     }
   }
@@ -148,6 +161,8 @@ class ThesisModel final : public LegModelImpl {
       t.weight[n - 1] = 1.0;
       leg.solver->solve(leg.chain, t, leg.result);
       leg.copy_to(res);
+      res.length_count = frame_lengths_ ? n - 1 : 0;
+      if (frame_lengths_) res.lengths = leg.chain.lengths;
       res.point_count = n - 2;
       for (std::size_t j = 1; j + 1 < n; ++j) res.estimated[j - 1] = leg.result.joints[j];
       if (res.status == SolveStatus::InvalidInput) mark_invalid(res, n, n - 2);
@@ -191,6 +206,7 @@ class ThesisModel final : public LegModelImpl {
     std::vector<JointArray<Vec3>> rest;   //!< every usable window frame
     std::vector<PosePrior::Key> keys;     //!< frames whose predecessor is usable (velocity)
     std::vector<JointArray<Vec3>> poses;  //!< pose of each key
+    std::vector<JointArray<double>> pose_lengths;  //!< segment lengths of each key's frame
     std::array<std::vector<double>, kMaxChainJoints> lengths;
   };
 
@@ -206,12 +222,17 @@ class ThesisModel final : public LegModelImpl {
       if (!chain_points(trial.frame(f), r, side, p, frame)) continue;
       JointArray<Vec3> local{};
       for (std::size_t j = 0; j < n; ++j) local[j] = frame.transpose() * (p[j] - p[0]);
-      for (std::size_t j = 0; j + 1 < n; ++j) out.lengths[j].push_back((p[j + 1] - p[j]).norm());
+      JointArray<double> lengths{};
+      for (std::size_t j = 0; j + 1 < n; ++j) {
+        lengths[j] = (p[j + 1] - p[j]).norm();
+        out.lengths[j].push_back(lengths[j]);
+      }
       const Vec3 toe = local[n - 1];
       if (have_prev && prev_frame + 1 == f) {
         out.keys.push_back(
             PosePrior::make_key(toe, (toe - prev_toe) * rate_, config_.prior.velocity_weight_s));
         out.poses.push_back(local);
+        out.pose_lengths.push_back(lengths);
       }
       have_prev = true;
       prev_frame = f;
@@ -333,7 +354,13 @@ class ThesisModel final : public LegModelImpl {
     if (config_.variant == ThesisVariant::Prior) {
       const Vec3 toe = pelvis.transpose() * (tip - root);
       const Vec3 vel = leg.has_prev ? Vec3((toe - leg.prev_toe) * rate_) : Vec3(Vec3::Zero());
-      leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose);
+      // Per-frame lengths: the chain's lengths become this frame's, which the seed and the
+      // solve then keep.
+      if (frame_lengths_) {
+        leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose, leg.chain.lengths);
+      } else {
+        leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose);
+      }
       local = &leg.prior_pose;
       leg.prev_toe = toe;
       leg.has_prev = true;
@@ -377,6 +404,9 @@ class ThesisModel final : public LegModelImpl {
   //! The prior variant roots its chain at the regressed hip centre (PosePriorOptions::hip_root);
   //! set by calibrate.
   bool prior_hip_root_ = false;
+  //! The prior variant sets the chain's lengths per frame (PosePriorOptions::frame_lengths); set
+  //! by calibrate.
+  bool frame_lengths_ = false;
   std::array<Leg, 2> legs_;
   Vec3 up_ = Vec3::UnitZ();
   double rate_ = 100.0;

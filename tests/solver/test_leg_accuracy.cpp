@@ -34,6 +34,17 @@ void print_row(const std::string& trial, const TrialRun& run) {
 }
 
 //! Every leg either has a finite pose or reports missing input with NaN estimates.
+//! The per-frame segment lengths of a prior run: each segment's range of the lengths the model
+//! gave the solver, against the calibrated length (cm).
+void print_model_lengths(const std::string& what, const TrialRun& run) {
+  std::printf("  %s model lengths: max change %.2f cm;", what.c_str(), 100 * run.metrics.max_model_length_change());
+  for (const SegmentMetrics& s : run.metrics.segments) {
+    std::printf(" %s %.2f..%.2f (cal %.2f)", s.name.c_str(), 100 * s.min_model_length, 100 * s.max_model_length,
+                100 * s.calibrated_length);
+  }
+  std::printf("\n");
+}
+
 void expect_no_garbage(const TrialRun& run, const std::string& what) {
   for (const FrameResult& f : run.frames) {
     for (const LegResult& leg : f.legs) {
@@ -67,6 +78,22 @@ TEST(SeparateCalibration, StaticPluginGaitTrialCalibratesTheWalk) {
 
 class RealTrials : public ::testing::TestWithParam<std::string> {};
 
+//! The FABRIK prior's knee and heel means (m) of session 11, with the calibrated lengths: what
+//! PosePriorOptions::frame_lengths = false must still give (printed to 0.01 mm).
+struct PriorMeans {
+  const char* trial;
+  double knee;
+  double heel;
+};
+constexpr PriorMeans kFixedLengthPrior[] = {
+    {"btk/PiG/PiG_Motion-FlatFoot-Full.c3d", 0.01618, 0.02188},
+    {"btk/PiG/PiG_Motion3_FF.c3d", 0.00877, 0.01344},
+    {"osim/walking2.c3d", 0.01302, 0.02115},
+    {"pycgm/Movement_trial.c3d", 0.02032, 0.03216},
+    {"bzoo/HC002D06.c3d", 0.00803, 0.01404},
+    {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", 0.01313, 0.01643},
+};
+
 TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const Trial trial = test::load_c3d_trial(data / "c3d" / GetParam());
@@ -92,6 +119,7 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
       if (config.variant == ThesisVariant::Prior) {
         std::printf("  %s knee mean %.4f heel mean %.4f m\n", what.c_str(), run.metrics.mean_error("knee"),
                     run.metrics.mean_error("heel"));
+        print_model_lengths(what, run);
       }
       if (config.variant == ThesisVariant::Prior && alg == "lsq") {
         // The regression of docs/accuracy.md fixed: lsq with the prior at least as accurate as
@@ -99,30 +127,50 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // session 8: knee 1.57-2.44 cm, heel 1.83-3.14 cm; session 9, the chain rooted at the
         // regressed hip centre: knee 0.88-1.94 cm, heel 1.20-2.89 cm).
         // Session 11 (the k-NN slope term and the exact-length seed): knee 0.87-1.85 cm, heel
-        // 1.20-2.97 cm.
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.020) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.032) << what;
+        // 1.20-2.97 cm. Session 12 (per-frame segment lengths): knee 0.61-1.73 cm, heel
+        // 0.80-2.82 cm.
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.018) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.029) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
         // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm; guarded
         // at the measured level since the prior's pose is turned toward the toe (session 8:
         // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84; session 9, the chain
         // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm; session 11,
-        // the k-NN slope term and the exact-length seed: knee 0.80-2.03 cm, heel 1.34-3.22 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.022) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.034) << what;
+        // the k-NN slope term and the exact-length seed: knee 0.80-2.03 cm, heel 1.34-3.22 cm;
+        // session 12, per-frame segment lengths: knee 0.62-1.99 cm, heel 0.74-3.15 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.021) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.033) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
+        // Session 12's per-frame lengths were kept because they lower or keep every knee and heel
+        // mean of these six trials (FABRIK); turned off, the prior is session 11's to the digit.
+        LegModelConfig fixed_lengths = config;
+        fixed_lengths.prior.frame_lengths = false;
+        const TrialRun fixed = run_trial(trial, fixed_lengths);
         // Session 11's two prior changes were kept because together they lower or keep every
         // knee and heel mean of these six trials (FABRIK): checked against the prior without them.
-        LegModelConfig before = config;
+        LegModelConfig before = fixed_lengths;
         before.prior.knn_slope = 0.0;
         before.prior.exact_length_seed = false;
         const TrialRun old = run_trial(trial, before);
-        std::printf("  %s knee mean %.5f (%.5f without the slope term and exact-length seed), heel %.5f (%.5f)\n",
-                    what.c_str(), run.metrics.mean_error("knee"), old.metrics.mean_error("knee"),
-                    run.metrics.mean_error("heel"), old.metrics.mean_error("heel"));
-        EXPECT_LE(run.metrics.mean_error("knee"), old.metrics.mean_error("knee") + 2e-5) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), old.metrics.mean_error("heel") + 2e-5) << what;
+        std::printf("  %s knee mean %.5f (%.5f with the calibrated lengths, %.5f also without the slope term and "
+                    "exact-length seed), heel %.5f (%.5f, %.5f)\n",
+                    what.c_str(), run.metrics.mean_error("knee"), fixed.metrics.mean_error("knee"),
+                    old.metrics.mean_error("knee"), run.metrics.mean_error("heel"), fixed.metrics.mean_error("heel"),
+                    old.metrics.mean_error("heel"));
+        EXPECT_LE(run.metrics.mean_error("knee"), fixed.metrics.mean_error("knee") + 2e-5) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), fixed.metrics.mean_error("heel") + 2e-5) << what;
+        EXPECT_EQ(fixed.metrics.max_model_length_change(), 0.0) << what;
+        EXPECT_LE(fixed.metrics.mean_error("knee"), old.metrics.mean_error("knee") + 2e-5) << what;
+        EXPECT_LE(fixed.metrics.mean_error("heel"), old.metrics.mean_error("heel") + 2e-5) << what;
+        bool recorded = false;
+        for (const PriorMeans& m : kFixedLengthPrior) {
+          if (GetParam() != m.trial) continue;
+          recorded = true;
+          EXPECT_NEAR(fixed.metrics.mean_error("knee"), m.knee, 1e-5) << what;
+          EXPECT_NEAR(fixed.metrics.mean_error("heel"), m.heel, 1e-5) << what;
+        }
+        EXPECT_TRUE(recorded) << what;
       }
     }
   }
@@ -186,7 +234,9 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
 // rooted at the regressed hip centre) measured FABRIK knee 1.04-3.61 cm, heel 1.60-3.28 cm, lsq
 // knee 1.09-3.53 cm, heel 1.28-4.10 cm (analogfpscale04 the worst of both); guarded ~10 % above.
 // Session 11 (k-NN slope term, exact-length seed): FABRIK knee 1.00-3.65 cm, heel 1.53-3.22 cm,
-// lsq knee 1.07-3.54 cm, heel 1.28-3.76 cm; the guards stay.
+// lsq knee 1.07-3.54 cm, heel 1.28-3.76 cm; the guards stay. Session 12 (per-frame segment
+// lengths): FABRIK knee 0.87-3.65 cm, heel 0.98-2.83 cm, lsq knee 0.81-3.55 cm, heel
+// 0.91-3.73 cm; the guards stay.
 TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
@@ -202,6 +252,7 @@ TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
       print_row(file, run);
       std::printf("  %s prior %s knee mean %.4f heel mean %.4f m\n", file, alg, run.metrics.mean_error("knee"),
                   run.metrics.mean_error("heel"));
+      print_model_lengths(std::string(file) + " prior " + alg, run);
       EXPECT_GT(run.metrics.frames_evaluated, 50u) << file << " " << alg;
       EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << file << " " << alg;
       EXPECT_LE(run.metrics.mean_error("knee"), 0.040) << file << " " << alg;

@@ -95,6 +95,36 @@ TEST(LegModel, ThesisVariantsKeepSegmentLengthsExactly) {
   }
 }
 
+// Per-frame lengths (PosePriorOptions::frame_lengths, session 12): the prior sets the chain's
+// lengths each frame, every algorithm keeps them exactly, and the results say which they were.
+TEST(LegModel, PriorSolveKeepsTheFramesOwnLengths) {
+  for (std::string_view alg : solver_names()) {
+    LegModelConfig config = thesis(ThesisVariant::Prior);
+    config.algorithm = std::string(alg);
+    const TrialRun run = run_trial(synthetic_walk(), config);
+    EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << alg;
+    EXPECT_GT(run.metrics.max_model_length_change(), 1e-3) << alg;  // the lengths do move
+    std::size_t checked = 0;
+    for (std::size_t f = run.metrics.first_evaluated_frame; f < run.frames.size(); ++f) {
+      for (const LegResult& leg : run.frames[f].legs) {
+        if (leg.status == SolveStatus::InvalidInput) continue;
+        ASSERT_EQ(leg.length_count, leg.joint_count - 1) << alg;
+        for (std::size_t j = 0; j < leg.length_count; ++j) {
+          EXPECT_NEAR((leg.joints[j + 1] - leg.joints[j]).norm(), leg.lengths[j], 1e-4) << alg << " " << j;
+        }
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 600u) << alg;
+    // Off: the calibrated lengths, as the plain variants.
+    config.prior.frame_lengths = false;
+    const TrialRun fixed = run_trial(synthetic_walk(), config);
+    EXPECT_LE(fixed.metrics.max_segment_deviation(), 1e-4) << alg;
+    EXPECT_EQ(fixed.metrics.max_model_length_change(), 0.0) << alg;
+    EXPECT_EQ(fixed.frames.back().legs[0].length_count, 0u) << alg;
+  }
+}
+
 TEST(LegModel, PriorBeatsThePlainThesisOnSyntheticGait) {
   const TrialRun plain = run_trial(synthetic_walk(), thesis(ThesisVariant::Unconstrained));
   const TrialRun prior = run_trial(synthetic_walk(), thesis(ThesisVariant::Prior));

@@ -1,5 +1,6 @@
 #include "solver/rigid_fit.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -160,6 +161,82 @@ TEST(PosePrior, KnnSlopeTermInterpolatesBetweenSamples) {
   JointArray<Vec3> out{};
   prior.lookup(keys[17], out);
   EXPECT_NEAR((out[1] - poses[17][1]).norm(), 0.0, 1e-12);
+}
+
+// Per-frame segment lengths (session 12): each sample carries its own lengths; the lookup
+// interpolates them like the pose (neighbour weights and slope term) and clamps them to the
+// samples' range. Lengths affine in the key, as the pose above: at a sample's key its own
+// lengths, between samples the slope term's fraction of the way from the neighbours' mean to
+// the truth, far outside the window the range's end.
+TEST(PosePrior, LookedUpLengthsInterpolateTheSamplesLengths) {
+  std::vector<PosePrior::Key> keys;
+  std::vector<JointArray<Vec3>> poses;
+  std::vector<JointArray<double>> lengths;
+  auto lengths_of = [](const PosePrior::Key& k) {
+    JointArray<double> l{};
+    l[0] = 0.40 + 0.2 * k(0) - 0.05 * k(3);
+    l[1] = 0.45 - 0.3 * k(0) + 0.1 * k(4);
+    return l;
+  };
+  for (int i = 0; i < 40; ++i) {
+    PosePrior::Key k;
+    k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0;
+    keys.push_back(k);
+    JointArray<Vec3> p{};
+    p[1] = Vec3(0.0, 0.0, -0.4);
+    p[2] = Vec3(0.0, 0.0, -0.8);
+    poses.push_back(p);
+    lengths.push_back(lengths_of(k));
+  }
+  PosePriorOptions o;
+  o.neighbours = 1;
+  PosePrior prior;
+  prior.build(keys, poses, 3, o);
+  EXPECT_FALSE(prior.has_lengths());
+  JointArray<Vec3> out{};
+  JointArray<double> l{};
+  l.fill(-1.0);
+  prior.lookup(keys[17], out, l);  // built without lengths: left as they are
+  EXPECT_EQ(l[0], -1.0);
+  prior.build(keys, poses, 3, o, lengths);
+  ASSERT_TRUE(prior.has_lengths());
+  prior.lookup(keys[17], out, l);
+  EXPECT_NEAR(l[0], lengths[17][0], 1e-12);
+  EXPECT_NEAR(l[1], lengths[17][1], 1e-12);
+  EXPECT_EQ(l[2], -1.0);  // only the chain's joint_count - 1 segments are written
+
+  PosePrior::Key q;
+  q << 0.512, 0.031, 0.0, 0.43, 0.05, 0.0;  // between samples
+  const JointArray<double> truth = lengths_of(q);
+  o.neighbours = 4;
+  auto error = [&](double slope) {
+    o.knn_slope = slope;
+    prior.build(keys, poses, 3, o, lengths);
+    prior.lookup(q, out, l);
+    return std::hypot(l[0] - truth[0], l[1] - truth[1]);
+  };
+  const double plain = error(0.0);
+  EXPECT_GT(plain, 1e-3);  // measured 0.002
+  EXPECT_NEAR(error(1.0), 0.0, 1e-4);
+  EXPECT_NEAR(error(0.2), 0.8 * plain, 1e-4);
+
+  // Far outside the window the affine slope would extrapolate: clamped to the samples' range.
+  o.knn_slope = 1.0;
+  prior.build(keys, poses, 3, o, lengths);
+  PosePrior::Key far = keys[39];
+  far(0) += 10.0;
+  prior.lookup(far, out, l);
+  double lo = 1.0, hi = 0.0;
+  for (const JointArray<double>& s : lengths) lo = std::min(lo, s[1]), hi = std::max(hi, s[1]);
+  EXPECT_DOUBLE_EQ(l[1], lo);  // l[1] falls with k(0): the shortest sample
+  EXPECT_LT(lo, hi);
+  o.method = PriorMethod::Linear;
+  prior.build(keys, poses, 3, o, lengths);
+  prior.lookup(q, out, l);
+  EXPECT_NEAR(l[0], truth[0], 1e-4);
+  EXPECT_NEAR(l[1], truth[1], 1e-4);
+  lengths.pop_back();
+  EXPECT_THROW(prior.build(keys, poses, 3, o, lengths), std::invalid_argument);
 }
 
 }  // namespace
