@@ -128,7 +128,7 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // regressed hip centre: knee 0.88-1.94 cm, heel 1.20-2.89 cm).
         // Session 11 (the k-NN slope term and the exact-length seed): knee 0.87-1.85 cm, heel
         // 1.20-2.97 cm. Session 12 (per-frame segment lengths): knee 0.61-1.73 cm, heel
-        // 0.80-2.82 cm.
+        // 0.80-2.83 cm.
         EXPECT_LE(run.metrics.mean_error("knee"), 0.018) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.029) << what;
       }
@@ -236,7 +236,7 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
 // Session 11 (k-NN slope term, exact-length seed): FABRIK knee 1.00-3.65 cm, heel 1.53-3.22 cm,
 // lsq knee 1.07-3.54 cm, heel 1.28-3.76 cm; the guards stay. Session 12 (per-frame segment
 // lengths): FABRIK knee 0.87-3.65 cm, heel 0.98-2.83 cm, lsq knee 0.81-3.55 cm, heel
-// 0.91-3.73 cm; the guards stay.
+// 0.92-3.73 cm; the guards stay.
 TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
