@@ -63,9 +63,8 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
   if (options.method != PriorMethod::Linear && !knn_slope) return;
   // Ridge-regularised normal equations over all samples (not only the thinned ones).
   Eigen::Matrix<double, 7, 7> ata = Eigen::Matrix<double, 7, 7>::Zero();
-  std::array<Eigen::Matrix<double, 7, 1>, 4 * kMaxChainJoints> atb{};
+  std::array<Eigen::Matrix<double, 7, 1>, kLengthCoef + kMaxChainJoints> atb{};
   for (auto& b : atb) b.setZero();
-  constexpr std::size_t kLengthRow = 3 * kMaxChainJoints;
   for (std::size_t i = 0; i < keys.size(); ++i) {
     Eigen::Matrix<double, 7, 1> a;
     a << keys[i], 1.0;
@@ -74,14 +73,14 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
       for (int k = 0; k < 3; ++k) atb[3 * j + static_cast<std::size_t>(k)] += a * poses[i][j](k);
     }
     if (has_lengths_) {
-      for (std::size_t j = 0; j < segments; ++j) atb[kLengthRow + j] += a * lengths[i][j];
+      for (std::size_t j = 0; j < segments; ++j) atb[kLengthCoef + j] += a * lengths[i][j];
     }
   }
   ata.diagonal().head<6>().array() += 1e-6 * static_cast<double>(keys.size());
   const auto solver = ata.ldlt();
   for (std::size_t j = 0; j < 3 * joint_count; ++j) coef_[j] = solver.solve(atb[j]);
   if (has_lengths_) {
-    for (std::size_t j = 0; j < segments; ++j) coef_[kLengthRow + j] = solver.solve(atb[kLengthRow + j]);
+    for (std::size_t j = 0; j < segments; ++j) coef_[kLengthCoef + j] = solver.solve(atb[kLengthCoef + j]);
   }
   linear_ready_ = true;
 }
@@ -155,7 +154,7 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose, JointArray<do
     for (int c = 0; c < 3; ++c) pose[j](c) += coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
   }
   if (lengths) {
-    for (std::size_t j = 0; j < segments; ++j) (*lengths)[j] += coef_[3 * kMaxChainJoints + j].dot(a);
+    for (std::size_t j = 0; j < segments; ++j) (*lengths)[j] += coef_[kLengthCoef + j].dot(a);
   }
 }
 
@@ -166,7 +165,7 @@ void PosePrior::lookup_linear(const Key& key, JointArray<Vec3>& pose, JointArray
     for (int c = 0; c < 3; ++c) pose[j](c) = coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
   }
   if (lengths) {
-    for (std::size_t j = 0; j + 1 < joint_count_; ++j) (*lengths)[j] = coef_[3 * kMaxChainJoints + j].dot(a);
+    for (std::size_t j = 0; j + 1 < joint_count_; ++j) (*lengths)[j] = coef_[kLengthCoef + j].dot(a);
   }
 }
 

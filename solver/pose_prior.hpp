@@ -98,9 +98,10 @@ class PosePrior {
   JointArray<double> length_min_{};
   JointArray<double> length_max_{};
   bool linear_ready_ = false;
-  //! Affine map: pose coordinate j = coef_[j] · [key, 1]; segment length j = coef_[3 *
-  //! kMaxChainJoints + j] · [key, 1].
-  std::array<Eigen::Matrix<double, 7, 1>, 4 * kMaxChainJoints> coef_{};
+  //! Affine map: pose coordinate j = coef_[j] · [key, 1]; segment length j =
+  //! coef_[kLengthCoef + j] · [key, 1].
+  static constexpr std::size_t kLengthCoef = 3 * kMaxChainJoints;
+  std::array<Eigen::Matrix<double, 7, 1>, kLengthCoef + kMaxChainJoints> coef_{};
 };
 
 }  // namespace legik

@@ -354,13 +354,9 @@ class ThesisModel final : public LegModelImpl {
     if (config_.variant == ThesisVariant::Prior) {
       const Vec3 toe = pelvis.transpose() * (tip - root);
       const Vec3 vel = leg.has_prev ? Vec3((toe - leg.prev_toe) * rate_) : Vec3(Vec3::Zero());
-      // Per-frame lengths: the chain's lengths become this frame's, which the seed and the
-      // solve then keep.
-      if (frame_lengths_) {
-        leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose, leg.chain.lengths);
-      } else {
-        leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose);
-      }
+      // With per-frame lengths (the prior was built with them) the chain's lengths become this
+      // frame's, which the seed and the solve then keep; without, lookup leaves them alone.
+      leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose, leg.chain.lengths);
       local = &leg.prior_pose;
       leg.prev_toe = toe;
       leg.has_prev = true;

@@ -2,6 +2,7 @@
 
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -96,21 +97,24 @@ TEST(ResultJson, MicroNumbersRoundHalfAwayFromZeroAndDropTrailingZeros) {
     append_json_micro(out, v);
     return fmt::to_string(out);
   };
-  EXPECT_EQ(micro(0.0), "0");
-  EXPECT_EQ(micro(-0.0), "0");
-  EXPECT_EQ(micro(1.0), "1");
-  EXPECT_EQ(micro(-1.5), "-1.5");
-  EXPECT_EQ(micro(0.007), "0.007");
-  EXPECT_EQ(micro(0.0000015), "0.000002");
-  EXPECT_EQ(micro(-0.0000015), "-0.000002");
-  EXPECT_EQ(micro(0.00000049), "0");
-  EXPECT_EQ(micro(-0.00000049), "0");
-  EXPECT_EQ(micro(0.9999996), "1");
-  EXPECT_EQ(micro(-2.0000004), "-2");
-  EXPECT_EQ(micro(1234.5678905), "1234.567891");
-  EXPECT_EQ(micro(8999999999.25), "8999999999.25");
-  EXPECT_EQ(micro(std::numeric_limits<double>::quiet_NaN()), "null");
-  EXPECT_EQ(micro(-std::numeric_limits<double>::infinity()), "null");
+  const std::pair<double, const char*> cases[] = {
+      {0.0, "0"},
+      {-0.0, "0"},
+      {1.0, "1"},
+      {-1.5, "-1.5"},
+      {0.007, "0.007"},
+      {0.0000015, "0.000002"},
+      {-0.0000015, "-0.000002"},
+      {0.00000049, "0"},
+      {-0.00000049, "0"},
+      {0.9999996, "1"},
+      {-2.0000004, "-2"},
+      {1234.5678905, "1234.567891"},
+      {8999999999.25, "8999999999.25"},
+      {std::numeric_limits<double>::quiet_NaN(), "null"},
+      {-std::numeric_limits<double>::infinity(), "null"},
+  };
+  for (const auto& [v, want] : cases) EXPECT_EQ(micro(v), want) << v;
   // Every value on a grid of 1 mm steps from -3 m to 3 m, and some in between, reads back within
   // half a micrometre.
   for (int i = -3000; i <= 3000; ++i) {
