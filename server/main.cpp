@@ -131,7 +131,8 @@ void apply_chain_flags(const Flags& f, legik::ChainConfig& c) {
 }
 
 ServerConfig make_config(const Flags& f) {
-  ServerConfig c = f.config_file.empty() ? ServerConfig{} : legik::server::load_server_config(f.config_file);
+  ServerConfig c;
+  if (!f.config_file.empty()) c = legik::server::load_server_config(f.config_file);
   if (!f.record.empty()) c.outputs.record = f.record;
   if (f.synthetic) c.source.kind = "synthetic";
   if (!f.replay.empty()) {
