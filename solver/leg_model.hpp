@@ -117,6 +117,10 @@ struct LegModelConfig {
   //! Constrained variant: per leg, one limit per chain joint; empty = thesis_table2_limits().
   std::array<std::vector<JointLimit>, 2> limits;
   PosePriorOptions prior{};
+  //! The thesis prior variant on the heel-less chain (LegMarkerSet::hip_regression sets) uses
+  //! these instead of `prior`: its own defaults (heel_less_prior_defaults), as the heel chain's
+  //! were chosen on trials with heel markers (docs/accuracy.md, "Thesis prior (session 13)").
+  PosePriorOptions heel_less_prior = heel_less_prior_defaults();
   TrackedOptions tracked{};
   ClusterOptions cluster{};
 };

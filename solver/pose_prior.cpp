@@ -85,6 +85,32 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
   linear_ready_ = true;
 }
 
+JointArray<Vec3> PosePrior::mirror_offset(const std::vector<Key>& own_keys,
+                                          const std::vector<JointArray<Vec3>>& own_poses,
+                                          const std::vector<Key>& mirrored_keys,
+                                          const std::vector<JointArray<Vec3>>& mirrored_poses,
+                                          std::size_t joint_count, const PosePriorOptions& options) {
+  JointArray<Vec3> offset{};
+  for (Vec3& o : offset) o.setZero();
+  if (own_keys.size() != own_poses.size()) {
+    throw std::invalid_argument("pose prior: mirror offset needs as many own poses as keys (got " +
+                                std::to_string(own_keys.size()) + " keys, " +
+                                std::to_string(own_poses.size()) + " poses)");
+  }
+  if (options.mirror_offset == 0.0 || own_keys.empty() || mirrored_keys.empty()) return offset;
+  PosePrior mirrored;
+  mirrored.build(mirrored_keys, mirrored_poses, joint_count, options);
+  JointArray<Vec3> predicted{};
+  for (std::size_t i = 0; i < own_keys.size(); ++i) {
+    mirrored.lookup(own_keys[i], predicted);
+    for (std::size_t j = 1; j < joint_count; ++j) offset[j] += own_poses[i][j] - predicted[j];
+  }
+  for (std::size_t j = 1; j < joint_count; ++j) {
+    offset[j] *= options.mirror_offset / static_cast<double>(own_keys.size());
+  }
+  return offset;
+}
+
 void PosePrior::lookup(const Key& key, JointArray<Vec3>& pose) const noexcept {
   if (options_.method == PriorMethod::Linear) {
     lookup_linear(key, pose, nullptr);

@@ -23,9 +23,19 @@ enum class PriorMethod {
 struct PosePriorOptions {
   PriorMethod method = PriorMethod::Knn;
   std::size_t neighbours = 8;       //!< k (1..16)
-  double velocity_weight_s = 0.1;   //!< seconds: key = [toe position, velocity × this]
+  //! Seconds: key = [toe position, velocity × this]. 0.15 since session 13 (0.1 before; with the
+  //! mirror offset below, docs/accuracy.md "Thesis prior (session 13)").
+  double velocity_weight_s = 0.15;
   std::size_t max_samples = 600;    //!< calibration samples kept (evenly thinned); bounds lookup cost
   bool mirror_other_leg = true;     //!< add the other leg's samples mirrored about the sagittal plane
+  //! Thesis prior variant: the mirrored samples are moved by this fraction of their mean error
+  //! as a predictor of this leg's own window poses (PosePrior::mirror_offset). The legs are not
+  //! mirror images of each other (marker placement, a pelvis frame turned against the walking
+  //! direction): unmoved, the mirrored poses pulled each leg's heel toward the mirror image of
+  //! the other leg's (mean lateral heel errors of opposite sign on the two legs, up to 2.6 cm).
+  //! 0: the mirrored samples as they are, session 12's prior (docs/accuracy.md, "Thesis prior
+  //! (session 13)").
+  double mirror_offset = 0.5;
   //! Thesis prior variant: root the chain at the regressed hip joint centre (ASIS + back markers,
   //! regression_hip_centre) instead of the ASIS marker: the femur is rigid, so the hip centre's
   //! distance to the knee marker varies far less with hip flexion than the ASIS marker's.
@@ -47,6 +57,16 @@ struct PosePriorOptions {
   bool frame_lengths = true;
 };
 
+//! The heel-less chain's prior options (LegModelConfig::heel_less_prior): session 13's mirror
+//! offset and velocity weight were chosen on chains with a heel marker; the heel-less chain
+//! (hip -> knee -> ankle -> toe) keeps session 12's prior, no mirror offset and 0.1 s.
+[[nodiscard]] inline PosePriorOptions heel_less_prior_defaults() noexcept {
+  PosePriorOptions o;
+  o.mirror_offset = 0.0;
+  o.velocity_weight_s = 0.1;
+  return o;
+}
+
 //! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's
 //! position and velocity relative to the chain origin in the pelvis frame (metres, m/s).
 //! Built once from the calibration window; lookup() is noexcept and allocation-free.
@@ -62,6 +82,16 @@ class PosePrior {
   void build(const std::vector<Key>& keys, const std::vector<JointArray<Vec3>>& poses,
              std::size_t joint_count, const PosePriorOptions& options,
              const std::vector<JointArray<double>>& lengths = {});
+  //! PosePriorOptions::mirror_offset: options.mirror_offset times the mean, over the own samples,
+  //! of (own pose - the pose a prior built from the mirrored samples alone gives for its key),
+  //! per joint (pelvis frame, relative to the origin; the first joint_count entries, the origin's
+  //! zero). Zero when the option is 0 or either set is empty. Throws like build() on mismatched
+  //! input. Calibration-time only (allocates).
+  [[nodiscard]] static JointArray<Vec3> mirror_offset(const std::vector<Key>& own_keys,
+                                                      const std::vector<JointArray<Vec3>>& own_poses,
+                                                      const std::vector<Key>& mirrored_keys,
+                                                      const std::vector<JointArray<Vec3>>& mirrored_poses,
+                                                      std::size_t joint_count, const PosePriorOptions& options);
   [[nodiscard]] bool empty() const noexcept { return keys_.empty() && !linear_ready_; }
   [[nodiscard]] std::size_t sample_count() const noexcept { return keys_.size(); }
   //! True when built with the samples' segment lengths (lookup can predict them).

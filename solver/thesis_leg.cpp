@@ -54,7 +54,7 @@ class ThesisModel final : public LegModelImpl {
 
   //! The prior's hip root: a window whose frames also show the back markers, where there is one.
   [[nodiscard]] std::vector<std::size_t> preferred_calibration_markers(const ResolvedMarkerSet& r) const override {
-    if (set_.hip_regression || config_.variant != ThesisVariant::Prior || !config_.prior.hip_root) return {};
+    if (set_.hip_regression || config_.variant != ThesisVariant::Prior || !prior_options().hip_root) return {};
     return back_markers(r);
   }
 
@@ -62,7 +62,7 @@ class ThesisModel final : public LegModelImpl {
                  const WindowFrames& window) override {
     calibrate_up(trial, r, window);
     calibration_back_ = back_markers(r);
-    prior_hip_root_ = config_.variant == ThesisVariant::Prior && config_.prior.hip_root;
+    prior_hip_root_ = config_.variant == ThesisVariant::Prior && prior_options().hip_root;
     calibration_note_.clear();
     if (prior_hip_root_) {
       calibration_note_ = back_seen(trial, window, calibration_back_)
@@ -94,22 +94,39 @@ class ThesisModel final : public LegModelImpl {
     }
     frame_lengths_ = false;
     if (config_.variant != ThesisVariant::Prior) return;
-    frame_lengths_ = config_.prior.frame_lengths;
+    frame_lengths_ = prior_options().frame_lengths;
     for (LegSide side : kLegSides) {
       std::vector<PosePrior::Key> keys = samples[leg_index(side)].keys;
       std::vector<JointArray<Vec3>> poses = samples[leg_index(side)].poses;
       std::vector<JointArray<double>> lengths;
       if (frame_lengths_) lengths = samples[leg_index(side)].pose_lengths;
-      if (config_.prior.mirror_other_leg) {
+      if (prior_options().mirror_other_leg) {
         // The other leg walks the same pattern half a cycle later: mirrored about the pelvis's
         // sagittal plane it doubles the poses the window shows.
         const Samples& other = samples[1 - leg_index(side)];
+        std::vector<PosePrior::Key> mirrored_keys;
+        std::vector<JointArray<Vec3>> mirrored_poses;
         for (std::size_t i = 0; i < other.keys.size(); ++i) {
           PosePrior::Key k = other.keys[i];
           k(0) = -k(0);
           k(3) = -k(3);
           JointArray<Vec3> pose = other.poses[i];
           for (std::size_t j = 0; j < n; ++j) pose[j].x() = -pose[j].x();
+          mirrored_keys.push_back(k);
+          mirrored_poses.push_back(pose);
+        }
+        // The legs are not mirror images: the mirrored poses move by (part of) their mean error
+        // as predictors of this leg's own window poses (PosePriorOptions::mirror_offset).
+        const Samples& mine = samples[leg_index(side)];
+        const JointArray<Vec3> offset =
+            PosePrior::mirror_offset(mine.keys, mine.poses, mirrored_keys, mirrored_poses, n, prior_options());
+        for (std::size_t i = 0; i < other.keys.size(); ++i) {
+          PosePrior::Key k = mirrored_keys[i];
+          JointArray<Vec3> pose = mirrored_poses[i];
+          if (prior_options().mirror_offset != 0.0) {
+            for (std::size_t j = 1; j < n; ++j) pose[j] += offset[j];
+            k.head<3>() += offset[n - 1];  // the key's toe is the pose's toe
+          }
           keys.push_back(k);
           poses.push_back(pose);
           if (frame_lengths_) {
@@ -123,7 +140,7 @@ class ThesisModel final : public LegModelImpl {
           }
         }
       }
-      legs_[leg_index(side)].prior.build(keys, poses, n, config_.prior, lengths);
+      legs_[leg_index(side)].prior.build(keys, poses, n, prior_options(), lengths);
       prior_samples_ = legs_[leg_index(side)].prior.sample_count();
     }
   }
@@ -230,7 +247,7 @@ class ThesisModel final : public LegModelImpl {
       const Vec3 toe = local[n - 1];
       if (have_prev && prev_frame + 1 == f) {
         out.keys.push_back(
-            PosePrior::make_key(toe, (toe - prev_toe) * rate_, config_.prior.velocity_weight_s));
+            PosePrior::make_key(toe, (toe - prev_toe) * rate_, prior_options().velocity_weight_s));
         out.poses.push_back(local);
         out.pose_lengths.push_back(lengths);
       }
@@ -288,6 +305,11 @@ class ThesisModel final : public LegModelImpl {
     if (hip_root()) p[0] = hip_centre(frame, left, right, calibration_back_, side);
     if (config_.variant == ThesisVariant::Sacrum) p[0] = 0.5 * (left + right);
     return all_finite(p[0]);
+  }
+
+  //! The prior's options: LegModelConfig::heel_less_prior on the heel-less chain, else prior.
+  [[nodiscard]] const PosePriorOptions& prior_options() const noexcept {
+    return set_.hip_regression ? config_.heel_less_prior : config_.prior;
   }
 
   //! The chain starts at the regressed hip centre: heel-less sets always, the prior variant by
@@ -363,7 +385,7 @@ class ThesisModel final : public LegModelImpl {
     }
     for (std::size_t j = 0; j < n; ++j) leg.targets.seed[j] = root + pelvis * (*local)[j];
     leg.targets.seed[0] = root;
-    if (config_.variant == ThesisVariant::Prior && config_.prior.exact_length_seed) {
+    if (config_.variant == ThesisVariant::Prior && prior_options().exact_length_seed) {
       // The mean of several poses has shorter segments: keep its directions, the chain's lengths.
       for (std::size_t j = 1; j < n; ++j) {
         const Vec3 d = pelvis * ((*local)[j] - (*local)[j - 1]);

@@ -96,6 +96,31 @@ constexpr PriorMeans kFixedLengthPrior[] = {
     {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", 0.01313, 0.01643},
 };
 
+//! The FABRIK prior's knee and heel means (m) of session 12 (per-frame lengths, no mirror offset,
+//! velocity weight 0.1 s): what PosePriorOptions::mirror_offset = 0 with velocity_weight_s = 0.1
+//! must still give (printed to 0.01 mm).
+constexpr PriorMeans kSession12Prior[] = {
+    {"btk/PiG/PiG_Motion-FlatFoot-Full.c3d", 0.01527, 0.01649},
+    {"btk/PiG/PiG_Motion3_FF.c3d", 0.00790, 0.00741},
+    {"osim/walking2.c3d", 0.01190, 0.01632},
+    {"pycgm/Movement_trial.c3d", 0.01986, 0.03151},
+    {"bzoo/HC002D06.c3d", 0.00615, 0.00947},
+    {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", 0.01269, 0.01152},
+};
+
+//! The recorded means of `table` for `trial` (EXPECT_NEAR to 0.01 mm); false when not recorded.
+template <std::size_t N>
+bool expect_recorded(const PriorMeans (&table)[N], const std::string& trial, const TrialRun& run,
+                     const std::string& what) {
+  for (const PriorMeans& m : table) {
+    if (trial != m.trial) continue;
+    EXPECT_NEAR(run.metrics.mean_error("knee"), m.knee, 1e-5) << what;
+    EXPECT_NEAR(run.metrics.mean_error("heel"), m.heel, 1e-5) << what;
+    return true;
+  }
+  return false;
+}
+
 TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   const Trial trial = test::load_c3d_trial(data / "c3d" / GetParam());
@@ -130,9 +155,10 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // regressed hip centre: knee 0.88-1.94 cm, heel 1.20-2.89 cm).
         // Session 11 (the k-NN slope term and the exact-length seed): knee 0.87-1.85 cm, heel
         // 1.20-2.97 cm. Session 12 (per-frame segment lengths): knee 0.61-1.73 cm, heel
-        // 0.80-2.83 cm.
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.018) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.029) << what;
+        // 0.80-2.83 cm. Session 13 (mirror offset, velocity weight 0.15 s): knee 0.61-1.64 cm, heel
+        // 0.74-2.55 cm.
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.017) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.026) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
         // Issue targets for the best thesis variant: knee mean <= 4 cm, heel mean <= 5 cm; guarded
@@ -140,13 +166,22 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // knee 1.54-2.73 cm, heel 1.81-3.45 cm; before 1.61-3.03 / 1.84-3.84; session 9, the chain
         // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm; session 11,
         // the k-NN slope term and the exact-length seed: knee 0.80-2.03 cm, heel 1.34-3.22 cm;
-        // session 12, per-frame segment lengths: knee 0.62-1.99 cm, heel 0.74-3.15 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.021) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), 0.033) << what;
+        // session 12, per-frame segment lengths: knee 0.62-1.99 cm, heel 0.74-3.15 cm; session 13,
+        // mirror offset and velocity weight 0.15 s: knee 0.61-1.93 cm, heel 0.75-2.73 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.020) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), 0.028) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
+        // Session 13's mirror offset and velocity weight 0.15 s were kept because together they
+        // lower the six trials' knee and heel means or raise one by at most 0.02 cm (FABRIK;
+        // measured: PiG_Motion3_FF's heel +0.010 cm, every other mean lower). Without them, the
+        // prior is session 12's to the digit.
+        LegModelConfig session12 = config;
+        session12.prior.mirror_offset = 0.0;
+        session12.prior.velocity_weight_s = 0.1;
+        const TrialRun s12 = run_trial(trial, session12);
         // Session 12's per-frame lengths were kept because they lower or keep every knee and heel
         // mean of these six trials (FABRIK); turned off, the prior is session 11's to the digit.
-        LegModelConfig fixed_lengths = config;
+        LegModelConfig fixed_lengths = session12;
         fixed_lengths.prior.frame_lengths = false;
         const TrialRun fixed = run_trial(trial, fixed_lengths);
         // Session 11's two prior changes were kept because together they lower or keep every
@@ -155,24 +190,21 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         before.prior.knn_slope = 0.0;
         before.prior.exact_length_seed = false;
         const TrialRun old = run_trial(trial, before);
-        std::printf("  %s knee mean %.5f (%.5f with the calibrated lengths, %.5f also without the slope term and "
-                    "exact-length seed), heel %.5f (%.5f, %.5f)\n",
-                    what.c_str(), run.metrics.mean_error("knee"), fixed.metrics.mean_error("knee"),
-                    old.metrics.mean_error("knee"), run.metrics.mean_error("heel"), fixed.metrics.mean_error("heel"),
-                    old.metrics.mean_error("heel"));
-        EXPECT_LE(run.metrics.mean_error("knee"), fixed.metrics.mean_error("knee") + 2e-5) << what;
-        EXPECT_LE(run.metrics.mean_error("heel"), fixed.metrics.mean_error("heel") + 2e-5) << what;
+        std::printf("  %s knee mean %.5f (%.5f without the mirror offset at velocity weight 0.1 s, %.5f also with "
+                    "the calibrated lengths, %.5f also without the slope term and exact-length seed), heel %.5f "
+                    "(%.5f, %.5f, %.5f)\n",
+                    what.c_str(), run.metrics.mean_error("knee"), s12.metrics.mean_error("knee"),
+                    fixed.metrics.mean_error("knee"), old.metrics.mean_error("knee"), run.metrics.mean_error("heel"),
+                    s12.metrics.mean_error("heel"), fixed.metrics.mean_error("heel"), old.metrics.mean_error("heel"));
+        EXPECT_LE(run.metrics.mean_error("knee"), s12.metrics.mean_error("knee") + 2e-4) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), s12.metrics.mean_error("heel") + 2e-4) << what;
+        EXPECT_LE(s12.metrics.mean_error("knee"), fixed.metrics.mean_error("knee") + 2e-5) << what;
+        EXPECT_LE(s12.metrics.mean_error("heel"), fixed.metrics.mean_error("heel") + 2e-5) << what;
         EXPECT_EQ(fixed.metrics.max_model_length_change(), 0.0) << what;
         EXPECT_LE(fixed.metrics.mean_error("knee"), old.metrics.mean_error("knee") + 2e-5) << what;
         EXPECT_LE(fixed.metrics.mean_error("heel"), old.metrics.mean_error("heel") + 2e-5) << what;
-        bool recorded = false;
-        for (const PriorMeans& m : kFixedLengthPrior) {
-          if (GetParam() != m.trial) continue;
-          recorded = true;
-          EXPECT_NEAR(fixed.metrics.mean_error("knee"), m.knee, 1e-5) << what;
-          EXPECT_NEAR(fixed.metrics.mean_error("heel"), m.heel, 1e-5) << what;
-        }
-        EXPECT_TRUE(recorded) << what;
+        EXPECT_TRUE(expect_recorded(kSession12Prior, GetParam(), s12, what + " (session 12)")) << what;
+        EXPECT_TRUE(expect_recorded(kFixedLengthPrior, GetParam(), fixed, what + " (session 11)")) << what;
       }
     }
   }
@@ -260,7 +292,9 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
 // Session 11 (k-NN slope term, exact-length seed): FABRIK knee 1.00-3.65 cm, heel 1.53-3.22 cm,
 // lsq knee 1.07-3.54 cm, heel 1.28-3.76 cm; the guards stay. Session 12 (per-frame segment
 // lengths): FABRIK knee 0.87-3.65 cm, heel 0.98-2.83 cm, lsq knee 0.81-3.55 cm, heel
-// 0.92-3.73 cm; the guards stay.
+// 0.92-3.73 cm; the guards stay. Session 13 (mirror offset, velocity weight 0.15 s; chosen on the
+// six shared trials): FABRIK knee 0.78-2.88 cm, heel 0.89-2.58 cm, lsq knee 0.79-2.86 cm, heel
+// 0.80-2.91 cm; guarded at 3.2 / 3.2 cm.
 TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
   LEGIK_TEST_DATA_OR_SKIP(data);
   for (const char* file : {"c3d/bzoo/HC036A10.c3d", "c3d/c3dorg/sample00/codamotion_gaitwands_19970212.c3d",
@@ -279,8 +313,8 @@ TEST(ThesisPriorHeldOut, KneeAndHeelOnTrialsNotUsedForTuning) {
       print_model_lengths(std::string(file) + " prior " + alg, run);
       EXPECT_GT(run.metrics.frames_evaluated, 50u) << file << " " << alg;
       EXPECT_LE(run.metrics.max_segment_deviation(), 1e-4) << file << " " << alg;
-      EXPECT_LE(run.metrics.mean_error("knee"), 0.040) << file << " " << alg;
-      EXPECT_LE(run.metrics.mean_error("heel"), 0.045) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("knee"), 0.032) << file << " " << alg;
+      EXPECT_LE(run.metrics.mean_error("heel"), 0.032) << file << " " << alg;
     }
   }
 }

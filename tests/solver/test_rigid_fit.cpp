@@ -287,5 +287,58 @@ TEST(PosePrior, LookedUpLengthsInterpolateTheSamplesLengths) {
   EXPECT_THROW(prior.build(keys, poses, 3, o, lengths), std::invalid_argument);
 }
 
+// The mirror offset (session 13): the other leg's mirrored samples are not this leg's poses (the
+// legs are not mirror images). Poses affine in the key; the mirrored samples' knee and heel are
+// off by a constant, their toe is their key's toe as in the thesis prior. The offset is the
+// option's fraction of minus that constant for the knee and heel, about zero for the toe, and
+// exactly zero with the option at 0.
+TEST(PosePrior, MirrorOffsetRecoversTheLegsConstantDifference) {
+  auto key_of = [](int i, double phase) {
+    PosePrior::Key k;
+    k << 0.15 * std::sin(0.37 * i + phase), 0.10 * std::cos(0.23 * i + phase) - 0.05, -0.80 + 0.05 * std::sin(0.11 * i),
+        0.08 * std::cos(0.37 * i + phase), 0.05 * std::sin(0.53 * i), 0.02 * std::cos(0.29 * i + phase);
+    return k;
+  };
+  auto pose_of = [](const PosePrior::Key& k) {
+    JointArray<Vec3> p{};
+    p[1] = Vec3(0.02 + 0.3 * k(0) - 0.1 * k(3), 0.05 + 0.4 * k(0) + 0.2 * k(4), -0.42 + 0.1 * k(2));
+    p[2] = Vec3(-0.01 + 0.6 * k(0), -0.03 + 0.8 * k(1) - 0.3 * k(3), -0.80 + 0.5 * (k(2) + 0.8));
+    p[3] = k.head<3>();
+    return p;
+  };
+  const Vec3 knee_shift(0.02, -0.01, 0.005);
+  const Vec3 heel_shift(-0.03, 0.015, 0.0);
+  std::vector<PosePrior::Key> own_keys, mirrored_keys;
+  std::vector<JointArray<Vec3>> own_poses, mirrored_poses;
+  for (int i = 0; i < 200; ++i) {
+    own_keys.push_back(key_of(i, 0.0));
+    own_poses.push_back(pose_of(own_keys.back()));
+  }
+  for (int i = 0; i < 400; ++i) {
+    mirrored_keys.push_back(key_of(i, 1.3));  // other phases of the same pattern
+    JointArray<Vec3> p = pose_of(mirrored_keys.back());
+    p[1] += knee_shift;
+    p[2] += heel_shift;
+    mirrored_poses.push_back(p);
+  }
+  PosePriorOptions o;
+  for (double fraction : {1.0, 0.5}) {
+    o.mirror_offset = fraction;
+    const JointArray<Vec3> offset =
+        PosePrior::mirror_offset(own_keys, own_poses, mirrored_keys, mirrored_poses, 4, o);
+    EXPECT_EQ(offset[0], Vec3::Zero()) << fraction;
+    EXPECT_NEAR((offset[1] + fraction * knee_shift).norm(), 0.0, 2e-3) << fraction;
+    EXPECT_NEAR((offset[2] + fraction * heel_shift).norm(), 0.0, 2e-3) << fraction;
+    EXPECT_NEAR(offset[3].norm(), 0.0, 4e-3) << fraction;  // the lookup's own error: the toe is the key's
+  }
+  o.mirror_offset = 0.0;
+  const JointArray<Vec3> none = PosePrior::mirror_offset(own_keys, own_poses, mirrored_keys, mirrored_poses, 4, o);
+  for (std::size_t j = 0; j < 4; ++j) EXPECT_EQ(none[j], Vec3::Zero()) << j;
+  o.mirror_offset = 0.5;
+  own_poses.pop_back();
+  EXPECT_THROW((void)PosePrior::mirror_offset(own_keys, own_poses, mirrored_keys, mirrored_poses, 4, o),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace legik
