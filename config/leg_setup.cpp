@@ -23,7 +23,10 @@ std::string spec_entry(const Trial& trial, std::size_t point) {
 
 std::string spec_of(const Trial& trial, const ResolvedChain& chain) {
   std::string out;
-  for (std::size_t p : chain.points) out += (out.empty() ? "" : ";") + spec_entry(trial, p);
+  for (std::size_t p : chain.points) {
+    if (!out.empty()) out += ';';
+    out += spec_entry(trial, p);
+  }
   return out;
 }
 

@@ -128,7 +128,10 @@ std::string landmark_labels(const MarkerProtocol& p, std::string_view landmark, 
   for (const auto& [name, alts] : p.landmarks) {
     if (name != landmark) continue;
     std::string out;
-    for (const std::string& a : alts) out += (out.empty() ? "" : "|") + for_side(a, p.side[leg_index(side)]);
+    for (const std::string& a : alts) {
+      if (!out.empty()) out += '|';
+      out += for_side(a, p.side[leg_index(side)]);
+    }
     return out;
   }
   return {};

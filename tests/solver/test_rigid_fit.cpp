@@ -144,7 +144,8 @@ TEST(PosePrior, NearestNeighbourReturnsTheSampleAtItsKey) {
     PosePrior::Key k = PosePrior::Key::Zero();
     k(0) = 0.01 * i;
     keys.push_back(k);
-    JointArray<Vec3> p{};
+    JointArray<Vec3> p;
+    p.fill(Vec3::Zero());  // Eigen leaves a default-constructed Vec3 uninitialised
     p[1] = Vec3(0.0, 0.0, -0.01 * i);
     poses.push_back(p);
   }
@@ -172,7 +173,8 @@ TEST(PosePrior, KnnSlopeTermInterpolatesBetweenSamples) {
   std::vector<PosePrior::Key> keys;
   std::vector<JointArray<Vec3>> poses;
   auto pose_of = [](const PosePrior::Key& k) {
-    JointArray<Vec3> p{};
+    JointArray<Vec3> p;
+    p.fill(Vec3::Zero());  // Eigen leaves a default-constructed Vec3 uninitialised
     p[1] = Vec3(0.5 * k(0) - 0.2 * k(3), 0.1 + k(1), -0.3 - 2.0 * k(0) + 0.7 * k(4));
     return p;
   };
@@ -230,7 +232,8 @@ TEST(PosePrior, LookedUpLengthsInterpolateTheSamplesLengths) {
     PosePrior::Key k;
     k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0;
     keys.push_back(k);
-    JointArray<Vec3> p{};
+    JointArray<Vec3> p;
+    p.fill(Vec3::Zero());  // Eigen leaves a default-constructed Vec3 uninitialised
     p[1] = Vec3(0.0, 0.0, -0.4);
     p[2] = Vec3(0.0, 0.0, -0.8);
     poses.push_back(p);
@@ -300,7 +303,8 @@ TEST(PosePrior, MirrorOffsetRecoversTheLegsConstantDifference) {
     return k;
   };
   auto pose_of = [](const PosePrior::Key& k) {
-    JointArray<Vec3> p{};
+    JointArray<Vec3> p;
+    p.fill(Vec3::Zero());  // Eigen leaves a default-constructed Vec3 uninitialised
     p[1] = Vec3(0.02 + 0.3 * k(0) - 0.1 * k(3), 0.05 + 0.4 * k(0) + 0.2 * k(4), -0.42 + 0.1 * k(2));
     p[2] = Vec3(-0.01 + 0.6 * k(0), -0.03 + 0.8 * k(1) - 0.3 * k(3), -0.80 + 0.5 * (k(2) + 0.8));
     p[3] = k.head<3>();
