@@ -335,6 +335,46 @@ AnkleHinge fit_ankle_hinge(std::span<const Vec3> knee, std::span<const Vec3> hip
   return h;
 }
 
+Vec3 FootKneeMap::predict(const Vec3& hip) const noexcept {
+  if (!fitted) return Vec3::Zero();
+  return weights.col(0) + weights.rightCols<3>() * hip;
+}
+
+double extension_weight(double flex, double lo, double hi, double span) noexcept {
+  if (!(hi > lo) || !(span > 0.0)) return 1.0;
+  const double t = std::clamp((flex - lo) / (span * (hi - lo)), 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+FootKneeMap fit_foot_knee_map(std::span<const Vec3> knee, std::span<const Vec3> hip,
+                              std::span<const double> flex, double span, double floor,
+                              double ridge) {
+  if (knee.size() != hip.size() || knee.size() != flex.size()) {
+    throw std::invalid_argument("foot knee map: " + std::to_string(knee.size()) + " knee, " +
+                                std::to_string(hip.size()) + " hip and " +
+                                std::to_string(flex.size()) + " flexion samples");
+  }
+  FootKneeMap m;
+  if (knee.size() < 10 || !(span > 0.0)) return m;
+  const auto [lo, hi] = std::minmax_element(flex.begin(), flex.end());
+  Eigen::Matrix4d ata = Eigen::Matrix4d::Zero();
+  Eigen::Matrix<double, 4, 3> atb = Eigen::Matrix<double, 4, 3>::Zero();
+  double total = 0.0;
+  for (std::size_t i = 0; i < knee.size(); ++i) {
+    const double w = 1.0 - extension_weight(flex[i], *lo, *hi, span) + floor;
+    Eigen::Vector4d x;
+    x << 1.0, hip[i];
+    ata += w * x * x.transpose();
+    atb += w * x * knee[i].transpose();
+    total += w;
+  }
+  ata.diagonal().tail<3>().array() += ridge * total;
+  ata(0, 0) += 1e-12;
+  m.weights = ata.ldlt().solve(atb).transpose();
+  m.fitted = true;
+  return m;
+}
+
 Vec2 apex_offset(const Chain& chain, const Vec3& hip, const Vec3& u, double dist,
                  const Vec3& point) noexcept {
   const double l1 = chain.lengths[0];

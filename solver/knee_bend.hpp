@@ -145,6 +145,31 @@ struct AnkleHinge {
 [[nodiscard]] AnkleHinge fit_ankle_hinge(std::span<const Vec3> knee, std::span<const Vec3> hip,
                                          double ridge);
 
+//! Near full extension the knee marker's place about the hip-ankle line comes from a bend angle
+//! that is ill-defined there (the knee close to the line): a small change of pose swings it. This
+//! is an estimate that does not go through that angle: the knee marker's offset from the ankle
+//! centre p as an affine map of the hip centre's offset q (both in the foot body's frame), p =
+//! A (1, q), fitted with the window samples near extension weighted up (extension_weight).
+struct FootKneeMap {
+  Eigen::Matrix<double, 3, 4> weights = Eigen::Matrix<double, 3, 4>::Zero();
+  bool fitted = false;
+
+  [[nodiscard]] bool empty() const noexcept { return !fitted; }
+  //! p for the hip's offset `hip` from the ankle centre (foot frame); zero when empty().
+  [[nodiscard]] Vec3 predict(const Vec3& hip) const noexcept;
+};
+//! How far from full extension the flexion measure `flex` is, in [0, 1]: 0 at `lo` (the window's
+//! straightest leg) and below, 1 from lo + span (hi - lo) up, a smoothstep between (0 when hi <= lo
+//! or span <= 0: no blend).
+[[nodiscard]] double extension_weight(double flex, double lo, double hi, double span) noexcept;
+//! Weighted ridge least squares of `knee[i]` on (1, `hip[i]`): sample weight 1 - w + `floor`, w the
+//! extension_weight() of `flex[i]` over the samples' own range with `span`; penalty `ridge` times
+//! the total weight on the hip weights. Empty with fewer than 10 samples or span <= 0. Throws
+//! std::invalid_argument when the sizes differ.
+[[nodiscard]] FootKneeMap fit_foot_knee_map(std::span<const Vec3> knee, std::span<const Vec3> hip,
+                                            std::span<const double> flex, double span, double floor,
+                                            double ridge);
+
 //! The offset (along u, away from u) of `point` from the apex of the triangle with sides l1, l2
 //! (the chain's lengths) on the base hip -> hip + dist * u (u unit; dist > 0).
 [[nodiscard]] Vec2 apex_offset(const Chain& chain, const Vec3& hip, const Vec3& u, double dist,

@@ -92,6 +92,11 @@ struct TrackedOptions {
   //! body, tilted with the hip's position over the foot) gives a geometric bend direction that is
   //! blended into the learned one (docs/accuracy.md, "Tracked model (session 12)").
   bool ankle_hinge = true;
+  //! Near full extension (the knee close to the hip-ankle line, its bend angle ill-defined) the
+  //! knee marker is blended toward an estimate that does not depend on that angle: its offset from
+  //! the ankle centre in the foot frame, an affine map of the hip's (docs/accuracy.md, "Tracked
+  //! model (session 13)", "Round 3 (near full extension)").
+  bool extension_blend = true;
 };
 
 //! When the cluster model trusts SCoRE over its fallback, by FunctionalJoint::excitation_ball

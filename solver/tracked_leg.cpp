@@ -60,6 +60,17 @@ constexpr double kKernelAngleRidge = 0.3;
 //! position over the foot (metres), and the share of the hinge's bend angle in the pole.
 constexpr double kHingeRidge = 1e-4;
 constexpr double kHingeWeight = 0.25;
+//! The near-extension blend (TrackedOptions::extension_blend): the share of the window's flexion
+//! range (from its straightest leg) over which the knee marker goes from the foot-frame map
+//! (FootKneeMap) to the chain's estimate; the weight floor of the map's fit away from extension,
+//! its ridge, and the largest move (metres) of the marker toward the map (a bound on the affine
+//! map's extrapolation). Chosen on the six shared gait trials (span 0.2 against 0.1-0.5, cap in the
+//! middle of the 0.01-0.02 m plateau); the held-out trials were only checked (docs/accuracy.md,
+//! "Round 3 (near full extension)").
+constexpr double kExtensionSpan = 0.2;
+constexpr double kFootMapFloor = 0.05;
+constexpr double kFootMapRidge = 1e-4;
+constexpr double kFootMapCap = 0.015;
 
 //! The unit component of `v` perpendicular to unit `u`; zero when `v` is along `u`.
 Vec3 perpendicular_unit(const Vec3& v, const Vec3& u) noexcept {
@@ -197,6 +208,9 @@ class TrackedModel final : public LegModelImpl {
     double reach = 0.0;
     double flex_min = 0.0;  //!< flexion_measure() range of the calibration window
     double flex_max = 0.0;
+    //! The knee marker from the foot frame near extension (empty unless
+    //! TrackedOptions::extension_blend).
+    FootKneeMap foot_map;
   };
 
   //! The regression hip centre of one frame (world, regression_hip_centre) and the pelvis axes.
@@ -386,6 +400,15 @@ void TrackedModel::fit_bend(Leg& leg, const LegSamples& own, const LegSamples& o
   leg.hinge = config_.tracked.ankle_hinge
                   ? fit_ankle_hinge(own.knee_from_ankle, own.hip_from_ankle, kHingeRidge)
                   : AnkleHinge{};
+  // Like the hinge, the foot's own geometry: its own samples only.
+  leg.foot_map = FootKneeMap{};
+  if (config_.tracked.extension_blend) {
+    std::vector<double> flex;
+    flex.reserve(own.bend.size());
+    for (const BendSample& s : own.bend) flex.push_back(s.flex);
+    leg.foot_map = fit_foot_knee_map(own.knee_from_ankle, own.hip_from_ankle, flex, kExtensionSpan,
+                                     kFootMapFloor, kFootMapRidge);
+  }
   leg.bend_foot = fit_bend_law(all.bend, true);
   leg.bend_pelvis = fit_bend_law(all.bend, false);
   leg.bend_regression = fit_bend_regression(all.bend, kBendRidge);
@@ -421,7 +444,19 @@ Vec3 TrackedModel::knee_marker(const Leg& leg, const RigidPose& pelvis, const Ri
   const Vec3 u = axis / dist;
   const double flex = std::clamp(flexion_measure(leg.chain, dist), leg.flex_min, leg.flex_max);
   const Vec2 off = leg.marker_offset.predict(pelvis.rotation, foot.rotation, u, flex) + correction;
-  return k + off.x() * u + off.y() * perpendicular_unit(k - h, u);
+  const Vec3 marker = k + off.x() * u + off.y() * perpendicular_unit(k - h, u);
+  if (leg.foot_map.empty()) return marker;
+  // Near full extension, toward the foot-frame estimate (no bend angle in it): by the flexion
+  // measure of the distance solved at, over the window's range; the move toward it capped.
+  const double reached = leg.reach > 0.0 ? std::min(dist, leg.reach) : dist;
+  const double w = extension_weight(flexion_measure(leg.chain, reached), leg.flex_min,
+                                    leg.flex_max, kExtensionSpan);
+  if (w >= 1.0) return marker;
+  const Vec3 q = foot.to_local(leg.targets.root) - leg.ankle_local;
+  Vec3 toward = foot.to_world(leg.ankle_local + leg.foot_map.predict(q)) - marker;
+  const double n = toward.norm();
+  if (n > kFootMapCap) toward *= kFootMapCap / n;
+  return marker + (1.0 - w) * toward;
 }
 
 Vec3 TrackedModel::pole_direction(const Leg& leg, const RigidPose& pelvis, const RigidPose& foot,

@@ -348,5 +348,58 @@ TEST(KneeBend, AnkleHingeOffsetFollowsTheHipAndMissesGiveTheClosestApproach) {
   EXPECT_TRUE(fit_ankle_hinge(knee.first(9), hip.first(9), 1e-4).empty());
 }
 
+TEST(KneeBend, ExtensionWeightIsASmoothstepOverTheSpanFromTheStraightestLeg) {
+  EXPECT_EQ(extension_weight(0.10, 0.10, 0.30, 0.2), 0.0);   // the straightest window leg
+  EXPECT_EQ(extension_weight(0.05, 0.10, 0.30, 0.2), 0.0);   // straighter still
+  EXPECT_EQ(extension_weight(0.14, 0.10, 0.30, 0.2), 1.0);   // lo + 0.2 (hi - lo) and beyond
+  EXPECT_EQ(extension_weight(0.30, 0.10, 0.30, 0.2), 1.0);
+  EXPECT_NEAR(extension_weight(0.12, 0.10, 0.30, 0.2), 0.5, 1e-12);  // halfway
+  EXPECT_NEAR(extension_weight(0.11, 0.10, 0.30, 0.2), 0.15625, 1e-12);
+  EXPECT_EQ(extension_weight(0.10, 0.20, 0.20, 0.2), 1.0);   // no range: no blend
+  EXPECT_EQ(extension_weight(0.10, 0.10, 0.30, 0.0), 1.0);
+}
+
+// The foot-frame knee map: near extension the knee marker's offset from the ankle centre is an
+// affine map of the hip's (foot frame); away from extension it is not (a bent knee), and the fit
+// weights the near-extension samples so that the map holds there.
+TEST(KneeBend, FootKneeMapRecoversTheAffineMapOfTheNearExtensionSamples) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> uni(-0.05, 0.05);
+  Eigen::Matrix<double, 3, 4> truth;
+  truth << 0.02, 0.5, 0.01, -0.02,  //
+      -0.03, 0.02, 0.45, 0.0,       //
+      0.01, -0.01, 0.03, 0.55;
+  std::vector<Vec3> knee, hip;
+  std::vector<double> flex;
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 q = Vec3(0.05, 0.1, 0.8) + Vec3(uni(rng), uni(rng), uni(rng));
+    const double f = 0.05 + 0.3 * (i % 20) / 19.0;
+    Vec3 p = truth.col(0) + truth.rightCols<3>() * q;
+    if (f > 0.11) p += Vec3(0.0, 2.0 * (f - 0.11), 0.3 * (f - 0.11)) + 0.02 * Vec3::UnitX() * uni(rng);
+    knee.push_back(p);
+    hip.push_back(q);
+    flex.push_back(f);
+  }
+  // Near extension (flex within 0.2 of the range from its low end, 0.05-0.11) the map is exact.
+  const FootKneeMap map = fit_foot_knee_map(knee, hip, flex, 0.2, 0.0, 1e-12);
+  ASSERT_FALSE(map.empty());
+  EXPECT_LT((map.weights - truth).norm(), 1e-6);
+  for (std::size_t i = 0; i < knee.size(); ++i) {
+    if (flex[i] <= 0.11) {
+      EXPECT_LT((map.predict(hip[i]) - knee[i]).norm(), 1e-7) << i;
+    }
+  }
+  // Weighting every sample alike (a span of the whole range and more, a floor) misses it.
+  const FootKneeMap flat = fit_foot_knee_map(knee, hip, flex, 1e-9, 1.0, 1e-12);
+  ASSERT_FALSE(flat.empty());
+  EXPECT_GT((flat.predict(hip[0]) - knee[0]).norm(), 1e-3);
+  EXPECT_TRUE(fit_foot_knee_map(std::span(knee).first(9), std::span(hip).first(9),
+                                std::span(flex).first(9), 0.2, 0.05, 1e-4).empty());
+  EXPECT_TRUE(fit_foot_knee_map(knee, hip, flex, 0.0, 0.05, 1e-4).empty());
+  EXPECT_EQ(FootKneeMap{}.predict(Vec3::Ones()), Vec3::Zero());
+  EXPECT_THROW((void)fit_foot_knee_map(knee, std::span(hip).first(10), flex, 0.2, 0.05, 1e-4),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace legik

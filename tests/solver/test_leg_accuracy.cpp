@@ -220,6 +220,16 @@ const std::map<std::string, std::pair<double, double>> kTrackedSession11 = {
     {"bzoo/HC002D06.c3d", {0.0115, 0.0299}},
     {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", {0.0066, 0.0185}},
 };
+//! The same with the ankle hinge, before the near-extension blend (session 13, base 0c7212d;
+//! docs/accuracy.md, "Round 3 (near full extension)").
+const std::map<std::string, std::pair<double, double>> kTrackedSession13 = {
+    {"btk/PiG/PiG_Motion-FlatFoot-Full.c3d", {0.0089, 0.0319}},
+    {"btk/PiG/PiG_Motion3_FF.c3d", {0.0069, 0.0207}},
+    {"osim/walking2.c3d", {0.0090, 0.0370}},
+    {"pycgm/Movement_trial.c3d", {0.0117, 0.0307}},
+    {"bzoo/HC002D06.c3d", {0.0110, 0.0278}},
+    {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", {0.0065, 0.0197}},
+};
 
 TEST_P(RealTrials, TrackedModelKneeMarker) {
   LEGIK_TEST_DATA_OR_SKIP(data);
@@ -240,9 +250,11 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
     // largest; docs/accuracy.md); session 11, the kernel's angle ridge 0.3: 0.66-1.17 cm mean
     // (ccd on HC002D06 1.17), 1.85-4.52 cm max (Movement_trial); session 12, the ankle hinge:
     // 0.65-1.17 cm mean (Movement_trial), 1.97-3.70 cm max (osim/walking2; ccd on HC002D06
-    // 3.66). Guarded at the measured level, tightened from 1.20 cm / 4.6 cm (and from the issue's
-    // first targets of 2 / 5 cm); the max guard is inside the 4 cm target.
-    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0120) << what;
+    // 3.66); session 13, round 3 (the near-extension blend): 0.63-1.11 cm mean (Movement_trial),
+    // 2.07-3.71 cm max (walking2), every solver. Guarded at the measured level, tightened from
+    // 1.20 cm / 4.6 cm (and from the first targets of 2 / 5 cm), the mean guard from
+    // 1.20 to 1.15 cm in session 13; the max guard is inside the 4 cm target.
+    EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0115) << what;
     EXPECT_LE(run.metrics.max_error("knee_marker"), 0.039) << what;
     if (alg == "fabrik") {
       // The kernel is what moves it: without it 0.83-1.51 cm mean on these trials.
@@ -250,7 +262,14 @@ TEST_P(RealTrials, TrackedModelKneeMarker) {
       affine_config.tracked.residual_kernel = false;
       const TrialRun affine = run_trial(trial, affine_config);
       EXPECT_LT(run.metrics.mean_error("knee_marker"), affine.metrics.mean_error("knee_marker")) << what;
-      // Without the ankle hinge: session 11's figures, to the printed digit.
+      // Without the near-extension blend: session 13's figures before it, to the printed digit.
+      config.tracked.extension_blend = false;
+      const TrialRun no_blend = run_trial(trial, config);
+      const auto s13 = kTrackedSession13.find(GetParam());
+      ASSERT_NE(s13, kTrackedSession13.end()) << what;
+      EXPECT_NEAR(no_blend.metrics.mean_error("knee_marker"), s13->second.first, 5e-5) << what;
+      EXPECT_NEAR(no_blend.metrics.max_error("knee_marker"), s13->second.second, 5e-5) << what;
+      // Without the ankle hinge as well: session 11's figures, to the printed digit.
       config.tracked.ankle_hinge = false;
       const TrialRun no_hinge = run_trial(trial, config);
       const auto old = kTrackedSession11.find(GetParam());
@@ -278,7 +297,8 @@ TEST(TrackedHeldOut, KneeMarkerWithinTheTargetsOnTrialsNotUsedForTuning) {
     EXPECT_GT(run.metrics.frames_evaluated, 50u) << file;
     // Measured with the residual kernel (session 10): 0.71-1.14 cm mean, 2.93-4.81 cm max
     // (codamotion_gaitwands_19970212 4.81 cm; 5.11 cm before it); session 11 (angle ridge 0.3):
-    // 0.70-1.14 cm, 2.73-4.79 cm; session 12 (the ankle hinge): 0.68-1.10 cm, 2.11-4.62 cm.
+    // 0.70-1.14 cm, 2.73-4.79 cm; session 12 (the ankle hinge): 0.68-1.10 cm, 2.11-4.62 cm;
+    // session 13, round 3 (the near-extension blend): 0.67-1.10 cm, 2.28-4.62 cm.
     // Guards at the measured level, tightened from 2.0 cm / 5.2 cm.
     EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.0115) << file;
     EXPECT_LE(run.metrics.max_error("knee_marker"), 0.047) << file;
@@ -340,8 +360,9 @@ TEST(TrackedStaticLeg, LearnsTheBendFromTheOtherLegOnAnalogfpscale04) {
   // 1.78 / 4.31 cm since the hip centre is pinned to the window's excitation (session 10, round
   // 2: this leg hardly swept the knee marker, so its hip follows the regression); was 0.021 / 0.05.
   // 1.80 / 4.32 cm with the kernel's angle ridge 0.3 (session 11; 1.78 / 4.29 before); 1.62 /
-  // 4.30 cm with the ankle hinge (session 12).
-  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.017);
+  // 4.30 cm with the ankle hinge (session 12); 1.56 / 4.25 cm with the near-extension blend
+  // (session 13, round 3; guard tightened from 0.017).
+  EXPECT_LE(run.metrics.mean_error("knee_marker"), 0.016);
   EXPECT_LE(run.metrics.max_error("knee_marker"), 0.045);
   config.tracked.mirror_static_leg = false;
   const TrialRun off = run_trial(trial, config);
