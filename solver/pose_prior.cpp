@@ -62,11 +62,11 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
   const bool knn_slope = options.method == PriorMethod::Knn && options.knn_slope != 0.0;
   if (options.method != PriorMethod::Linear && !knn_slope) return;
   // Ridge-regularised normal equations over all samples (not only the thinned ones).
-  Eigen::Matrix<double, 7, 7> ata = Eigen::Matrix<double, 7, 7>::Zero();
-  std::array<Eigen::Matrix<double, 7, 1>, kLengthCoef + kMaxChainJoints> atb{};
+  Eigen::Matrix<double, kKeySize + 1, kKeySize + 1> ata = Eigen::Matrix<double, kKeySize + 1, kKeySize + 1>::Zero();
+  std::array<Eigen::Matrix<double, kKeySize + 1, 1>, kLengthCoef + kMaxChainJoints> atb{};
   for (auto& b : atb) b.setZero();
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    Eigen::Matrix<double, 7, 1> a;
+    Eigen::Matrix<double, kKeySize + 1, 1> a;
     a << keys[i], 1.0;
     ata += a * a.transpose();
     for (std::size_t j = 0; j < joint_count; ++j) {
@@ -76,7 +76,7 @@ void PosePrior::build(const std::vector<Key>& keys, const std::vector<JointArray
       for (std::size_t j = 0; j < segments; ++j) atb[kLengthCoef + j] += a * lengths[i][j];
     }
   }
-  ata.diagonal().head<6>().array() += 1e-6 * static_cast<double>(keys.size());
+  ata.diagonal().head<kKeySize>().array() += 1e-6 * static_cast<double>(keys.size());
   const auto solver = ata.ldlt();
   for (std::size_t j = 0; j < 3 * joint_count; ++j) coef_[j] = solver.solve(atb[j]);
   if (has_lengths_) {
@@ -174,8 +174,11 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose, JointArray<do
   if (!linear_ready_) return;
   // First-order interpolation: the affine map's slope carries the mean pose from the
   // neighbours' mean key part of the way to the query.
-  Eigen::Matrix<double, 7, 1> a;
+  Eigen::Matrix<double, kKeySize + 1, 1> a;
   a << options_.knn_slope * (key - mean_key / wsum), 0.0;
+  // The toe's height only picks the neighbours: through the slope it raised knee and heel
+  // means (docs/accuracy.md, "Thesis prior (session 13)", round 2).
+  a.segment<2>(6).setZero();
   for (std::size_t j = 0; j < joint_count_; ++j) {
     for (int c = 0; c < 3; ++c) pose[j](c) += coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
   }
@@ -185,7 +188,7 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose, JointArray<do
 }
 
 void PosePrior::lookup_linear(const Key& key, JointArray<Vec3>& pose, JointArray<double>* lengths) const noexcept {
-  Eigen::Matrix<double, 7, 1> a;
+  Eigen::Matrix<double, kKeySize + 1, 1> a;
   a << key, 1.0;
   for (std::size_t j = 0; j < joint_count_; ++j) {
     for (int c = 0; c < 3; ++c) pose[j](c) = coef_[3 * j + static_cast<std::size_t>(c)].dot(a);

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <string_view>
@@ -55,24 +56,39 @@ struct PosePriorOptions {
   //! the ankle's flexion). The solver keeps the frame's lengths exactly (docs/accuracy.md,
   //! "Thesis prior (session 12)").
   bool frame_lengths = true;
+  //! Thesis prior variant: key units per metre of the toe's height above the floor, the key's
+  //! seventh component. The pelvis-frame toe cannot tell stance (toe on the floor, hip high)
+  //! from swing (hip lower); the world can. The floor is the other toe: the height is this toe's
+  //! above the other one along the calibrated up axis, clamped at 0 (0 for the lower toe; a
+  //! fixed floor level from the window failed on a trial on stairs, docs/accuracy.md "Thesis
+  //! prior (session 13)", round 2). Used by the neighbour search only: the k-NN slope term leaves
+  //! the height components out. 0: the prior of session 13's first round, to the digit.
+  double toe_height_weight = 1.5;
+  //! Seconds: the key's eighth component is the height's rate of change (m/s) times this and
+  //! toe_height_weight.
+  double toe_height_velocity_s = 0.05;
 };
 
 //! The heel-less chain's prior options (LegModelConfig::heel_less_prior): session 13's mirror
 //! offset and velocity weight were chosen on chains with a heel marker; the heel-less chain
-//! (hip -> knee -> ankle -> toe) keeps session 12's prior, no mirror offset and 0.1 s.
+//! (hip -> knee -> ankle -> toe) keeps session 12's prior, no mirror offset and 0.1 s, and no
+//! toe height in the key.
 [[nodiscard]] inline PosePriorOptions heel_less_prior_defaults() noexcept {
   PosePriorOptions o;
   o.mirror_offset = 0.0;
   o.velocity_weight_s = 0.1;
+  o.toe_height_weight = 0.0;
   return o;
 }
 
 //! The subject-specific pose prior: the chain's pose in the pelvis frame, keyed by the toe's
-//! position and velocity relative to the chain origin in the pelvis frame (metres, m/s).
+//! position and velocity relative to the chain origin in the pelvis frame (metres, m/s) and
+//! its height above the floor and that height's rate of change (PosePriorOptions::toe_height_weight).
 //! Built once from the calibration window; lookup() is noexcept and allocation-free.
 class PosePrior {
  public:
-  using Key = Eigen::Matrix<double, 6, 1>;
+  using Key = Eigen::Matrix<double, 8, 1>;
+  static constexpr int kKeySize = 8;
   static constexpr std::size_t kMaxNeighbours = 16;
 
   //! keys[i] -> poses[i] (pose = joint positions relative to the origin, pelvis frame, first
@@ -97,13 +113,17 @@ class PosePrior {
   //! True when built with the samples' segment lengths (lookup can predict them).
   [[nodiscard]] bool has_lengths() const noexcept { return has_lengths_; }
   //! The key of a toe at `toe` (relative to origin, pelvis frame) moving at `velocity`.
-  [[nodiscard]] Key make_key(const Vec3& toe, const Vec3& velocity) const noexcept {
-    return make_key(toe, velocity, options_.velocity_weight_s);
+  //! `height` (m) is the toe's height above the floor (clamped at 0), `height_rate` (m/s) its
+  //! rate of change (PosePriorOptions::toe_height_weight).
+  [[nodiscard]] Key make_key(const Vec3& toe, const Vec3& velocity, double height = 0.0,
+                             double height_rate = 0.0) const noexcept {
+    return make_key(toe, velocity, options_, height, height_rate);
   }
-  [[nodiscard]] static Key make_key(const Vec3& toe, const Vec3& velocity,
-                                    double velocity_weight_s) noexcept {
+  [[nodiscard]] static Key make_key(const Vec3& toe, const Vec3& velocity, const PosePriorOptions& o,
+                                    double height = 0.0, double height_rate = 0.0) noexcept {
     Key k;
-    k << toe, velocity * velocity_weight_s;
+    k << toe, velocity * o.velocity_weight_s, o.toe_height_weight * std::max(0.0, height),
+        o.toe_height_weight * o.toe_height_velocity_s * height_rate;
     return k;
   }
   //! Writes the predicted pose (relative to the origin, pelvis frame) into `pose`.
@@ -129,9 +149,9 @@ class PosePrior {
   JointArray<double> length_max_{};
   bool linear_ready_ = false;
   //! Affine map: pose coordinate j = coef_[j] · [key, 1]; segment length j =
-  //! coef_[kLengthCoef + j] · [key, 1].
+  //! coef_[kLengthCoef + j] · [key, 1]. The k-NN slope term uses its first six key columns.
   static constexpr std::size_t kLengthCoef = 3 * kMaxChainJoints;
-  std::array<Eigen::Matrix<double, 7, 1>, kLengthCoef + kMaxChainJoints> coef_{};
+  std::array<Eigen::Matrix<double, kKeySize + 1, 1>, kLengthCoef + kMaxChainJoints> coef_{};
 };
 
 }  // namespace legik

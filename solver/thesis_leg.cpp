@@ -3,6 +3,7 @@
 // A heel-less set (LegMarkerSet::hip_regression: hip -> knee -> ankle -> toe) starts the chain at
 // the hip joint centre regressed from the ASIS and back markers of each frame instead.
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -109,7 +110,7 @@ class ThesisModel final : public LegModelImpl {
         for (std::size_t i = 0; i < other.keys.size(); ++i) {
           PosePrior::Key k = other.keys[i];
           k(0) = -k(0);
-          k(3) = -k(3);
+          k(3) = -k(3);  // the toe's height (k(6), k(7)) is its own leg's, mirror-invariant
           JointArray<Vec3> pose = other.poses[i];
           for (std::size_t j = 0; j < n; ++j) pose[j].x() = -pose[j].x();
           mirrored_keys.push_back(k);
@@ -170,7 +171,8 @@ class ThesisModel final : public LegModelImpl {
       t.tip = tip;
       t.frame = pelvis;
       t.has_seed = true;
-      seed_pose(leg, pelvis, root, tip);
+      const Vec3 other_tip = marker_at(frame, stream_.legs[1 - leg_index(side)].chain[n - 1]);
+      seed_pose(leg, pelvis, root, tip, other_tip);
       t.observed[0] = root;
       t.observed[n - 1] = tip;
       t.weight.fill(0.0);
@@ -197,6 +199,7 @@ class ThesisModel final : public LegModelImpl {
       leg.save_state();
       leg.saved_has_prev = leg.has_prev;
       leg.saved_prev_toe = leg.prev_toe;
+      leg.saved_prev_height = leg.prev_height;
     }
   }
   void restore_state() noexcept override {
@@ -204,6 +207,7 @@ class ThesisModel final : public LegModelImpl {
       leg.restore_state();
       leg.has_prev = leg.saved_has_prev;
       leg.prev_toe = leg.saved_prev_toe;
+      leg.prev_height = leg.saved_prev_height;
     }
   }
 
@@ -216,6 +220,8 @@ class ThesisModel final : public LegModelImpl {
     Vec3 prev_toe = Vec3::Zero();
     bool saved_has_prev = false;
     Vec3 saved_prev_toe = Vec3::Zero();
+    double prev_height = 0.0;  //!< the previous frame's toe height above the floor
+    double saved_prev_height = 0.0;
   };
 
   //! Calibration samples of one leg: poses relative to the root in the pelvis frame.
@@ -233,6 +239,7 @@ class ThesisModel final : public LegModelImpl {
     bool have_prev = false;
     std::size_t prev_frame = 0;
     Vec3 prev_toe = Vec3::Zero();
+    double prev_height = 0.0;
     for (std::size_t f : window.frames) {
       JointArray<Vec3> p;
       Mat3 frame;
@@ -245,15 +252,18 @@ class ThesisModel final : public LegModelImpl {
         out.lengths[j].push_back(lengths[j]);
       }
       const Vec3 toe = local[n - 1];
+      const double height =  // make_key clamps it at 0
+          toe_height(p[n - 1], marker_at(trial.frame(f), r.legs[1 - leg_index(side)].chain.back()));
       if (have_prev && prev_frame + 1 == f) {
-        out.keys.push_back(
-            PosePrior::make_key(toe, (toe - prev_toe) * rate_, prior_options().velocity_weight_s));
+        out.keys.push_back(PosePrior::make_key(toe, (toe - prev_toe) * rate_, prior_options(), height,
+                                               (height - prev_height) * rate_));
         out.poses.push_back(local);
         out.pose_lengths.push_back(lengths);
       }
       have_prev = true;
       prev_frame = f;
       prev_toe = toe;
+      prev_height = height;
       out.rest.push_back(local);
     }
   }
@@ -370,17 +380,26 @@ class ThesisModel final : public LegModelImpl {
     up_ = sum.normalized();
   }
 
-  void seed_pose(Leg& leg, const Mat3& pelvis, const Vec3& root, const Vec3& tip) noexcept {
+  //! The toe's height above the floor (PosePriorOptions::toe_height_weight): above the other
+  //! toe along the up axis (negative values are clamped by the key), 0 when that is missing.
+  [[nodiscard]] double toe_height(const Vec3& tip, const Vec3& other_tip) const noexcept {
+    return all_finite(other_tip) ? up_.dot(tip - other_tip) : 0.0;
+  }
+
+  void seed_pose(Leg& leg, const Mat3& pelvis, const Vec3& root, const Vec3& tip, const Vec3& other_tip) noexcept {
     const std::size_t n = leg.chain.joint_count;
     const JointArray<Vec3>* local = &leg.rest;
     if (config_.variant == ThesisVariant::Prior) {
       const Vec3 toe = pelvis.transpose() * (tip - root);
       const Vec3 vel = leg.has_prev ? Vec3((toe - leg.prev_toe) * rate_) : Vec3(Vec3::Zero());
+      const double height = toe_height(tip, other_tip);  // make_key clamps it at 0
+      const double height_rate = leg.has_prev ? (height - leg.prev_height) * rate_ : 0.0;
       // With per-frame lengths (the prior was built with them) the chain's lengths become this
       // frame's, which the seed and the solve then keep; without, lookup leaves them alone.
-      leg.prior.lookup(leg.prior.make_key(toe, vel), leg.prior_pose, leg.chain.lengths);
+      leg.prior.lookup(leg.prior.make_key(toe, vel, height, height_rate), leg.prior_pose, leg.chain.lengths);
       local = &leg.prior_pose;
       leg.prev_toe = toe;
+      leg.prev_height = height;
       leg.has_prev = true;
     }
     for (std::size_t j = 0; j < n; ++j) leg.targets.seed[j] = root + pelvis * (*local)[j];

@@ -108,6 +108,18 @@ constexpr PriorMeans kSession12Prior[] = {
     {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", 0.01269, 0.01152},
 };
 
+//! The FABRIK prior's knee and heel means (m) of session 13's first round (mirror offset,
+//! velocity weight 0.15 s, no toe height in the key): what PosePriorOptions::toe_height_weight = 0
+//! must still give (printed to 0.01 mm).
+constexpr PriorMeans kSession13Prior[] = {
+    {"btk/PiG/PiG_Motion-FlatFoot-Full.c3d", 0.01286, 0.01446},
+    {"btk/PiG/PiG_Motion3_FF.c3d", 0.00772, 0.00751},
+    {"osim/walking2.c3d", 0.01092, 0.01478},
+    {"pycgm/Movement_trial.c3d", 0.01928, 0.02730},
+    {"bzoo/HC002D06.c3d", 0.00614, 0.00845},
+    {"c3dorg/sample00/pyCGM2 lower limb CGM24 Walking01.c3d", 0.01146, 0.00958},
+};
+
 //! The recorded means of `table` for `trial` (EXPECT_NEAR to 0.01 mm); false when not recorded.
 template <std::size_t N>
 bool expect_recorded(const PriorMeans (&table)[N], const std::string& trial, const TrialRun& run,
@@ -156,8 +168,8 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // Session 11 (the k-NN slope term and the exact-length seed): knee 0.87-1.85 cm, heel
         // 1.20-2.97 cm. Session 12 (per-frame segment lengths): knee 0.61-1.73 cm, heel
         // 0.80-2.83 cm. Session 13 (mirror offset, velocity weight 0.15 s): knee 0.61-1.64 cm, heel
-        // 0.74-2.55 cm.
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.017) << what;
+        // 0.74-2.55 cm; round 2 (the toe's height in the key): knee 0.61-1.52 cm, heel 0.74-2.56 cm.
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.016) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.026) << what;
       }
       if (config.variant == ThesisVariant::Prior && alg == "fabrik") {
@@ -167,15 +179,28 @@ TEST_P(RealTrials, ThesisModelEveryVariantAndAlgorithm) {
         // rooted at the regressed hip centre: knee 0.80-2.26 cm, heel 1.38-3.24 cm; session 11,
         // the k-NN slope term and the exact-length seed: knee 0.80-2.03 cm, heel 1.34-3.22 cm;
         // session 12, per-frame segment lengths: knee 0.62-1.99 cm, heel 0.74-3.15 cm; session 13,
-        // mirror offset and velocity weight 0.15 s: knee 0.61-1.93 cm, heel 0.75-2.73 cm).
-        EXPECT_LE(run.metrics.mean_error("knee"), 0.020) << what;
+        // mirror offset and velocity weight 0.15 s: knee 0.61-1.93 cm, heel 0.75-2.73 cm; its round
+        // 2, the toe's height in the key: knee 0.62-1.71 cm, heel 0.75-2.72 cm).
+        EXPECT_LE(run.metrics.mean_error("knee"), 0.018) << what;
         EXPECT_LE(run.metrics.mean_error("heel"), 0.028) << what;
         EXPECT_LT(run.metrics.mean_error("knee"), plain_knee) << what;
         // Session 13's mirror offset and velocity weight 0.15 s were kept because together they
         // lower the six trials' knee and heel means or raise one by at most 0.02 cm (FABRIK;
         // measured: PiG_Motion3_FF's heel +0.010 cm, every other mean lower). Without them, the
         // prior is session 12's to the digit.
-        LegModelConfig session12 = config;
+        // Session 13's round 2, the toe's height above the other toe in the key, was kept because
+        // it lowers the six trials' knee and heel sum (by 0.50 cm) and raises no mean by more than
+        // 0.02 cm (measured: PiG_Motion-FlatFoot-Full's knee +0.019 cm, HC002D06's +0.004 / heel
+        // +0.004 cm). Without it, the prior is round 1's to the digit.
+        LegModelConfig round1 = config;
+        round1.prior.toe_height_weight = 0.0;
+        const TrialRun r1 = run_trial(trial, round1);
+        std::printf("  %s knee mean %.5f heel %.5f without the toe height\n", what.c_str(),
+                    r1.metrics.mean_error("knee"), r1.metrics.mean_error("heel"));
+        EXPECT_LE(run.metrics.mean_error("knee"), r1.metrics.mean_error("knee") + 2e-4) << what;
+        EXPECT_LE(run.metrics.mean_error("heel"), r1.metrics.mean_error("heel") + 2e-4) << what;
+        EXPECT_TRUE(expect_recorded(kSession13Prior, GetParam(), r1, what + " (session 13, round 1)")) << what;
+        LegModelConfig session12 = round1;
         session12.prior.mirror_offset = 0.0;
         session12.prior.velocity_weight_s = 0.1;
         const TrialRun s12 = run_trial(trial, session12);

@@ -165,6 +165,53 @@ TEST(PosePrior, NearestNeighbourReturnsTheSampleAtItsKey) {
   EXPECT_THROW(prior.build(keys, poses, 2, o), std::invalid_argument);
 }
 
+// The toe's height above the floor (session 13, round 2): stance and swing put the toe at the
+// same place relative to the hip, the knee bent differently; only the toe's height (a key
+// component, PosePriorOptions::toe_height_weight) tells them apart. With it the lookup returns
+// each phase's knee; without it (weight 0) it averages the two.
+TEST(PosePrior, ToeHeightSeparatesStanceFromSwingAtTheSameToe) {
+  std::vector<PosePrior::Key> keys;
+  std::vector<JointArray<Vec3>> poses;
+  PosePriorOptions o;
+  EXPECT_GT(o.toe_height_weight, 0.0);  // on by default
+  for (int i = 0; i < 40; ++i) {
+    const Vec3 toe(0.0, 0.01 * (i % 10), -0.85);
+    const bool swing = i >= 20;
+    const double height = swing ? 0.08 : 0.0;
+    keys.push_back(PosePrior::make_key(toe, Vec3::Zero(), o, height, 0.0));
+    JointArray<Vec3> p;
+    p.fill(Vec3::Zero());  // Eigen leaves a default-constructed Vec3 uninitialised
+    p[1] = Vec3(0.0, swing ? 0.10 : 0.02, -0.42);  // the swing knee further forward
+    p[2] = toe;
+    poses.push_back(p);
+  }
+  for (double weight : {o.toe_height_weight, 0.0}) {
+    PosePriorOptions w = o;
+    w.toe_height_weight = weight;
+    std::vector<PosePrior::Key> k = keys;
+    for (std::size_t i = 0; i < k.size(); ++i) {
+      k[i] = PosePrior::make_key(k[i].head<3>(), Vec3::Zero(), w, i >= 20 ? 0.08 : 0.0, 0.0);
+    }
+    PosePrior prior;
+    prior.build(k, poses, 3, w);
+    JointArray<Vec3> out{};
+    const Vec3 toe(0.0, 0.045, -0.85);
+    prior.lookup(prior.make_key(toe, Vec3::Zero(), 0.0, 0.0), out);
+    const double stance_knee = out[1].y();
+    prior.lookup(prior.make_key(toe, Vec3::Zero(), 0.08, 0.0), out);
+    const double swing_knee = out[1].y();
+    prior.lookup(prior.make_key(toe, Vec3::Zero(), -0.01, 0.0), out);  // below the floor: clamped to it
+    const double clamped_knee = out[1].y();
+    if (weight > 0.0) {
+      EXPECT_NEAR(stance_knee, 0.02, 1e-3) << weight;
+      EXPECT_NEAR(swing_knee, 0.10, 1e-3) << weight;
+      EXPECT_DOUBLE_EQ(clamped_knee, stance_knee) << weight;
+    } else {
+      EXPECT_DOUBLE_EQ(stance_knee, swing_knee) << weight;  // cannot tell them apart
+    }
+  }
+}
+
 // The k-NN slope term (session 11): the neighbours' mean pose is carried toward the query by a
 // fraction of the affine map's slope. On poses that are an affine function of the key, with
 // the query between sparse samples, plain k-NN is off by the neighbours' mean key's offset; the
@@ -180,12 +227,12 @@ TEST(PosePrior, KnnSlopeTermInterpolatesBetweenSamples) {
   };
   for (int i = 0; i < 40; ++i) {
     PosePrior::Key k;
-    k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0;
+    k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0, 0.0, 0.0;
     keys.push_back(k);
     poses.push_back(pose_of(k));
   }
   PosePrior::Key q;
-  q << 0.512, 0.031, 0.0, 0.43, 0.05, 0.0;  // between samples
+  q << 0.512, 0.031, 0.0, 0.43, 0.05, 0.0, 0.0, 0.0;  // between samples
   const Vec3 truth = pose_of(q)[1];
   PosePriorOptions o;
   o.neighbours = 4;
@@ -230,7 +277,7 @@ TEST(PosePrior, LookedUpLengthsInterpolateTheSamplesLengths) {
   };
   for (int i = 0; i < 40; ++i) {
     PosePrior::Key k;
-    k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0;
+    k << 0.05 * i, 0.02 * (i % 5), 0.0, 0.1 * ((i * 7) % 11), 0.03 * ((i * 3) % 7), 0.0, 0.0, 0.0;
     keys.push_back(k);
     JointArray<Vec3> p;
     p.fill(Vec3::Zero());  // Eigen leaves a default-constructed Vec3 uninitialised
@@ -257,7 +304,7 @@ TEST(PosePrior, LookedUpLengthsInterpolateTheSamplesLengths) {
   EXPECT_EQ(l[2], -1.0);  // only the chain's joint_count - 1 segments are written
 
   PosePrior::Key q;
-  q << 0.512, 0.031, 0.0, 0.43, 0.05, 0.0;  // between samples
+  q << 0.512, 0.031, 0.0, 0.43, 0.05, 0.0, 0.0, 0.0;  // between samples
   const JointArray<double> truth = lengths_of(q);
   o.neighbours = 4;
   auto error = [&](double slope) {
@@ -299,7 +346,7 @@ TEST(PosePrior, MirrorOffsetRecoversTheLegsConstantDifference) {
   auto key_of = [](int i, double phase) {
     PosePrior::Key k;
     k << 0.15 * std::sin(0.37 * i + phase), 0.10 * std::cos(0.23 * i + phase) - 0.05, -0.80 + 0.05 * std::sin(0.11 * i),
-        0.08 * std::cos(0.37 * i + phase), 0.05 * std::sin(0.53 * i), 0.02 * std::cos(0.29 * i + phase);
+        0.08 * std::cos(0.37 * i + phase), 0.05 * std::sin(0.53 * i), 0.02 * std::cos(0.29 * i + phase), 0.0, 0.0;
     return k;
   };
   auto pose_of = [](const PosePrior::Key& k) {
