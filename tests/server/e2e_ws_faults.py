@@ -295,6 +295,13 @@ async def control_flood(port, requests=400):
                 if msg["op"] == "frame":
                     seqs.append((time.monotonic(), msg["seq"]))
 
+        # The stream's rate on this machine right now, before the flood: under a sanitizer on a
+        # loaded machine legikd may not hold 120 Hz at all, and the check is that the flood does
+        # not slow the other client, not that the machine is fast.
+        await watch(time.monotonic() + 1.0)
+        baseline = (seqs[-1][1] - seqs[0][1]) / (seqs[-1][0] - seqs[0][0]) if len(seqs) > 1 and seqs[-1][0] > seqs[0][0] else 0.0
+        check(baseline > 0, f"the other client gets frames before the flood ({len(seqs)} in 1 s)")
+        seqs.clear()
         t0 = time.monotonic()
         watching = asyncio.create_task(watch(t0 + 4.0))
         for i in range(requests):
@@ -322,8 +329,9 @@ async def control_flood(port, requests=400):
         during = [s for t, s in seqs if t0 + 0.5 <= t <= t0 + 3.5]
         gaps = sum(1 for a, b in zip(during, during[1:]) if b != a + 1)
         rate = (len(during) - 1) / 3.0 if during else 0.0
-        check(gaps == 0 and rate > 0.8 * 120, f"another client's frames stay gap-free at the 120 Hz source rate "
-                                              f"({rate:.0f} frames/s, {gaps} gaps)")
+        check(gaps == 0 and rate > 0.8 * min(120.0, baseline),
+              f"another client's frames stay gap-free at the source rate, 120 Hz or what the stream "
+              f"reached just before the flood ({rate:.0f} frames/s against {baseline:.0f}, {gaps} gaps)")
     m = get(port, "/metrics")
     value = next((float(l.split()[1]) for l in m.splitlines() if l.startswith("legik_client_rate_limited_total ")), 0)
     check(value == limited, f"legik_client_rate_limited_total counts them ({value:.0f} of {limited})")
