@@ -178,7 +178,7 @@ void PosePrior::lookup_knn(const Key& key, JointArray<Vec3>& pose, JointArray<do
   a << options_.knn_slope * (key - mean_key / wsum), 0.0;
   // The toe's height only picks the neighbours: through the slope it raised knee and heel
   // means (docs/accuracy.md, "Thesis prior (session 13)", round 2).
-  a.segment<2>(6).setZero();
+  a.segment<kKeySize - kMotionSize>(kMotionSize).setZero();
   for (std::size_t j = 0; j < joint_count_; ++j) {
     for (int c = 0; c < 3; ++c) pose[j](c) += coef_[3 * j + static_cast<std::size_t>(c)].dot(a);
   }

@@ -87,8 +87,11 @@ struct PosePriorOptions {
 //! Built once from the calibration window; lookup() is noexcept and allocation-free.
 class PosePrior {
  public:
-  using Key = Eigen::Matrix<double, 8, 1>;
-  static constexpr int kKeySize = 8;
+  //! The key's components: the toe's position and velocity (kMotionSize), then its height above
+  //! the floor and that height's rate of change.
+  static constexpr int kMotionSize = 6;
+  static constexpr int kKeySize = kMotionSize + 2;
+  using Key = Eigen::Matrix<double, kKeySize, 1>;
   static constexpr std::size_t kMaxNeighbours = 16;
 
   //! keys[i] -> poses[i] (pose = joint positions relative to the origin, pelvis frame, first
@@ -149,7 +152,7 @@ class PosePrior {
   JointArray<double> length_max_{};
   bool linear_ready_ = false;
   //! Affine map: pose coordinate j = coef_[j] · [key, 1]; segment length j =
-  //! coef_[kLengthCoef + j] · [key, 1]. The k-NN slope term uses its first six key columns.
+  //! coef_[kLengthCoef + j] · [key, 1]. The k-NN slope term uses its first kMotionSize key columns.
   static constexpr std::size_t kLengthCoef = 3 * kMaxChainJoints;
   std::array<Eigen::Matrix<double, kKeySize + 1, 1>, kLengthCoef + kMaxChainJoints> coef_{};
 };

@@ -97,46 +97,42 @@ class ThesisModel final : public LegModelImpl {
     if (config_.variant != ThesisVariant::Prior) return;
     frame_lengths_ = prior_options().frame_lengths;
     for (LegSide side : kLegSides) {
-      std::vector<PosePrior::Key> keys = samples[leg_index(side)].keys;
-      std::vector<JointArray<Vec3>> poses = samples[leg_index(side)].poses;
+      const Samples& own = samples[leg_index(side)];
+      std::vector<PosePrior::Key> keys = own.keys;
+      std::vector<JointArray<Vec3>> poses = own.poses;
       std::vector<JointArray<double>> lengths;
-      if (frame_lengths_) lengths = samples[leg_index(side)].pose_lengths;
+      if (frame_lengths_) lengths = own.pose_lengths;
       if (prior_options().mirror_other_leg) {
         // The other leg walks the same pattern half a cycle later: mirrored about the pelvis's
         // sagittal plane it doubles the poses the window shows.
         const Samples& other = samples[1 - leg_index(side)];
-        std::vector<PosePrior::Key> mirrored_keys;
-        std::vector<JointArray<Vec3>> mirrored_poses;
+        std::vector<PosePrior::Key> mirrored_keys = other.keys;
+        std::vector<JointArray<Vec3>> mirrored_poses = other.poses;
         for (std::size_t i = 0; i < other.keys.size(); ++i) {
-          PosePrior::Key k = other.keys[i];
+          PosePrior::Key& k = mirrored_keys[i];
           k(0) = -k(0);
           k(3) = -k(3);  // the toe's height (k(6), k(7)) is its own leg's, mirror-invariant
-          JointArray<Vec3> pose = other.poses[i];
-          for (std::size_t j = 0; j < n; ++j) pose[j].x() = -pose[j].x();
-          mirrored_keys.push_back(k);
-          mirrored_poses.push_back(pose);
+          for (std::size_t j = 0; j < n; ++j) mirrored_poses[i][j].x() = -mirrored_poses[i][j].x();
         }
         // The legs are not mirror images: the mirrored poses move by (part of) their mean error
         // as predictors of this leg's own window poses (PosePriorOptions::mirror_offset).
-        const Samples& mine = samples[leg_index(side)];
-        const JointArray<Vec3> offset =
-            PosePrior::mirror_offset(mine.keys, mine.poses, mirrored_keys, mirrored_poses, n, prior_options());
-        for (std::size_t i = 0; i < other.keys.size(); ++i) {
-          PosePrior::Key k = mirrored_keys[i];
-          JointArray<Vec3> pose = mirrored_poses[i];
-          if (prior_options().mirror_offset != 0.0) {
-            for (std::size_t j = 1; j < n; ++j) pose[j] += offset[j];
-            k.head<3>() += offset[n - 1];  // the key's toe is the pose's toe
+        if (prior_options().mirror_offset != 0.0) {
+          const JointArray<Vec3> offset =
+              PosePrior::mirror_offset(own.keys, own.poses, mirrored_keys, mirrored_poses, n, prior_options());
+          for (std::size_t i = 0; i < other.keys.size(); ++i) {
+            for (std::size_t j = 1; j < n; ++j) mirrored_poses[i][j] += offset[j];
+            mirrored_keys[i].head<3>() += offset[n - 1];  // the key's toe is the pose's toe
           }
-          keys.push_back(k);
-          poses.push_back(pose);
-          if (frame_lengths_) {
-            // The other leg's lengths differ from this one's: its change from its own
-            // calibrated length carries over.
-            JointArray<double> l = other.pose_lengths[i];
-            const Chain& own = legs_[leg_index(side)].chain;
-            const Chain& theirs = legs_[1 - leg_index(side)].chain;
-            for (std::size_t j = 0; j + 1 < n; ++j) l[j] += own.lengths[j] - theirs.lengths[j];
+        }
+        keys.insert(keys.end(), mirrored_keys.begin(), mirrored_keys.end());
+        poses.insert(poses.end(), mirrored_poses.begin(), mirrored_poses.end());
+        if (frame_lengths_) {
+          // The other leg's lengths differ from this one's: its change from its own calibrated
+          // length carries over.
+          const Chain& own_chain = legs_[leg_index(side)].chain;
+          const Chain& theirs = legs_[1 - leg_index(side)].chain;
+          for (JointArray<double> l : other.pose_lengths) {
+            for (std::size_t j = 0; j + 1 < n; ++j) l[j] += own_chain.lengths[j] - theirs.lengths[j];
             lengths.push_back(l);
           }
         }
